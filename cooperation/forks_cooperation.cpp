@@ -1,6 +1,8 @@
 #include "cooperation/forks_cooperation.h"
 
 #include <algorithm>
+#include <cstdlib>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -128,15 +130,16 @@ class ContractNetAllocation final : public domains::OrderAllocation {
       awards += task.awards.size();
       if (task.state == TaskState::done && task.awards.size() > 1) ++reallocated;
     }
-    // Conflicts still open at the end, and joint plans that did not free their agents, are unresolved.
-    std::uint64_t open = 0;
-    for (const auto& c : conflicts_)
-      open += c.resolved ? 0 : 1;
+    // Deadlocks still open at the end, and those that ended without freeing their forklifts, are
+    // unresolved.
+    const auto open = static_cast<std::uint64_t>(episodes_.size());
     return {{"cc_messages", static_cast<double>(t.sent)},
             {"cc_dropped", static_cast<double>(t.dropped)},
             {"awards", static_cast<double>(awards)},
             {"deadlocks", static_cast<double>(deadlocks_)},
             {"joint_plans", static_cast<double>(joint_plans_)},
+            {"joint_plans_failed", static_cast<double>(joint_plans_failed_)},
+            {"deadlocks_resolved_without_plan", static_cast<double>(resolved_without_plan_)},
             {"paths.cooperative_planning", static_cast<double>(resolved_ + reallocated)},
             {"deadlocks_unresolved", static_cast<double>(unresolved_ + open)}};
   }
@@ -151,11 +154,22 @@ class ContractNetAllocation final : public domains::OrderAllocation {
 
   // A forklift bids only when it has no order and no other bid or contract open.
   bool bidding_free(std::size_t agent) const {
-    if (!office_.agent_idle(agent)) return false;
+    if (!office_.agent_idle(agent) || yielding(agent)) return false;
     for (const auto& [id, c] : contractors_[agent]->contracts()) {
       if (c.state == ContractState::proposed || c.state == ContractState::awarded) return false;
     }
     return true;
+  }
+
+  // True while the forklift is committed to make way in a joint plan: its social model holds
+  // committed(Self, yield(Cell), Partner, Conversation).
+  bool yielding(std::size_t agent) const {
+    for (const Episode& e : episodes_) {
+      for (const auto& [a, fact] : e.commitments) {
+        if (a == agent && fact.arguments()[1].functor().name() == "yield") return true;
+      }
+    }
+    return false;
   }
 
   // The cost of an order for a forklift: the fields it drives, to the source and on to the destination
@@ -200,24 +214,55 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   }
 
   // --- Conflicts: joint plans (section 3, the cooperative planning path) -------------------------------
-
-  // kStuckSeconds: a forklift with an order that has not left its field for this long is stuck; two
-  // stuck forklifts facing each other (or a stuck one facing one without an order) are a conflict the
-  // BBC (dodge) and local replanning did not resolve. kJointPlanSeconds: how long a joint plan may take
-  // before the conflict counts as unresolved.
+  //
+  // A forklift with an order that has not left its field for kStuckSeconds is stuck. A stuck forklift
+  // waits for the forklift on the field it faces (or the one after: KHEPERA robots stop when their
+  // sensors see each other) and for the one on the next field of its route, when that one is stuck too
+  // or has no order. A cycle of such waits (two forklifts face to face in an aisle, three or more round
+  // a crossing), or a wait for a forklift without an order, is a deadlock that neither the BBC (dodge)
+  // nor local replanning resolved. Each deadlock is an episode: its CCs agree joint plans, one at a
+  // time, until its forklifts are free; each joint plan has kAttemptSeconds, and when it has not freed
+  // them the next one is tried with another yielder (and, once every member has yielded, with yield
+  // fields further away).
+  //
+  // An episode is resolved when every member that had an order has left the field it was stuck on. It
+  // is unresolved when it is still open at the end of the run, or when it ended otherwise: a member lost
+  // its order on the spot (its PBC gave up, the dock took the order back) or crashed.
   static constexpr double kStuckSeconds = 20.0;
-  static constexpr double kJointPlanSeconds = 90.0;
+  static constexpr double kAttemptSeconds = 45.0;
+  static constexpr int kMaxEscalation = 3;
 
-  struct Conflict {
-    std::size_t passer = 0, yielder = 0;
-    domains::Cell passer_cell, yielder_cell;
+  struct Member {
+    std::size_t agent = 0;
+    domains::Cell cell;  // where it was stuck
+    bool busy = false;   // it had an order
+  };
+
+  struct Episode {
+    std::vector<Member> members;
     double since = 0.0;
+    // The joint plan out: its conversation, yielder and passers, when it was sent, whether it was agreed.
+    std::string conversation;
+    std::size_t yielder = 0;
+    std::vector<std::size_t> passers;
+    double attempt_since = 0.0;
     bool agreed = false;
-    bool resolved = false;
+    bool ever_agreed = false;
+    std::vector<std::size_t> tried;  // yielders tried at this escalation level
+    int level = 0;
+    // The commitments held for the plan out: (agent, fact in its social model).
+    std::vector<std::pair<std::size_t, kb::Term>> commitments;
+
+    bool has(std::size_t a) const {
+      return std::any_of(members.begin(), members.end(), [a](const Member& m) { return m.agent == a; });
+    }
   };
 
   int node(domains::Cell c) const { return c.y * office_.scenario().width + c.x; }
   domains::Cell cell(int n) const { return {n % office_.scenario().width, n / office_.scenario().width}; }
+  static kb::Term cell_term(domains::Cell c) {
+    return kb::Term::compound("cell", {kb::Term::integer(c.x), kb::Term::integer(c.y)});
+  }
 
   // The fields a forklift still has to drive to: the field serving its source, or its destination.
   std::vector<int> route_of(std::size_t agent) const {
@@ -241,6 +286,46 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     return out;
   }
 
+  void neighbours_of(int from, std::vector<int>& out) const {
+    for (domains::Heading h :
+         {domains::Heading::north, domains::Heading::east, domains::Heading::south, domains::Heading::west}) {
+      const domains::Cell c = domains::step(cell(from), h);
+      if (geometry_.walkable(c)) out.push_back(node(c));
+    }
+  }
+
+  bool stuck(std::size_t a, double now) const {
+    return !office_.agent_crashed(a) && now - still_since_[a] >= kStuckSeconds;
+  }
+
+  // Whom each stuck forklift with an order waits for (see above).
+  WaitForGraph wait_graph(double now) const {
+    WaitForGraph waits;
+    const std::size_t n = office_.agent_count();
+    const auto ahead = [&](std::size_t from, std::size_t to) {
+      const domains::Cell one = domains::step(office_.agent_cell(from), office_.agent_heading(from));
+      return one == office_.agent_cell(to) ||
+             domains::step(one, office_.agent_heading(from)) == office_.agent_cell(to);
+    };
+    for (std::size_t a = 0; a < n; ++a) {
+      if (office_.agent_idle(a) || !stuck(a, now)) continue;
+      const std::vector<int> route = route_of(a);
+      for (std::size_t b = 0; b < n; ++b) {
+        if (b == a || office_.agent_crashed(b) || !(stuck(b, now) || office_.agent_idle(b))) continue;
+        const bool on_route = !route.empty() && route.front() == node(office_.agent_cell(b));
+        if (on_route || ahead(a, b)) waits.add_wait(office_.agent_id(a), office_.agent_id(b));
+      }
+    }
+    return waits;
+  }
+
+  std::size_t index_of_agent(std::string_view id) const {
+    for (std::size_t a = 0; a < office_.agent_count(); ++a) {
+      if (office_.agent_id(a) == id) return a;
+    }
+    return office_.agent_count();
+  }
+
   void resolve_conflicts(double now) {
     const std::size_t n = office_.agent_count();
     if (last_cell_.size() != n) {
@@ -252,114 +337,272 @@ class ContractNetAllocation final : public domains::OrderAllocation {
       if (!(c == last_cell_[a])) still_since_[a] = now;
       last_cell_[a] = c;
     }
-    // Open joint plans: resolved when both have left their fields, unresolved after the time allowed.
-    for (Conflict& c : conflicts_) {
-      if (c.resolved) continue;
-      if (!(office_.agent_cell(c.passer) == c.passer_cell) &&
-          !(office_.agent_cell(c.yielder) == c.yielder_cell)) {
-        c.resolved = true;
-        ++resolved_;
-      } else if (now - c.since > kJointPlanSeconds) {
-        c.resolved = true;  // given up: counted, and the pair may be planned for again
-        ++unresolved_;
-      }
-    }
-    std::erase_if(conflicts_, [&](const Conflict& c) { return c.resolved; });
-    // Wait-for edges between stuck forklifts facing each other.
-    WaitForGraph waits;
-    auto stuck = [&](std::size_t a) {
-      return !office_.agent_crashed(a) && now - still_since_[a] >= kStuckSeconds;
-    };
-    // The one in the way is on the next field ahead or, with a free field between (KHEPERA robots stop
-    // when their sensors see each other), on the one after; it faces back, or has no order.
-    auto faces = [&](std::size_t from, std::size_t to) {
-      const domains::Cell one = domains::step(office_.agent_cell(from), office_.agent_heading(from));
-      return one == office_.agent_cell(to) ||
-             domains::step(one, office_.agent_heading(from)) == office_.agent_cell(to);
-    };
-    for (std::size_t a = 0; a < n; ++a) {
-      if (office_.agent_idle(a) || !stuck(a)) continue;
-      for (std::size_t b = 0; b < n; ++b) {
-        if (b != a && stuck(b) && faces(a, b) && (office_.agent_idle(b) || faces(b, a)))
-          waits.add_wait(office_.agent_id(a), office_.agent_id(b));
-      }
-    }
+    follow_episodes(now);
+    // New deadlocks: the cycles of waits, and the waits for a forklift without an order. A deadlock that
+    // shares a forklift with an open episode joins it.
+    const WaitForGraph waits = wait_graph(now);
     if (waits.size() == 0) return;
-    auto index = [&](std::string_view id) {
-      for (std::size_t a = 0; a < n; ++a) {
-        if (office_.agent_id(a) == id) return a;
-      }
-      return n;
-    };
-    std::vector<std::pair<std::size_t, std::size_t>> pairs;
+    std::vector<std::vector<std::size_t>> found;
     for (const Deadlock& d : waits.find_deadlocks()) {
-      if (d.cycle.size() >= 2) pairs.emplace_back(index(d.cycle[0]), index(d.cycle[1]));
+      std::vector<std::size_t> agents;
+      for (const std::string& id : d.agents)
+        agents.push_back(index_of_agent(id));
+      found.push_back(std::move(agents));
     }
-    for (std::size_t a = 0; a < n; ++a) {  // a forklift without an order in the way of a stuck one
+    for (std::size_t a = 0; a < n; ++a) {
       for (const std::string& b : waits.waits_of(office_.agent_id(a))) {
-        const std::size_t j = index(b);
-        if (j < n && office_.agent_idle(j)) pairs.emplace_back(a, j);
+        const std::size_t j = index_of_agent(b);
+        if (j < n && office_.agent_idle(j)) found.push_back({a, j});
       }
     }
-    for (const auto& [a, b] : pairs) {
-      const bool busy = std::any_of(conflicts_.begin(), conflicts_.end(), [&](const Conflict& c) {
-        return c.passer == a || c.passer == b || c.yielder == a || c.yielder == b;
-      });
-      if (!busy) propose_joint_plan(a, b, now);
+    for (const std::vector<std::size_t>& agents : found) {
+      Episode* episode = nullptr;
+      for (Episode& e : episodes_) {
+        if (std::any_of(agents.begin(), agents.end(), [&](std::size_t a) { return e.has(a); })) {
+          episode = &e;
+          break;
+        }
+      }
+      if (episode == nullptr) {
+        episodes_.emplace_back();
+        episode = &episodes_.back();
+        episode->since = now;
+        ++deadlocks_;
+      }
+      for (std::size_t a : agents) {
+        if (!episode->has(a))
+          episode->members.push_back(Member{a, office_.agent_cell(a), !office_.agent_idle(a)});
+      }
+    }
+    for (Episode& e : episodes_) {
+      if (e.conversation.empty()) propose_joint_plan(e, now);
     }
   }
 
-  // The CC of `a` computes the joint plan of least detour and asks the other forklift's CC to commit.
-  void propose_joint_plan(std::size_t a, std::size_t b, double now) {
-    ++deadlocks_;
-    std::vector<int> blocked;
-    for (std::size_t k = 0; k < office_.agent_count(); ++k) {
-      if (k != a && k != b) blocked.push_back(node(office_.agent_cell(k)));
-    }
-    const NeighbourFunction neighbours = [this](int from, std::vector<int>& out) {
-      for (domains::Heading h : {domains::Heading::north, domains::Heading::east, domains::Heading::south,
-                                 domains::Heading::west}) {
-        const domains::Cell c = domains::step(cell(from), h);
-        if (geometry_.walkable(c)) out.push_back(node(c));
+  // Open episodes: resolved when their forklifts are free; a joint plan that has not freed them in its
+  // time is given up, and the next one is planned.
+  void follow_episodes(double now) {
+    for (Episode& e : episodes_) {
+      bool free = true, abandoned = false;
+      for (Member& m : e.members) {
+        if (!m.busy && !office_.agent_idle(m.agent)) {
+          // It was in the way without an order and has one now: from here on it must get free too.
+          m.busy = true;
+          m.cell = office_.agent_cell(m.agent);
+        }
+        if (!m.busy) continue;
+        if (office_.agent_crashed(m.agent)) {
+          abandoned = true;
+        } else if (!(office_.agent_cell(m.agent) == m.cell)) {
+          continue;  // it moved on
+        } else if (office_.agent_idle(m.agent)) {
+          abandoned = !delivered_since(m.agent, e.since) || abandoned;
+        } else {
+          free = false;
+        }
       }
-    };
-    const AgentRoute ra{office_.agent_id(a), node(office_.agent_cell(a)), route_of(a)};
-    const AgentRoute rb{office_.agent_id(b), node(office_.agent_cell(b)), route_of(b)};
-    std::optional<JointPlan> plan = plan_yield(neighbours, ra, rb, blocked);
-    if (office_.agent_idle(b) && plan && plan->yielder != rb.agent) {
-      // One without an order always yields to one with.
-      if (auto y = find_yield_cell(neighbours, rb.position, ra.position, ra.route, blocked))
-        plan = JointPlan{ra.agent, rb.agent, *y};
+      if (abandoned) {
+        ++unresolved_;
+        end_plan(e);
+        e.members.clear();
+      } else if (free) {
+        if (e.ever_agreed) {
+          ++resolved_;
+        } else {
+          ++resolved_without_plan_;
+        }
+        end_plan(e);
+        e.members.clear();
+      } else if (!e.conversation.empty() && now - e.attempt_since > kAttemptSeconds) {
+        ++joint_plans_failed_;
+        end_plan(e);
+      }
     }
-    if (!plan) return;
-    const bool a_passes = plan->passer == ra.agent;
-    Conflict c{a_passes ? a : b, a_passes ? b : a, {}, {}, now, false, false};
-    c.passer_cell = office_.agent_cell(c.passer);
-    c.yielder_cell = office_.agent_cell(c.yielder);
-    conflicts_.push_back(c);
+    std::erase_if(episodes_, [](const Episode& e) { return e.members.empty(); });
+  }
+
+  // True when the forklift brought an order's box since `since` (an order can end on the field where it
+  // was stuck: the last put).
+  bool delivered_since(std::size_t agent, double since) const {
+    for (std::size_t i = 0; i < office_.order_count(); ++i) {
+      const domains::OrderRecord& r = office_.order(i);
+      if (r.state == domains::OrderState::done && r.forklift == office_.agent_id(agent) &&
+          r.finished >= since)
+        return true;
+    }
+    return false;
+  }
+
+  // The joint plan's end: its commitments are retracted from the social models.
+  void end_plan(Episode& e) {
+    for (const auto& [agent, fact] : e.commitments)
+      office_.agent_cooperation_view(agent).social().retract_fact(fact);
+    e.commitments.clear();
+    e.conversation.clear();
+    e.passers.clear();
+    e.agreed = false;
+  }
+
+  // The next joint plan of an episode: the member (not yet tried at this level) with the nearest yield
+  // field off the routes of all the others makes way, a forklift without an order before one with; ties
+  // by name. Its CC is asked to commit by the CC of the member that waits for it.
+  void propose_joint_plan(Episode& e, double now) {
+    for (int round = 0; round < 2; ++round) {
+      if (try_joint_plan(e, now)) return;
+      if (e.tried.empty()) return;
+      // Every member yielded at this level: yield further away (after the furthest, start again).
+      e.tried.clear();
+      e.level = e.level >= kMaxEscalation ? 0 : e.level + 1;
+    }
+  }
+
+  bool try_joint_plan(Episode& e, double now) {
+    const NeighbourFunction neighbours = [this](int from, std::vector<int>& out) {
+      neighbours_of(from, out);
+    };
+    struct Choice {
+      std::size_t yielder = 0;
+      std::size_t passer = 0;
+      YieldCell cell;
+    };
+    std::optional<Choice> best;
+    const auto better = [&](const Choice& c) {
+      if (!best) return true;
+      const bool idle_c = office_.agent_idle(c.yielder), idle_b = office_.agent_idle(best->yielder);
+      if (idle_c != idle_b) return idle_c;
+      if (c.cell.steps() != best->cell.steps()) return c.cell.steps() < best->cell.steps();
+      return office_.agent_id(c.yielder) < office_.agent_id(best->yielder);
+    };
+    for (const Member& y : e.members) {
+      if (office_.agent_crashed(y.agent)) continue;
+      if (std::find(e.tried.begin(), e.tried.end(), y.agent) != e.tried.end()) continue;
+      // The passer: a member with an order, the one nearest to the yielder (ties by name).
+      std::optional<std::size_t> passer;
+      std::vector<int> route;
+      for (const Member& p : e.members) {
+        if (p.agent == y.agent || office_.agent_idle(p.agent) || office_.agent_crashed(p.agent)) continue;
+        for (int v : route_of(p.agent))
+          route.push_back(v);
+        const auto d = [&](std::size_t a) {
+          const domains::Cell c = office_.agent_cell(a), o = office_.agent_cell(y.agent);
+          return std::abs(c.x - o.x) + std::abs(c.y - o.y);
+        };
+        if (!passer || d(p.agent) < d(*passer) ||
+            (d(p.agent) == d(*passer) && office_.agent_id(p.agent) < office_.agent_id(*passer)))
+          passer = p.agent;
+      }
+      if (!passer) continue;
+      // Escalation: at level L the yield field is more than L fields from where the yielder stands.
+      const int start = node(office_.agent_cell(y.agent));
+      std::vector<int> layer{start}, next, buffer;
+      std::vector<int> near{start};
+      for (int l = 0; l < e.level; ++l) {
+        next.clear();
+        for (int v : layer) {
+          buffer.clear();
+          neighbours_of(v, buffer);
+          for (int w : buffer) {
+            if (std::find(near.begin(), near.end(), w) == near.end()) {
+              near.push_back(w);
+              next.push_back(w);
+            }
+          }
+        }
+        std::swap(layer, next);
+      }
+      // The yielder leaves its field (someone waits for it), and at level L it goes more than L fields.
+      route.insert(route.end(), near.begin(), near.end());
+      std::vector<int> blocked;
+      for (std::size_t k = 0; k < office_.agent_count(); ++k) {
+        if (k != y.agent && k != *passer) blocked.push_back(node(office_.agent_cell(k)));
+      }
+      std::optional<YieldCell> cell =
+          find_yield_cell(neighbours, start, node(office_.agent_cell(*passer)), route, blocked);
+      if (!cell) continue;
+      Choice c{y.agent, *passer, std::move(*cell)};
+      if (better(c)) best = std::move(c);
+    }
+    if (!best) return false;
+    e.tried.push_back(best->yielder);
+    e.yielder = best->yielder;
+    e.passers.clear();
+    e.passers.push_back(best->passer);
+    for (const Member& m : e.members) {
+      if (m.agent != best->yielder && m.agent != best->passer && !office_.agent_crashed(m.agent))
+        e.passers.push_back(m.agent);
+    }
+    e.conversation = "joint#" + std::to_string(++joint_plans_);
+    e.attempt_since = now;
+    e.agreed = false;
+    const JointPlan plan{office_.agent_id(best->passer), office_.agent_id(best->yielder), best->cell};
     Message request;
     request.performative = Performative::request;
-    request.sender = office_.agent_id(c.passer);
-    request.receivers = {office_.agent_id(c.yielder)};
-    request.conversation_id = "joint#" + std::to_string(++joint_plans_);
-    request.reply_by = now + kJointPlanSeconds;
-    request.content = plan->to_term();
+    request.sender = plan.passer;
+    request.receivers = {plan.yielder};
+    request.conversation_id = e.conversation;
+    request.reply_with = e.conversation;
+    request.reply_by = now + kAttemptSeconds;
+    request.content = plan.to_term();
     transport_.send(std::move(request), now);
+    return true;
   }
 
-  // A joint-plan message reached the CC of `agent`: the yielder commits and tells its agent, and agrees.
+  Episode* episode_of(std::string_view conversation) {
+    for (Episode& e : episodes_) {
+      if (e.conversation == conversation) return &e;
+    }
+    return nullptr;
+  }
+
+  // The commitment a member of a joint plan holds in its social model:
+  // committed(Self, yield(cell(X, Y)), Partner, Conversation) for the yielder (the yield field), and
+  // committed(Self, pass(cell(X, Y)), Partner, Conversation) for the others (the field the yielder
+  // leaves).
+  void commit(Episode& e, std::size_t agent, const JointPlan& plan) {
+    const bool yields = office_.agent_id(agent) == plan.yielder;
+    const kb::Term what =
+        yields ? kb::Term::compound("yield", {cell_term(cell(plan.yield.node))})
+               : kb::Term::compound(
+                     "pass",
+                     {cell_term(cell(plan.yield.path.empty() ? plan.yield.node : plan.yield.path.front()))});
+    const kb::Term fact =
+        kb::Term::compound("committed", {kb::Term::symbol(office_.agent_id(agent)), what,
+                                         kb::Term::symbol(yields ? plan.passer : plan.yielder),
+                                         kb::Term::string(e.conversation)});
+    if (office_.agent_cooperation_view(agent).social().assert_fact(fact))
+      e.commitments.emplace_back(agent, fact);
+  }
+
+  // A joint-plan message reached the CC of `agent`. The yielder commits, tells its agent (which makes
+  // way) and agrees; the passer, on the agreement, commits, tells its agent (which plans again soon)
+  // and informs the other members, which do the same. Messages of a plan given up are ignored.
   void negotiate(std::size_t agent, const Message& m, double now) {
     const std::optional<JointPlan> plan = JointPlan::from_term(m.content);
     if (!plan) return;
-    if (m.performative == Performative::request && plan->yielder == office_.agent_id(agent)) {
+    Episode* e = episode_of(m.conversation_id);
+    if (e == nullptr) return;
+    const std::string& me = office_.agent_id(agent);
+    if (m.performative == Performative::request && plan->yielder == me) {
+      commit(*e, agent, *plan);
       office_.tell_agent(agent, m.content);
-      Message agree = make_reply(m, Performative::agree, office_.agent_id(agent), m.content);
-      transport_.send(std::move(agree), now);
-    } else if (m.performative == Performative::agree) {
-      for (Conflict& c : conflicts_) {
-        if (office_.agent_id(c.passer) == plan->passer && office_.agent_id(c.yielder) == plan->yielder)
-          c.agreed = true;
+      transport_.send(make_reply(m, Performative::agree, me, m.content), now);
+    } else if (m.performative == Performative::agree && plan->passer == me) {
+      e->agreed = e->ever_agreed = true;
+      commit(*e, agent, *plan);
+      office_.tell_agent(agent, m.content);
+      if (e->passers.size() > 1) {
+        Message inform;
+        inform.performative = Performative::inform;
+        inform.sender = me;
+        for (std::size_t k = 1; k < e->passers.size(); ++k)
+          inform.receivers.push_back(office_.agent_id(e->passers[k]));
+        inform.conversation_id = e->conversation;
+        inform.content = m.content;
+        transport_.send(std::move(inform), now);
       }
+    } else if (m.performative == Performative::inform && plan->passer != me && plan->yielder != me) {
+      commit(*e, agent, *plan);
+      office_.tell_agent(agent, m.content);
     }
   }
 
@@ -372,8 +615,9 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   std::vector<Delivery> others_;  // this step's messages that are not the contract net's
   std::vector<domains::Cell> last_cell_;
   std::vector<double> still_since_;
-  std::vector<Conflict> conflicts_;
-  std::uint64_t deadlocks_ = 0, joint_plans_ = 0, resolved_ = 0, unresolved_ = 0;
+  std::vector<Episode> episodes_;  // deadlocks open
+  std::uint64_t deadlocks_ = 0, joint_plans_ = 0, joint_plans_failed_ = 0, resolved_ = 0,
+                resolved_without_plan_ = 0, unresolved_ = 0;
 };
 
 }  // namespace

@@ -51,6 +51,10 @@ namespace {
 // kMakeWaySeconds: how long a forklift that stepped aside for a joint plan waits on its yield field
 // before it plans its order again: enough for the passer to clear an aisle of ten fields in the grid.
 constexpr double kMakeWaySeconds = 12.0;
+// kPassWaitSeconds + kPassWaitPerField x (fields of the yield path): how long a forklift another one
+// makes way for waits before it plans its order again.
+constexpr double kPassWaitSeconds = 3.0;
+constexpr double kPassWaitPerField = 2.0;
 
 // The planning layer of one forklift.
 class ForksPlanningLayer final : public domains::AgentLayers {
@@ -92,7 +96,14 @@ class ForksPlanningLayer final : public domains::AgentLayers {
     } else if (name == "joint_plan" && m.arity() == 4) {
       // joint_plan(Passer, Yielder, YieldNode, path(...)) from the CC: the yielder steps aside.
       const auto a = m.arguments();
-      if (!a[1].is_symbol() || a[1].as_symbol().name() != context_.id || !a[2].is_integer()) return;
+      if (!a[1].is_symbol() || !a[2].is_integer()) return;
+      if (a[1].as_symbol().name() != context_.id) {
+        // Another forklift makes way for this one (it passes, or waits behind the passer in a cycle of
+        // waits): plan again once the yield path is driven, not after the replanning delay.
+        const double steps = a[3].is_compound() ? static_cast<double>(a[3].arity()) : 1.0;
+        pbc_.replan_within(kPassWaitSeconds + kPassWaitPerField * steps);
+        return;
+      }
       const int width = context_.scenario.width;
       const auto node = static_cast<int>(a[2].as_integer());
       const kb::Term call = kb::Term::compound(

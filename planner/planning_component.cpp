@@ -189,7 +189,10 @@ std::size_t PlanningComponent::withdraw(const kb::Term& goal, std::string_view r
 }
 
 bool PlanningComponent::make_way(const kb::Term& call, double wait) {
-  if (!bbc_.request_activation(call, next_request_++)) return false;
+  if (make_way_request_ != 0) bbc_.abort_request(std::exchange(make_way_request_, 0), "a newer joint plan");
+  const std::uint64_t request = next_request_++;
+  if (!bbc_.request_activation(call, request)) return false;
+  make_way_request_ = request;
   for (GoalRecord& record : goals_) {
     if (record.state != GoalState::running) continue;
     if (record.request != 0) {
@@ -202,6 +205,16 @@ bool PlanningComponent::make_way(const kb::Term& call, double wait) {
   }
   ++statistics_.joint_plans;
   return true;
+}
+
+std::size_t PlanningComponent::replan_within(double wait) {
+  std::size_t n = 0;
+  for (GoalRecord& record : goals_) {
+    if (record.state != GoalState::running || record.request != 0 || record.retry_at <= now_ + wait) continue;
+    record.retry_at = now_ + wait;
+    ++n;
+  }
+  return n;
 }
 
 std::vector<GoalEvent> PlanningComponent::take_events() {

@@ -99,8 +99,12 @@ class PlanningComponent {
   /// running now are aborted, the BBC is asked to run `call` (a ground pattern call, such as
   /// goto_landmark(X, Y) to a yield field), and every goal is planned again `wait` seconds later, from
   /// wherever the agent is then. The aborted plans do not count as failed attempts. False when the BBC
-  /// refuses the call.
+  /// refuses the call. A make_way still running from an earlier joint plan is aborted first.
   bool make_way(const kb::Term& call, double wait);
+  /// The other side of a joint plan: another agent makes way, so every goal waiting to be planned again
+  /// is planned at the latest `wait` seconds from now instead of after its replanning delay. Returns the
+  /// number of goals brought forward.
+  std::size_t replan_within(double wait);
 
   /// Goals that ended since the last take.
   std::vector<GoalEvent> take_events();
@@ -131,6 +135,7 @@ class PlanningComponent {
   std::string last_error_;
   std::uint64_t next_goal_ = 1;
   std::uint64_t next_request_ = 1;
+  std::uint64_t make_way_request_ = 0;  // the request of the last make_way call, aborted by the next
   std::uint64_t plans_made_ = 0;
   double now_ = 0.0;
 };
