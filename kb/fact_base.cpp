@@ -2,39 +2,55 @@
 
 #include <algorithm>
 #include <cassert>
+#include <type_traits>
 
 namespace interrap::kb {
 
 void Journal::clear() {
   changes_.clear();
-  arguments_.clear();
+  arguments_size_ = 0;
   changed_predicates_.clear();
   ++epoch_;
 }
 
-void Journal::append_arguments(std::span<const Term> arguments) {
-  // Facts are short: element-wise copies beat a call to memmove, which is what insert() becomes.
-  if (arguments_.capacity() < arguments_.size() + arguments.size())
-    arguments_.reserve(std::max<std::size_t>(64, 2 * (arguments_.size() + arguments.size())));
-  for (const Term& t : arguments)
-    arguments_.push_back(t);
+Term* Journal::append_arguments(std::size_t n) {
+  if (arguments_size_ + n > arguments_capacity_) {
+    const std::size_t capacity = std::max<std::size_t>(64, 2 * (arguments_size_ + n));
+    auto grown = std::make_unique<Term[]>(capacity);
+    std::copy(arguments_.get(), arguments_.get() + arguments_size_, grown.get());
+    arguments_ = std::move(grown);
+    arguments_capacity_ = capacity;
+  }
+  Term* at = arguments_.get() + arguments_size_;
+  arguments_size_ += n;
+  return at;
 }
+
+namespace {
+// Facts are short: a copy in place, no call to memmove for a few terms.
+__attribute__((always_inline)) inline void copy_terms(std::span<const Term> from, Term* to) {
+  static_assert(std::is_trivially_copyable_v<Term> && sizeof(Term) == 16);
+  for (std::size_t i = 0; i < from.size(); ++i)
+    __builtin_memcpy(to + i, from.data() + i, sizeof(Term));
+}
+}  // namespace
 
 void Journal::record(ChangeKind kind, PredicateKey predicate, std::span<const Term> arguments,
                      bool first_change) {
-  changes_.push_back(Change{kind, predicate, static_cast<std::uint32_t>(arguments_.size())});
-  append_arguments(arguments);
+  changes_.push_back(Change{kind, predicate, static_cast<std::uint32_t>(arguments_size_)});
+  copy_terms(arguments, append_arguments(arguments.size()));
   if (first_change) changed_predicates_.push_back(predicate);
 }
 
 void Journal::record_replace(PredicateKey predicate, std::span<const Term> old_arguments,
                              std::span<const Term> new_arguments, bool first_change) {
-  const auto offset = static_cast<std::uint32_t>(arguments_.size());
+  const auto offset = static_cast<std::uint32_t>(arguments_size_);
   changes_.push_back(Change{ChangeKind::retracted, predicate, offset});
   changes_.push_back(
       Change{ChangeKind::asserted, predicate, offset + static_cast<std::uint32_t>(old_arguments.size())});
-  append_arguments(old_arguments);
-  append_arguments(new_arguments);
+  Term* at = append_arguments(old_arguments.size() + new_arguments.size());
+  copy_terms(old_arguments, at);
+  copy_terms(new_arguments, at + old_arguments.size());
   if (first_change) changed_predicates_.push_back(predicate);
 }
 
@@ -148,7 +164,8 @@ void Relation::rebuild_first_index() {
     add_to_group(key_slot_for(row(id)[0]), id);
 }
 
-std::int64_t Relation::find_slot(std::span<const Term> arguments, std::size_t h) const {
+__attribute__((always_inline)) inline std::int64_t Relation::find_slot(std::span<const Term> arguments,
+                                                                       std::size_t h) const {
   if (table_.empty() || arguments.size() != arity()) return -1;
   const std::size_t mask = table_.size() - 1;
   const std::uint32_t tag = tag_of(h);
@@ -285,9 +302,7 @@ Relation* FactBase::find_relation(std::uint64_t packed) const {
   }
 }
 
-Relation& FactBase::relation_for(PredicateKey key) {
-  if (last_written_ < relations_.size() && relations_[last_written_]->key() == key)
-    return *relations_[last_written_];
+Relation& FactBase::find_or_create_relation(PredicateKey key) {
   if (Relation* r = find_relation(key.packed())) {
     last_written_ = r->index_;
     return *r;

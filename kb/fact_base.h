@@ -29,7 +29,7 @@ class Journal {
   std::span<const Change> changes() const { return changes_; }
   /// The arguments of the fact a change asserted or retracted.
   std::span<const Term> arguments(const Change& change) const {
-    return {arguments_.data() + change.arguments_offset, change.predicate.arity};
+    return {arguments_.get() + change.arguments_offset, change.predicate.arity};
   }
   /// Every predicate changed this cycle, each once, in the order of its first change.
   std::span<const PredicateKey> changed_predicates() const { return changed_predicates_; }
@@ -44,13 +44,17 @@ class Journal {
  private:
   friend class FactBase;
   void record(ChangeKind kind, PredicateKey predicate, std::span<const Term> arguments, bool first_change);
-  void append_arguments(std::span<const Term> arguments);
+  // Room for `n` more argument terms; returns where they go. The storage is raw, not a vector: a
+  // fact's few terms are copied in place without a capacity check per term.
+  Term* append_arguments(std::size_t n);
   // The retract and the assert of a replace_fact, recorded at once.
   void record_replace(PredicateKey predicate, std::span<const Term> old_arguments,
                       std::span<const Term> new_arguments, bool first_change);
 
   std::vector<Change> changes_;
-  std::vector<Term> arguments_;
+  std::unique_ptr<Term[]> arguments_;
+  std::size_t arguments_size_ = 0;
+  std::size_t arguments_capacity_ = 0;
   std::vector<PredicateKey> changed_predicates_;
   std::uint64_t epoch_ = 1;
 };
@@ -195,7 +199,13 @@ class FactBase {
   void begin_cycle() { journal_.clear(); }
 
  private:
-  Relation& relation_for(PredicateKey key);
+  // The relation of a predicate, created when new; the last one written is checked first, inline.
+  Relation& relation_for(PredicateKey key) {
+    if (last_written_ < relations_.size() && relations_[last_written_]->key() == key)
+      return *relations_[last_written_];
+    return find_or_create_relation(key);
+  }
+  Relation& find_or_create_relation(PredicateKey key);
   Relation* find_relation(std::uint64_t packed) const;
   void record_change(ChangeKind kind, Relation& r, std::span<const Term> arguments);
 

@@ -1,6 +1,7 @@
 #include "reactor/behaviour_component.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <unordered_map>
 
@@ -105,12 +106,63 @@ struct BehaviourComponent::Impl {
     std::uint64_t predicate = 0;
     std::vector<std::int32_t> guards;
     std::vector<std::int32_t> activations;
-    bool delta = false;  // some activation condition reads it in a delta atom
+    bool delta = false;  // some activation condition reads it in an unkeyed delta atom
+    // The keyed delta atoms reading it (those with a ground first argument), by that argument: an
+    // open-addressing table of indexes into `keys`, so that a new fact reaches the conditions it can
+    // match in one probe and the others never see it.
+    // A keyed atom as its key sees it: where it is, and the first few of its other ground arguments
+    // (position, value), which a new fact must equal to reach it (the rest are left to unification).
+    struct KeyedAtom {
+      std::int32_t pattern = -1;
+      std::int32_t atom = -1;  // index in plans[pattern].atoms
+      std::uint32_t test_count = 0;
+      std::array<std::pair<std::uint32_t, kb::Term>, 3> tests{};
+      bool matches(std::span<const kb::Term> fact) const {
+        for (std::uint32_t t = 0; t < test_count; ++t) {
+          if (!(fact[tests[t].first] == tests[t].second)) return false;
+        }
+        return true;
+      }
+    };
+    struct Key {
+      kb::Term first;
+      std::vector<KeyedAtom> atoms;
+    };
+    std::vector<Key> keys;
+    std::vector<std::int32_t> key_slots;  // -1 free
+    std::int32_t find_key(const kb::Term& first) const {
+      if (key_slots.empty()) return -1;
+      const std::size_t mask = key_slots.size() - 1;
+      for (std::size_t i = kb::TermHash{}(first)&mask;; i = (i + 1) & mask) {
+        const std::int32_t k = key_slots[i];
+        if (k < 0 || keys[static_cast<std::size_t>(k)].first == first) return k;
+      }
+    }
+    Key& key_for(const kb::Term& first) {
+      if (const std::int32_t k = find_key(first); k >= 0) return keys[static_cast<std::size_t>(k)];
+      keys.emplace_back().first = first;
+      if (keys.size() * 2 > key_slots.size()) {
+        key_slots.assign(std::max<std::size_t>(16, key_slots.size() * 2), -1);
+        for (std::size_t k = 0; k < keys.size(); ++k)
+          place_key(static_cast<std::int32_t>(k));
+      } else {
+        place_key(static_cast<std::int32_t>(keys.size() - 1));
+      }
+      return keys.back();
+    }
+    void place_key(std::int32_t k) {
+      const std::size_t mask = key_slots.size() - 1;
+      std::size_t i = kb::TermHash{}(keys[static_cast<std::size_t>(k)].first) & mask;
+      while (key_slots[i] >= 0)
+        i = (i + 1) & mask;
+      key_slots[i] = k;
+    }
     // This cycle's facts of the predicate asserted since the last cycle, in journal order, and the
     // journal position of its last retraction (a fact asserted before that may be gone again).
     std::vector<std::uint32_t> new_facts;  // offsets into new_fact_terms
     std::vector<std::uint32_t> new_fact_positions;
     std::uint64_t last_retraction = 0;  // journal position + 1; 0: none this cycle
+    bool touched = false;               // listed in touched_readers
   };
   std::vector<Readers> readers;
   std::vector<std::pair<std::uint64_t, std::int32_t>> reader_slots;  // predicate -> index, -1 free
@@ -161,6 +213,11 @@ struct BehaviourComponent::Impl {
     std::uint64_t predicate = 0;
     std::int32_t readers = -1;  // its entry in `readers`
     const kb::Formula* atom = nullptr;
+    // Keyed: the first argument is ground, and the cycle hands the atom only the new facts with that
+    // first argument (offsets into new_fact_terms and journal positions + 1), not all of them.
+    bool keyed = false;
+    std::vector<std::uint32_t> keyed_facts;
+    std::vector<std::uint32_t> keyed_positions;
     std::unique_ptr<kb::Formula> rest;  // the other conjuncts, in order; on the heap, so rest_query's
                                         // pointers into it survive the plan moving
     kb::CompiledQuery rest_query;
@@ -175,6 +232,7 @@ struct BehaviourComponent::Impl {
   // copied out of the journal (which the cycle clears before it evaluates anything); Readers::new_facts
   // points into it.
   std::vector<kb::Term> new_fact_terms;
+  std::vector<std::pair<std::int32_t, std::int32_t>> touched_atoms;  // keyed atoms given facts this cycle
   std::vector<std::uint8_t> evaluation_mode;  // per pattern, scratch: 0 none, 1 whole, 2 delta
 
   std::unordered_map<std::uint32_t, kb::Term> status_of;  // name symbol id -> current return_status value
@@ -253,8 +311,15 @@ struct BehaviourComponent::Impl {
         p.activation->formula.collect_predicates(reads);
         build_plan(i, reads);
         if (reads.empty()) activation_constant.push_back(static_cast<std::int32_t>(i));
-        for (const auto& k : reads)
-          readers_for(k.packed()).activations.push_back(static_cast<std::int32_t>(i));
+        // A predicate read only by keyed atoms reaches the pattern through their keys alone.
+        const ActivationPlan& plan = plans[i];
+        for (const auto& k : reads) {
+          const bool through_keys =
+              std::find(plan.whole.begin(), plan.whole.end(), k.packed()) == plan.whole.end() &&
+              std::none_of(plan.atoms.begin(), plan.atoms.end(),
+                           [&](const DeltaAtom& d) { return d.predicate == k.packed() && !d.keyed; });
+          if (!through_keys) readers_for(k.packed()).activations.push_back(static_cast<std::int32_t>(i));
+        }
         recheck.push_back(static_cast<std::int32_t>(i));  // the first cycle evaluates every activation
       }
     }
@@ -266,16 +331,14 @@ struct BehaviourComponent::Impl {
     const auto parts = ac.conjuncts();
     std::vector<kb::PredicateKey> elsewhere;
     for (std::size_t k = 0; k < parts.size(); ++k) {
-      // An atom with a constant first argument is answered by the first-argument index already, as
-      // cheaply as by matching the new facts: such predicates are evaluated whole.
-      if (parts[k]->kind != kb::Formula::Kind::atom ||
-          (!parts[k]->arguments.empty() && parts[k]->arguments[0].is_ground())) {
+      if (parts[k]->kind != kb::Formula::Kind::atom || parts[k]->arguments.empty()) {
         parts[k]->collect_predicates(elsewhere);
         continue;
       }
       DeltaAtom d;
       d.predicate = parts[k]->predicate.packed();
       d.atom = parts[k];
+      d.keyed = parts[k]->arguments[0].is_ground();
       std::vector<kb::Formula> rest;
       for (std::size_t m = 0; m < parts.size(); ++m) {
         if (m != k) rest.push_back(*parts[m]);
@@ -283,7 +346,19 @@ struct BehaviourComponent::Impl {
       d.rest = std::make_unique<kb::Formula>(rest.empty() ? kb::Formula::truth()
                                                           : kb::Formula::conjunction(std::move(rest)));
       d.rest_query = kb::CompiledQuery(*d.rest, world);
-      readers_for(d.predicate).delta = true;
+      Readers& r = readers_for(d.predicate);
+      if (d.keyed) {
+        Readers::KeyedAtom keyed;
+        keyed.pattern = static_cast<std::int32_t>(pattern);
+        keyed.atom = static_cast<std::int32_t>(plan.atoms.size());
+        const auto& arguments = parts[k]->arguments;
+        for (std::uint32_t a = 1; a < arguments.size() && keyed.test_count < keyed.tests.size(); ++a) {
+          if (arguments[a].is_ground()) keyed.tests[keyed.test_count++] = {a, arguments[a]};
+        }
+        r.key_for(arguments[0]).atoms.push_back(keyed);
+      } else {
+        r.delta = true;
+      }
       d.readers = find_readers(d.predicate);
       plan.atoms.push_back(std::move(d));
     }
@@ -583,16 +658,19 @@ struct BehaviourComponent::Impl {
     }
     for (const DeltaAtom& d : plan.atoms) {
       const Readers& r = readers[static_cast<std::size_t>(d.readers)];
-      for (std::size_t n = 0; n < r.new_facts.size(); ++n) {
-        const std::span<const kb::Term> fact(new_fact_terms.data() + r.new_facts[n],
-                                             d.atom->arguments.size());
-        // Asserted, then retracted again? Only a retraction later in the journal can have removed it.
-        if (r.new_fact_positions[n] < r.last_retraction && !world.contains(d.atom->predicate.name, fact))
-          continue;
+      const auto& facts = d.keyed ? d.keyed_facts : r.new_facts;
+      const auto& positions = d.keyed ? d.keyed_positions : r.new_fact_positions;
+      for (std::size_t n = 0; n < facts.size(); ++n) {
+        const std::span<const kb::Term> fact(new_fact_terms.data() + facts[n], d.atom->arguments.size());
         const std::size_t mark = b.mark();
         bool ok = true;
-        for (std::size_t k = 0; k < fact.size() && ok; ++k)
+        // A keyed atom's first argument is the fact's already.
+        for (std::size_t k = d.keyed ? 1 : 0; k < fact.size() && ok; ++k)
           ok = kb::unify(d.atom->arguments[k], fact[k], b);
+        // Asserted, then retracted again? Only a retraction later in the journal can have removed it;
+        // asked after matching, which most new facts fail.
+        if (ok && positions[n] < r.last_retraction && !world.contains(d.atom->predicate.name, fact))
+          ok = false;
         if (ok && d.rest_query.solve(b, visit)) return;
         b.undo(mark);
       }
@@ -689,8 +767,15 @@ struct BehaviourComponent::Impl {
       entry.new_facts.clear();
       entry.new_fact_positions.clear();
       entry.last_retraction = 0;
+      entry.touched = false;
     }
     touched_readers.clear();
+    for (const auto& [p, a] : touched_atoms) {
+      DeltaAtom& d = plans[static_cast<std::size_t>(p)].atoms[static_cast<std::size_t>(a)];
+      d.keyed_facts.clear();
+      d.keyed_positions.clear();
+    }
+    touched_atoms.clear();
     new_fact_terms.clear();
     const kb::Journal& journal = world.journal();
     const auto changes = journal.changes();
@@ -702,11 +787,14 @@ struct BehaviourComponent::Impl {
       if (c.predicate.packed() != last_predicate) {
         last_predicate = c.predicate.packed();
         const std::int32_t r = find_readers(last_predicate);
-        last_readers = r >= 0 && readers[static_cast<std::size_t>(r)].delta
+        last_readers = r >= 0 && (readers[static_cast<std::size_t>(r)].delta ||
+                                  !readers[static_cast<std::size_t>(r)].keys.empty())
                            ? &readers[static_cast<std::size_t>(r)]
                            : nullptr;
-        if (last_readers != nullptr && last_readers->new_facts.empty() && last_readers->last_retraction == 0)
+        if (last_readers != nullptr && !last_readers->touched) {
+          last_readers->touched = true;
           touched_readers.push_back(r);
+        }
       }
       if (last_readers == nullptr) continue;
       if (c.kind == kb::ChangeKind::retracted) {
@@ -714,9 +802,27 @@ struct BehaviourComponent::Impl {
         continue;
       }
       const auto args = journal.arguments(c);
-      last_readers->new_facts.push_back(static_cast<std::uint32_t>(new_fact_terms.size()));
-      last_readers->new_fact_positions.push_back(static_cast<std::uint32_t>(position + 1));
-      new_fact_terms.insert(new_fact_terms.end(), args.begin(), args.end());
+      const auto offset = static_cast<std::uint32_t>(new_fact_terms.size());
+      const auto at = static_cast<std::uint32_t>(position + 1);
+      bool used = false;
+      if (last_readers->delta) {
+        last_readers->new_facts.push_back(offset);
+        last_readers->new_fact_positions.push_back(at);
+        used = true;
+      }
+      if (const std::int32_t k = last_readers->find_key(args[0]); k >= 0) {
+        for (const Readers::KeyedAtom& keyed : last_readers->keys[static_cast<std::size_t>(k)].atoms) {
+          if (!keyed.matches(args)) continue;
+          DeltaAtom& d =
+              plans[static_cast<std::size_t>(keyed.pattern)].atoms[static_cast<std::size_t>(keyed.atom)];
+          if (d.keyed_facts.empty()) touched_atoms.emplace_back(keyed.pattern, keyed.atom);
+          d.keyed_facts.push_back(offset);
+          d.keyed_positions.push_back(at);
+          mark(keyed.pattern, 2);
+          used = true;
+        }
+      }
+      if (used) new_fact_terms.insert(new_fact_terms.end(), args.begin(), args.end());
     }
     for (const kb::PredicateKey& k : journal.changed_predicates()) {
       const std::int32_t r = find_readers(k.packed());

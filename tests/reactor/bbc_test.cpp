@@ -1269,5 +1269,59 @@ TEST(IncrementalActivation, MatchesWholeEvaluationOnARandomRun) {
   EXPECT_EQ(incremental.world.log, whole.world.log);
 }
 
+// Atoms with a ground first argument are keyed: a new fact reaches only the atoms whose key (and other
+// ground arguments) it carries. The same random run as above, with keys, must again activate exactly
+// what whole evaluation activates.
+TEST(IncrementalActivation, KeyedAtomsMatchWholeEvaluationOnARandomRun) {
+  Agent<> incremental, whole;
+  const std::string body = " :exec_body ex(act(y)))\n";
+  std::string keyed, unkeyed;
+  for (int k = 0; k < 4; ++k) {
+    const std::string n = std::to_string(k);
+    keyed += "(PoB hot" + n + " :type reactor :args (y) :activation reading(" + n + ", y, 1) and limit(" + n +
+             ", y)" + body;
+    unkeyed += "(PoB hot" + n + " :type reactor :args (y) :activation reading(" + n + ", y, 1) and limit(" +
+               n + ", y) and not (reading(" + n + ", y, 1) and false) and not (limit(" + n +
+               ", y) and false)" + body;
+  }
+  incremental.load(keyed);
+  whole.load(unkeyed);
+  std::mt19937 random(11);
+  for (int cycle = 0; cycle < 400; ++cycle) {
+    const std::string key = std::to_string(random() % 5);
+    const std::string reading =
+        "reading(" + key + ", " + std::to_string(random() % 3) + ", " + std::to_string(random() % 2) + ")";
+    const std::string limit =
+        "limit(" + std::to_string(random() % 4) + ", " + std::to_string(random() % 3) + ")";
+    const unsigned what = random() % 4;
+    for (auto* a : {&incremental, &whole}) {
+      if (what == 0) a->world.clear(reading);
+      if (what != 0) a->world.set(reading);
+      if (what == 3) a->world.set(limit);
+      if (what == 1 && cycle % 7 == 0) a->world.clear(limit);
+    }
+    incremental.run();
+    whole.run();
+  }
+  EXPECT_GT(whole.world.log.size(), 10u);
+  EXPECT_EQ(incremental.world.log, whole.world.log);
+}
+
+TEST(IncrementalActivation, AKeyedAtomIgnoresFactsOfOtherKeysAndValues) {
+  Agent<> a;
+  a.load("(PoB r3 :type reactor :activation reading(3, C, 1) :exec_body ex(act(3)))");
+  a.world.set("reading(2, 0, 1)");  // another key
+  a.world.set("reading(3, 0, 0)");  // the key, another flag
+  a.run();
+  EXPECT_TRUE(a.world.log.empty());
+  a.assert_fact("reading(3, 1, 1)");
+  a.blackboard.behaviour_view().world().retract_fact(parse_fact("reading(3, 1, 1)"));
+  a.run();
+  EXPECT_TRUE(a.world.log.empty());  // asserted and retracted within one cycle
+  a.world.set("reading(3, 2, 1)");
+  a.run();
+  EXPECT_EQ(a.world.log, (Strings{"act(3)"}));
+}
+
 }  // namespace
 }  // namespace interrap::testing
