@@ -138,7 +138,17 @@ std::string RunSummary::to_json() const {
          ",\"messages\":" + std::to_string(messages) +
          ",\"undeliverable_messages\":" + std::to_string(undeliverable_messages) +
          ",\"dropped_messages\":" + std::to_string(dropped_messages) +
-         ",\"interrupted\":" + (interrupted ? "true" : "false") + ",\"orders\":[";
+         ",\"interrupted\":" + (interrupted ? "true" : "false") +
+         ",\"uncaused_collisions\":" + std::to_string(uncaused_collisions) + ",\"robots\":[";
+  for (std::size_t i = 0; i < robot_collisions.size(); ++i) {
+    const RobotCollisionRecord& r = robot_collisions[i];
+    out += std::string(i ? "," : "") + "{\"id\":" + json_escape(r.id) +
+           ",\"collisions_caused\":" + std::to_string(r.caused) +
+           ",\"collisions_caused_static\":" + std::to_string(r.caused_static) +
+           ",\"collisions_suffered\":" + std::to_string(r.suffered) +
+           ",\"max_pushing_seconds\":" + number(r.max_pushing_seconds) + "}";
+  }
+  out += "],\"orders\":[";
   for (std::size_t i = 0; i < orders.size(); ++i) {
     const OrderRecord& o = orders[i];
     if (i) out += ',';
@@ -360,6 +370,9 @@ struct Simulation::Impl final : OrderOffice {
     khepera->step();
     for (auto& wif : khepera_interfaces)
       wif->step();
+  }
+  const RobotCollisions& robot_collisions(std::size_t i) const {
+    return grid ? grid->collisions(i) : khepera->attribution(i);
   }
   std::uint64_t collisions() const {
     return grid ? grid->blocked_moves()
@@ -681,8 +694,12 @@ struct Simulation::Impl final : OrderOffice {
       }
       r.carrying = dock->carried(i);
       r.selected = agents[i]->bbc->last_selected();
+      const RobotCollisions& c = robot_collisions(i);
+      r.pushing_seconds = c.pushing_seconds;
+      r.collisions_caused = c.caused;
       s.robots.push_back(std::move(r));
     }
+    s.collisions_begun = grid ? grid->step_collisions() : khepera->step_collisions();
     for (const auto& o : orders) {
       if (o.state == OrderState::done) ++s.orders_done;
       if (o.state == OrderState::failed) ++s.orders_failed;
@@ -738,6 +755,12 @@ struct Simulation::Impl final : OrderOffice {
     }
     s.interrupted = interrupted;
     s.orders = orders;
+    for (std::size_t i = 0; i < agents.size(); ++i) {
+      const RobotCollisions& c = robot_collisions(i);
+      s.robot_collisions.push_back(
+          RobotCollisionRecord{agents[i]->id, c.caused, c.caused_static, c.suffered, c.max_pushing_seconds});
+    }
+    s.uncaused_collisions = grid ? 0 : khepera->uncaused_collisions();
     std::vector<std::pair<std::string, double>> all;
     double reactive = 0;
     for (const auto& a : agents)

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "domains/collisions.h"
 #include "domains/dock_state.h"
 #include "domains/faults.h"
 #include "domains/scenario.h"
@@ -63,6 +64,10 @@ struct StepSnapshot {
     double theta = 0.0;  ///< heading in radians, 0 east, counter-clockwise
     std::optional<std::string> carrying;
     std::string selected;  ///< the pattern instance its BBC selected this step, or empty
+    /// Its present unbroken time of pushing into a wall or another robot, and the collisions it caused
+    /// so far (domains/collisions.h).
+    double pushing_seconds = 0.0;
+    std::uint64_t collisions_caused = 0;
   };
   /// Something that happened to a robot in the step: `blocked` (a move into an occupied field),
   /// `dodge` (a reactor resolved a situation: the reactive path), `replan` (its PBC planned again: the
@@ -77,6 +82,8 @@ struct StepSnapshot {
   std::uint64_t step = 0;
   std::vector<Robot> robots;
   std::vector<Event> events;
+  /// The collisions that began in the step, with who caused them (robot indices into `robots`).
+  std::vector<CollisionEvent> collisions_begun;
   std::size_t orders_done = 0;
   std::size_t orders_failed = 0;
   std::size_t orders_total = 0;
@@ -188,6 +195,15 @@ struct OrderRecord {
   bool from_taken = false;  ///< the box has left its source
 };
 
+/// One robot's collisions over a run (domains/collisions.h).
+struct RobotCollisionRecord {
+  std::string id;
+  std::uint64_t caused = 0;          ///< collisions its motion caused
+  std::uint64_t caused_static = 0;   ///< of those, into a wall, shelf, truck or the dock's edge
+  std::uint64_t suffered = 0;        ///< collisions only another robot caused
+  double max_pushing_seconds = 0.0;  ///< its longest unbroken time of pushing into an obstacle
+};
+
 struct RunSummary {
   std::string scenario;
   WorldKind world = WorldKind::grid;
@@ -207,6 +223,10 @@ struct RunSummary {
   std::vector<std::string> crashed;  ///< forklifts that crashed
   bool interrupted = false;
   std::vector<OrderRecord> orders;
+  /// Per robot, in scenario order: who caused the collisions, and the longest pushing.
+  std::vector<RobotCollisionRecord> robot_collisions;
+  /// Collisions that nobody's motion caused (KHEPERA: a robot pushed against a wall by another).
+  std::uint64_t uncaused_collisions = 0;
   /// The upper layers' counters (AgentLayers::counters), summed over the agents, in first-seen order.
   std::vector<std::pair<std::string, double>> counters;
 

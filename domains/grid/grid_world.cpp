@@ -65,7 +65,7 @@ GridWorld::GridWorld(const Scenario& scenario, DockState& dock)
     floor_[static_cast<std::size_t>(t.bay.y * scenario.width + t.bay.x)] = 0;
   for (std::size_t i = 0; i < scenario.forklifts.size(); ++i) {
     const Forklift& f = scenario.forklifts[i];
-    agents_.push_back(Agent{f.start, f.heading, 0, {}});
+    agents_.push_back(Agent{f.start, f.heading, 0, {}, {}, false});
     occupant_[static_cast<std::size_t>(f.start.y * scenario.width + f.start.x)] = static_cast<int>(i);
     interfaces_.push_back(std::make_unique<GridInterface>(*this, i));
     agent_ids_.push_back(kb::Term::symbol(f.id));
@@ -77,6 +77,16 @@ GridWorld::GridWorld(const Scenario& scenario, DockState& dock)
         place_terms_[static_cast<std::size_t>(y * scenario.width + x)] = symbol(dock_.place_at(Cell{x, y}));
     }
   }
+}
+
+void GridWorld::step() {
+  for (Agent& a : agents_) {
+    a.collisions.end_step(a.pushed, kStepSeconds, time_ + kStepSeconds);
+    a.pushed = false;
+  }
+  std::swap(step_collisions_, ended_step_collisions_);
+  step_collisions_.clear();
+  time_ += kStepSeconds;
 }
 
 bool GridWorld::walkable(Cell c) const {
@@ -106,9 +116,16 @@ reactor::ActionStatus GridInterface::execute(kb::Symbol name, std::span<const kb
   GridWorld::Agent& me = world_.agents_[agent_];
   const Cell ahead = step(me.cell, me.heading);
   if (name == s.walk_ahead) {
-    if (!world_.walkable(ahead) || world_.agent_on(ahead) >= 0) {
+    const int other = world_.walkable(ahead) ? world_.agent_on(ahead) : -1;
+    if (!world_.walkable(ahead) || other >= 0) {
       ++me.blocked;
       ++world_.blocked_moves_;
+      // The mover caused the collision; the forklift ahead, if any, suffered it.
+      me.pushed = true;
+      me.collisions.count(true, false, other < 0);
+      if (other >= 0) world_.agents_[static_cast<std::size_t>(other)].collisions.count(false, true, false);
+      world_.step_collisions_.push_back(
+          CollisionEvent{static_cast<int>(agent_), other, true, false, world_.time_});
       return reactor::ActionStatus::failure;
     }
     const int width = world_.scenario_.width;

@@ -13,6 +13,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "domains/collisions.h"
 #include "domains/dock_state.h"
 #include "domains/scenario.h"
 #include "reactor/world_interface.h"
@@ -77,8 +78,9 @@ class GridWorld {
 
   std::size_t agent_count() const { return agents_.size(); }
   reactor::WorldInterface& interface(std::size_t agent) { return *interfaces_[agent]; }
-  /// Advances the clock by one step.
-  void step() { time_ += kStepSeconds; }
+  /// Ends the step: every forklift's pushing time (RobotCollisions::end_step) and the step's collisions
+  /// (step_collisions) are brought up to date, and the clock advances by one step.
+  void step();
   double time() const { return time_; }
 
   Cell position(std::size_t agent) const { return agents_[agent].cell; }
@@ -86,6 +88,11 @@ class GridWorld {
   /// Moves into occupied fields (another forklift, a wall, a shelf, a truck) that failed.
   std::uint64_t blocked_moves() const { return blocked_moves_; }
   std::uint64_t blocked_moves(std::size_t agent) const { return agents_[agent].blocked; }
+  /// Who caused collisions with whom (domains/collisions.h): a blocked move is a collision the mover
+  /// caused, with the forklift on the field ahead (which suffered it) or with a wall.
+  const RobotCollisions& collisions(std::size_t agent) const { return agents_[agent].collisions; }
+  /// The collisions of the last step that ended (step()), in the order the forklifts moved.
+  const std::vector<CollisionEvent>& step_collisions() const { return ended_step_collisions_; }
   /// True when the field is floor: inside the dock, not a wall, shelf or truck.
   bool walkable(Cell c) const;
   /// The agent on a field, or -1.
@@ -103,6 +110,8 @@ class GridWorld {
     Heading heading;
     std::uint64_t blocked = 0;
     std::vector<kb::Term> inbox;
+    RobotCollisions collisions;
+    bool pushed = false;  // a blocked move in the present step
   };
   const Scenario& scenario_;
   DockState& dock_;
@@ -131,6 +140,7 @@ class GridWorld {
   std::unordered_map<std::string, kb::Term, NameHash, std::equal_to<>> symbols_;
   std::uint64_t blocked_moves_ = 0;
   double time_ = 0.0;
+  std::vector<CollisionEvent> step_collisions_, ended_step_collisions_;  // this step's, the last one's
 };
 
 }  // namespace interrap::domains::grid

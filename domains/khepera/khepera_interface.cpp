@@ -30,6 +30,7 @@ struct Names {
   kb::Symbol free = kb::Symbol::intern("free");
   kb::Symbol distance_to_nearest = kb::Symbol::intern("distance_to_nearest");
   kb::Symbol collision_imminent = kb::Symbol::intern("collision_imminent");
+  kb::Symbol stalled = kb::Symbol::intern("stalled");
   kb::Symbol proximity = kb::Symbol::intern("proximity");
   kb::Symbol floor = kb::Symbol::intern("floor");
   kb::Symbol on_line = kb::Symbol::intern("on_line");
@@ -204,6 +205,7 @@ void KheperaInterface::perceive(kb::FactBase& world) {
   const double d = world_.distance_to_nearest(robot_);
   if (std::isfinite(d)) now.distance = std::round(d * 1000.0) / 1000.0;
   now.collision_imminent = world_.collision_imminent(robot_);
+  now.stalled = world_.stalled(robot_);
   now.proximity = hardware_.read_proximity_sensors();
   now.floor = hardware_.read_floor_sensors();
   now.on_line = std::any_of(now.floor.begin(), now.floor.end(), [](int v) { return v < kLineThreshold; });
@@ -270,6 +272,7 @@ void KheperaInterface::perceive(kb::FactBase& world) {
     world.retract_fact(n.distance_to_nearest, std::array<kb::Term, 1>{millimetres(*last_.distance)});
   }
   write_flag(world, n.collision_imminent, now.collision_imminent);
+  write_flag(world, n.stalled, now.stalled);
   for (std::size_t i = 0; i < kProximitySensorCount; ++i) {
     const kb::Term sensor = kb::Term::integer(static_cast<std::int64_t>(i));
     write_value<2>(world, n.proximity, {sensor, kb::Term::integer(last_.proximity[i])}, had,

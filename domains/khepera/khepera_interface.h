@@ -18,6 +18,10 @@
 //                           absent when there is nothing at all.
 //   collision_imminent      the footprint swept along the arc of the commanded wheel speeds for the next
 //                           0.2 s meets something (FCL collision queries against the swept capsules).
+//   stalled                 the motors stall: for the last KheperaWorld::kStallSeconds the wheels drove the
+//                           robot (or its box) into something it touches, a wall, shelf, truck or robot.
+//                           What a real KHEPERA's motor controllers report as a position error that does
+//                           not close.
 //   proximity(I, V)         the reading V (0..1023, high when close) of IR sensor I (0..7, K-Team's
 //                           numbering: 0 left, 2 and 3 front, 5 right, 6 and 7 back).
 //   floor(L, R)             the readings of the left and right floor sensors (near 0 over a line).
@@ -102,6 +106,7 @@ class KheperaInterface : public reactor::WorldInterface {
     std::array<bool, 4> free{};
     std::optional<double> distance;
     bool collision_imminent = false;
+    bool stalled = false;
     std::array<int, kProximitySensorCount> proximity{};
     std::array<int, kFloorSensorCount> floor{};
     bool on_line = false;

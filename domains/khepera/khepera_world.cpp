@@ -130,22 +130,75 @@ bool collide_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* 
 
 }  // namespace
 
-// Counts contacts as Box2D begins them, during b2World::Step.
+// Counts contacts as Box2D begins them, during b2World::Step, and tells who caused them and who pushes
+// (domains/collisions.h). Both callbacks run in the step's collision phase, before the solver: a
+// robot's body velocity is then what its wheels command (KheperaRobot::drive), not the result of a push.
 struct ContactCounter final : b2ContactListener {
   KheperaWorld* world = nullptr;
+
+  // How fast fixture A's and B's bodies approach each other at the contact, in metres per second.
+  static std::array<double, 2> approach(b2Contact* contact) {
+    b2WorldManifold m;
+    contact->GetWorldManifold(&m);
+    const int points = contact->GetManifold()->pointCount;
+    if (points <= 0) return {0.0, 0.0};
+    b2Vec2 point = m.points[0];
+    if (points > 1) point = 0.5f * (m.points[0] + m.points[1]);
+    const b2Body* a = contact->GetFixtureA()->GetBody();
+    const b2Body* b = contact->GetFixtureB()->GetBody();
+    const b2Vec2 va = a->GetLinearVelocityFromWorldPoint(point);
+    const b2Vec2 vb = b->GetLinearVelocityFromWorldPoint(point);
+    // The normal points from A to B.
+    return {b2Dot(va, m.normal) / kScale, -b2Dot(vb, m.normal) / kScale};
+  }
+
   void BeginContact(b2Contact* contact) override {
     const std::uintptr_t a = contact->GetFixtureA()->GetUserData().pointer;
     const std::uintptr_t b = contact->GetFixtureB()->GetUserData().pointer;
     const bool ra = robot_like(tag_kind(a)), rb = robot_like(tag_kind(b));
+    if (!ra && !rb) return;
+    if (ra && rb && tag_index(a) == tag_index(b)) return;
+    const std::array<double, 2> speed = approach(contact);
+    const double fastest = std::max(speed[0], speed[1]);
+    auto caused = [&](std::size_t k) {
+      return speed[k] > kMinApproachSpeed && speed[k] >= kCauseShare * fastest;
+    };
+    CollisionEvent e;
+    e.time = world->time() + 1.0 / world->options_.physics_rate;
     if (ra && rb) {
-      if (tag_index(a) == tag_index(b)) return;
       ++world->robot_robot_;
       ++world->per_robot_[tag_index(a)];
       ++world->per_robot_[tag_index(b)];
-    } else if (ra || rb) {
+      e.robot = static_cast<int>(tag_index(a));
+      e.other = static_cast<int>(tag_index(b));
+      e.robot_caused = caused(0);
+      e.other_caused = caused(1);
+      world->attribution_[tag_index(a)].count(e.robot_caused, e.other_caused, false);
+      world->attribution_[tag_index(b)].count(e.other_caused, e.robot_caused, false);
+    } else {
       ++world->robot_static_;
-      ++world->per_robot_[tag_index(ra ? a : b)];
+      const std::size_t r = tag_index(ra ? a : b);
+      ++world->per_robot_[r];
+      e.robot = static_cast<int>(r);
+      e.robot_caused = speed[ra ? 0 : 1] > kMinApproachSpeed;
+      world->attribution_[r].count(e.robot_caused, false, true);
     }
+    if (!e.robot_caused && !e.other_caused) ++world->uncaused_;
+    if (world->step_collisions_.size() < KheperaWorld::kMaxStepCollisions)
+      world->step_collisions_.push_back(e);
+  }
+
+  // Every touching contact, every physics step: a robot that drives into what it touches pushes.
+  void PreSolve(b2Contact* contact, const b2Manifold* old_manifold) override {
+    (void)old_manifold;
+    const std::uintptr_t a = contact->GetFixtureA()->GetUserData().pointer;
+    const std::uintptr_t b = contact->GetFixtureB()->GetUserData().pointer;
+    const bool ra = robot_like(tag_kind(a)), rb = robot_like(tag_kind(b));
+    if (!ra && !rb) return;
+    if (ra && rb && tag_index(a) == tag_index(b)) return;
+    const std::array<double, 2> speed = approach(contact);
+    if (ra && speed[0] > kMinApproachSpeed) world->pushing_[tag_index(a)] = 1;
+    if (rb && speed[1] > kMinApproachSpeed) world->pushing_[tag_index(b)] = 1;
   }
 };
 
@@ -185,7 +238,10 @@ KheperaWorld::KheperaWorld(const Scenario& scenario, WorldOptions options)
       dock_(scenario_),
       floor_(scenario_),
       physics_(std::make_unique<Physics>()),
-      per_robot_(scenario_.forklifts.size(), 0) {
+      per_robot_(scenario_.forklifts.size(), 0),
+      attribution_(scenario_.forklifts.size()),
+      pushing_(scenario_.forklifts.size(), 0),
+      stall_seconds_(scenario_.forklifts.size(), 0.0) {
   assert(scenario_.cell_size > 0.0 && "a scenario is validated before a world is built from it");
   Physics& p = *physics_;
   p.world.SetContinuousPhysics(false);  // see WorldOptions::physics_rate
@@ -321,9 +377,15 @@ void KheperaWorld::step_physics() {
     r.drive(dt);
   p.world.Step(static_cast<float>(dt), options_.velocity_iterations, options_.position_iterations);
   ++physics_steps_;
+  for (std::size_t i = 0; i < attribution_.size(); ++i) {
+    attribution_[i].end_step(pushing_[i] != 0, dt, time());
+    stall_seconds_[i] = pushing_[i] != 0 ? stall_seconds_[i] + dt : 0.0;
+    pushing_[i] = 0;
+  }
 }
 
 void KheperaWorld::step() {
+  step_collisions_.clear();
   for (int k = 0; k < options_.steps_per_period; ++k)
     step_physics();
   for (const Truck& t : scenario_.trucks) {

@@ -14,6 +14,7 @@
 #include <optional>
 #include <vector>
 
+#include "domains/collisions.h"
 #include "domains/dock_state.h"
 #include "domains/khepera/khepera_robot.h"
 #include "domains/scenario.h"
@@ -133,6 +134,23 @@ class KheperaWorld {
   std::uint64_t robot_static_collisions() const { return robot_static_; }
   /// Contacts begun by robot i, with anything.
   std::uint64_t collisions_of(std::size_t i) const { return per_robot_[i]; }
+  /// Who caused robot i's contacts, and its pushing into obstacles (domains/collisions.h).
+  const RobotCollisions& attribution(std::size_t i) const { return attribution_[i]; }
+  /// True when robot i has driven into something it touches (domains/collisions.h) in every physics step
+  /// of the last kStallSeconds: the interface's `stalled`.
+  bool stalled(std::size_t i) const { return stall_seconds_[i] >= kStallSeconds - 1e-9; }
+  /// How long a push must last without a break before the motors count as stalled: 2 s, twenty BBC
+  /// cycles. Shorter pushes (a box brushing a shelf in a turn, arriving against a robot) are part of
+  /// driving in a crowded dock; a robot that drives into the same thing for two seconds is stuck.
+  /// Measured (docs/reliability.md): 1 s made walk_ahead give up moves that a short push would have
+  /// finished (10 of the default dock's 12 orders by local planning instead of 12).
+  static constexpr double kStallSeconds = 2.0;
+  /// The contacts begun since the present BBC period began (step() clears them first), at most
+  /// kMaxStepCollisions of them: a caller that only runs step_physics() keeps the first ones.
+  const std::vector<CollisionEvent>& step_collisions() const { return step_collisions_; }
+  static constexpr std::size_t kMaxStepCollisions = 4096;
+  /// Contacts begun that no robot's motion caused (a robot pushed against a wall or another by a third).
+  std::uint64_t uncaused_collisions() const { return uncaused_; }
 
   // --- Perception through FCL ----------------------------------------------------------------------
 
@@ -207,7 +225,12 @@ class KheperaWorld {
   mutable std::uint64_t synced_step_ = std::numeric_limits<std::uint64_t>::max();
   std::uint64_t robot_robot_ = 0;
   std::uint64_t robot_static_ = 0;
+  std::uint64_t uncaused_ = 0;
   std::vector<std::uint64_t> per_robot_;
+  std::vector<RobotCollisions> attribution_;
+  std::vector<std::uint8_t> pushing_;  // per robot: pushed into an obstacle in the present physics step
+  std::vector<double> stall_seconds_;  // per robot: seconds of pushing in every physics step, up to now
+  std::vector<CollisionEvent> step_collisions_;
   struct SensorFaults {
     std::array<bool, kProximitySensorCount> dead{};
     std::array<int, kProximitySensorCount> noise{};  // amplitude; 0: none

@@ -73,6 +73,51 @@ TEST(GridWorld, AMoveIntoAnOccupiedFieldFailsAndIsCounted) {
   EXPECT_NE(w.position(0), w.position(1));
 }
 
+// Collision attribution (domains/collisions.h): the mover caused a blocked move, the forklift on the
+// field suffered it; pushing lasts while blocked moves are at most kPushBreakSeconds apart.
+TEST(GridWorld, ABlockedMoveIsCausedByTheMoverAndPushingIsTimed) {
+  Scenario s = small_dock();
+  DockState dock(s);
+  grid::GridWorld w(s, dock);
+  ASSERT_EQ(act(w, 0, "walk_ahead"), reactor::ActionStatus::success);  // f1 to (1, 1), next to f2
+  w.step();
+  EXPECT_TRUE(w.step_collisions().empty());
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(act(w, 0, "walk_ahead"), reactor::ActionStatus::failure);  // into f2, three steps running
+    w.step();
+  }
+  ASSERT_EQ(w.step_collisions().size(), 1u);
+  const CollisionEvent& e = w.step_collisions()[0];
+  EXPECT_EQ(e.robot, 0);
+  EXPECT_EQ(e.other, 1);
+  EXPECT_TRUE(e.robot_caused);
+  EXPECT_FALSE(e.other_caused);
+  EXPECT_EQ(w.collisions(0).caused, 3u);
+  EXPECT_EQ(w.collisions(0).caused_static, 0u);
+  EXPECT_EQ(w.collisions(1).suffered, 3u);
+  EXPECT_EQ(w.collisions(1).caused, 0u);
+  EXPECT_DOUBLE_EQ(w.collisions(0).pushing_seconds, 3.0);
+  // One step without a push continues the run, two end it.
+  w.step();
+  EXPECT_EQ(act(w, 0, "walk_ahead"), reactor::ActionStatus::failure);
+  w.step();
+  EXPECT_DOUBLE_EQ(w.collisions(0).pushing_seconds, 5.0);
+  w.step();
+  w.step();
+  w.step();
+  EXPECT_DOUBLE_EQ(w.collisions(0).pushing_seconds, 0.0);
+  EXPECT_DOUBLE_EQ(w.collisions(0).max_pushing_seconds, 5.0);
+  // Into the dock's edge: a collision with no other robot, into something static.
+  ASSERT_EQ(act(w, 1, "turn_left"), reactor::ActionStatus::success);
+  ASSERT_EQ(act(w, 1, "walk_ahead"), reactor::ActionStatus::success);  // (2, 0)
+  EXPECT_EQ(act(w, 1, "walk_ahead"), reactor::ActionStatus::failure);
+  w.step();
+  ASSERT_EQ(w.step_collisions().size(), 1u);
+  EXPECT_EQ(w.step_collisions()[0].other, -1);
+  EXPECT_EQ(w.collisions(1).caused_static, 1u);
+  EXPECT_DOUBLE_EQ(w.collisions(1).pushing_seconds, 1.0);
+}
+
 TEST(GridWorld, PerceptionNamesTheFieldsAroundTheForklift) {
   Scenario s = small_dock();
   DockState dock(s);

@@ -67,6 +67,72 @@ double expected_reading(double gap) {
 
 // --- The robot model ---------------------------------------------------------------------------------
 
+// --- Collision attribution (domains/collisions.h) ------------------------------------------------------
+
+TEST(KheperaCollisions, ARobotDrivingIntoAWallCausedItPushesAndStalls) {
+  Scenario s = dock(10, 5);
+  add_wall_column(s, 6);
+  add_robot(s, {5, 2});
+  KheperaWorld world(s);
+  world.robot(0).set_wheel_speeds(WheelSpeeds{10, 10});
+  run_periods(world, 20);  // 2 s: 16 cm at 8 cm/s, the wall is 2.25 cm away
+  EXPECT_EQ(world.robot_static_collisions(), 1u);
+  EXPECT_EQ(world.attribution(0).caused, 1u);
+  EXPECT_EQ(world.attribution(0).caused_static, 1u);
+  EXPECT_EQ(world.uncaused_collisions(), 0u);
+  EXPECT_GT(world.attribution(0).pushing_seconds, 1.5);
+  EXPECT_FALSE(world.stalled(0));  // not yet kStallSeconds without a break
+  run_periods(world, 10);
+  EXPECT_TRUE(world.stalled(0));
+  const double pushed = world.attribution(0).pushing_seconds;
+  // Stopped, it no longer pushes; after the break the run is over.
+  world.robot(0).set_wheel_speeds(WheelSpeeds{0, 0});
+  run_periods(world, 30);
+  EXPECT_FALSE(world.stalled(0));
+  EXPECT_DOUBLE_EQ(world.attribution(0).pushing_seconds, 0.0);
+  EXPECT_NEAR(world.attribution(0).max_pushing_seconds, pushed, 0.011);
+  EXPECT_EQ(world.attribution(0).caused, 1u);  // still the one contact
+}
+
+TEST(KheperaCollisions, TheMoverCausedAContactWithAStandingRobot) {
+  Scenario s = dock(12, 5);
+  add_robot(s, {2, 2});
+  add_robot(s, {5, 2});
+  KheperaWorld world(s);
+  world.robot(0).set_wheel_speeds(WheelSpeeds{10, 10});
+  std::vector<CollisionEvent> seen;
+  for (int k = 0; k < 40 && seen.empty(); ++k) {
+    world.step();
+    seen = world.step_collisions();
+  }
+  ASSERT_EQ(seen.size(), 1u);
+  const bool zero_first = seen[0].robot == 0;
+  EXPECT_EQ(zero_first ? seen[0].other : seen[0].robot, 1);
+  EXPECT_TRUE(zero_first ? seen[0].robot_caused : seen[0].other_caused);
+  EXPECT_FALSE(zero_first ? seen[0].other_caused : seen[0].robot_caused);
+  EXPECT_EQ(world.attribution(0).caused, 1u);
+  EXPECT_EQ(world.attribution(1).caused, 0u);
+  EXPECT_EQ(world.attribution(1).suffered, 1u);
+  world.step();
+  EXPECT_TRUE(world.step_collisions().empty());  // cleared at the next period
+}
+
+TEST(KheperaCollisions, TwoRobotsHeadOnBothCausedTheContact) {
+  Scenario s = dock(12, 5);
+  add_robot(s, {3, 2}, Heading::east);
+  add_robot(s, {6, 2}, Heading::west);
+  KheperaWorld world(s);
+  world.robot(0).set_wheel_speeds(WheelSpeeds{10, 10});
+  world.robot(1).set_wheel_speeds(WheelSpeeds{10, 10});
+  run_periods(world, 30);
+  EXPECT_EQ(world.robot_robot_collisions(), 1u);
+  EXPECT_EQ(world.attribution(0).caused, 1u);
+  EXPECT_EQ(world.attribution(1).caused, 1u);
+  EXPECT_EQ(world.attribution(0).suffered + world.attribution(1).suffered, 0u);
+  EXPECT_GT(world.attribution(0).pushing_seconds, 0.0);
+  EXPECT_GT(world.attribution(1).pushing_seconds, 0.0);
+}
+
 TEST(KheperaModel, ProximityResponseFollowsTheWebotsLookupTable) {
   EXPECT_DOUBLE_EQ(proximity_response(0.0), 1023.0);
   EXPECT_DOUBLE_EQ(proximity_response(0.025), 511.5);
