@@ -1,5 +1,6 @@
 // interrap run [SCENARIO] [--world grid|khepera] [--agents reactive|local] [--steps N] [--seed S]
-//              [--trace FILE] [--summary-json FILE] [--svg FILE] [--html FILE] [--record-every K]
+//              [--trace FILE] [--max-trace-bytes N] [--summary-json FILE] [--svg FILE] [--html FILE]
+//              [--record-every K]
 
 #include <unistd.h>
 
@@ -10,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -19,6 +21,7 @@
 #include "cli/progress.h"
 #include "cli/render.h"
 #include "cooperation/forks_cooperation.h"
+#include "domains/bounded_trace.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
 #include "planner/forks_agent.h"
@@ -43,6 +46,7 @@ struct RunCommandOptions {
   std::optional<std::uint64_t> steps;
   std::optional<std::uint64_t> seed;
   std::string trace;
+  std::uint64_t max_trace_bytes = domains::kDefaultMaxTraceBytes;
   std::string summary_json;
   bool quiet = false;
   std::string svg;   // --svg: the dock at the end, with every robot's path
@@ -172,14 +176,14 @@ int run(const RunCommandOptions& options) {
   }
   if (options.seed) scenario->seed = *options.seed;
   std::ofstream trace_file;
-  std::unique_ptr<reactor::StreamTraceSink> trace;
+  std::unique_ptr<domains::BoundedTraceSink> trace;
   if (!options.trace.empty()) {
     trace_file.open(options.trace, std::ios::binary);
     if (!trace_file) {
       std::cerr << "interrap: error: cannot write the trace file '" << options.trace << "'\n";
       return kExitUsage;
     }
-    trace = std::make_unique<reactor::StreamTraceSink>(trace_file);
+    trace = std::make_unique<domains::BoundedTraceSink>(trace_file, options.max_trace_bytes);
   }
   std::ofstream svg_file, html_file;
   if (!options.svg.empty() && !open_output(svg_file, options.svg, "--svg")) return kExitUsage;
@@ -248,6 +252,11 @@ int run(const RunCommandOptions& options) {
     }
   }
   if (!options.quiet) print_summary(summary, std::cout);
+  if (trace && trace->truncated()) {
+    std::cerr << "interrap: warning: the trace '" << options.trace << "' reached --max-trace-bytes ("
+              << options.max_trace_bytes << " bytes) after " << trace->records() << " records; "
+              << trace->dropped() << " later records were not written, and its last line says so\n";
+  }
   if (!options.summary_json.empty()) {
     std::ofstream out(options.summary_json, std::ios::binary);
     if (!out) {
@@ -296,6 +305,11 @@ void add_run_command(CLI::App& app, int& exit_code) {
       ->check(CLI::PositiveNumber);
   run_app->add_option("--seed", options->seed, "Seed for the world's noise (overrides the scenario's)");
   run_app->add_option("--trace", options->trace, "Write the BBC trace, one JSON line per agent cycle");
+  run_app
+      ->add_option("--max-trace-bytes", options->max_trace_bytes,
+                   "Largest trace file in bytes: past it the trace ends with a notice line and a warning "
+                   "(default 1 GiB, at least 1024)")
+      ->check(CLI::Range(domains::kMinMaxTraceBytes, std::numeric_limits<std::uint64_t>::max()));
   run_app->add_option("--summary-json", options->summary_json, "Write the run summary as JSON");
   run_app->add_flag("--quiet", options->quiet, "Print no summary and no progress bar");
   run_app->add_option("--svg", options->svg,

@@ -165,6 +165,49 @@ TEST(Cli, RunAddsAUsersPatternsAndReportsTheirErrors) {
   EXPECT_NE(r.err.find(bad + ":4:14: error: unknown primitive 'fly'"), std::string::npos) << r.err;
 }
 
+// --max-trace-bytes: the trace stops at the limit with a notice line, the run goes on and warns.
+TEST(Cli, RunTruncatesTheTraceAtMaxTraceBytesWithANoticeAndAWarning) {
+  const std::string trace = temp_path("limited.jsonl");
+  CliRun r = run_cli("run " + kTiny + " --quiet --trace " + trace + " --max-trace-bytes 5000");
+  EXPECT_EQ(r.exit_code, 0) << r.err;  // every order done: a truncated trace is no failure
+  std::ifstream in(trace, std::ios::binary);
+  std::vector<std::string> lines;
+  std::size_t bytes = 0;
+  for (std::string line; std::getline(in, line);) {
+    bytes += line.size() + 1;
+    lines.push_back(line);
+  }
+  EXPECT_LE(bytes, 5000u);
+  ASSERT_GE(lines.size(), 2u);
+  const std::string records = std::to_string(lines.size() - 1);
+  EXPECT_EQ(lines.back(),
+            "{\"truncated\":\"the trace reached --max-trace-bytes; later records are not written\","
+            "\"max_trace_bytes\":5000,\"records\":" +
+                records + "}");
+  EXPECT_EQ(lines.front().rfind("{\"cycle\":", 0), 0u) << lines.front();
+  EXPECT_NE(r.err.find("interrap: warning: the trace '" + trace +
+                       "' reached --max-trace-bytes (5000 bytes) after " + records + " records; "),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find(" later records were not written, and its last line says so\n"), std::string::npos)
+      << r.err;
+  // The whole trace of the same run is longer, and has no notice.
+  const std::string full = temp_path("full.jsonl");
+  r = run_cli("run " + kTiny + " --quiet --trace " + full);
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  std::ifstream whole(full, std::ios::binary);
+  std::size_t whole_lines = 0;
+  std::string last;
+  for (std::string line; std::getline(whole, line); ++whole_lines)
+    last = line;
+  EXPECT_GT(whole_lines, lines.size());
+  EXPECT_EQ(last.find("truncated"), std::string::npos);
+  // A limit below the smallest is a usage error.
+  r = run_cli("run " + kTiny + " --quiet --trace " + full + " --max-trace-bytes 100");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--max-trace-bytes: Value 100 not in range 1024"), std::string::npos) << r.err;
+}
+
 TEST(Cli, RunSelectsWithTheParametersTuneWrote) {
   const std::string params = temp_path("params.yaml");
   CliRun t = run_cli("tune " + kTiny + " --budget 2 --seeds 1..1 --holdout 2..2 --quiet -o " + params);
