@@ -10,6 +10,7 @@ void Journal::clear() {
   changes_.clear();
   arguments_size_ = 0;
   changed_predicates_.clear();
+  changed_relations_.clear();
   ++epoch_;
 }
 
@@ -35,23 +36,30 @@ __attribute__((always_inline)) inline void copy_terms(std::span<const Term> from
 }
 }  // namespace
 
-void Journal::record(ChangeKind kind, PredicateKey predicate, std::span<const Term> arguments,
-                     bool first_change) {
-  changes_.push_back(Change{kind, predicate, static_cast<std::uint32_t>(arguments_size_)});
+void Journal::record(ChangeKind kind, PredicateKey predicate, std::uint32_t relation,
+                     std::span<const Term> arguments, bool first_change) {
+  changes_.push_back(Change{kind, predicate, static_cast<std::uint32_t>(arguments_size_), relation});
   copy_terms(arguments, append_arguments(arguments.size()));
-  if (first_change) changed_predicates_.push_back(predicate);
+  if (first_change) {
+    changed_predicates_.push_back(predicate);
+    changed_relations_.push_back(relation);
+  }
 }
 
-void Journal::record_replace(PredicateKey predicate, std::span<const Term> old_arguments,
-                             std::span<const Term> new_arguments, bool first_change) {
+void Journal::record_replace(PredicateKey predicate, std::uint32_t relation,
+                             std::span<const Term> old_arguments, std::span<const Term> new_arguments,
+                             bool first_change) {
   const auto offset = static_cast<std::uint32_t>(arguments_size_);
-  changes_.push_back(Change{ChangeKind::retracted, predicate, offset});
-  changes_.push_back(
-      Change{ChangeKind::asserted, predicate, offset + static_cast<std::uint32_t>(old_arguments.size())});
+  changes_.push_back(Change{ChangeKind::retracted, predicate, offset, relation});
+  changes_.push_back(Change{ChangeKind::asserted, predicate,
+                            offset + static_cast<std::uint32_t>(old_arguments.size()), relation});
   Term* at = append_arguments(old_arguments.size() + new_arguments.size());
   copy_terms(old_arguments, at);
   copy_terms(new_arguments, at + old_arguments.size());
-  if (first_change) changed_predicates_.push_back(predicate);
+  if (first_change) {
+    changed_predicates_.push_back(predicate);
+    changed_relations_.push_back(relation);
+  }
 }
 
 std::span<const std::uint32_t> Relation::rows_with_first(const Term& first) const {
@@ -335,7 +343,7 @@ const Relation* FactBase::relation(PredicateKey key) const {
 }
 
 void FactBase::record_change(ChangeKind kind, Relation& r, std::span<const Term> arguments) {
-  journal_.record(kind, r.key(), arguments, r.changed_epoch_ != journal_.epoch());
+  journal_.record(kind, r.key(), r.index_, arguments, r.changed_epoch_ != journal_.epoch());
   r.changed_epoch_ = journal_.epoch();
 }
 
@@ -390,7 +398,7 @@ bool FactBase::replace_fact(Symbol predicate, std::span<const Term> old_argument
     record_change(ChangeKind::asserted, r, new_arguments);
     return true;
   }
-  journal_.record_replace(key, old_arguments, new_arguments, r.changed_epoch_ != journal_.epoch());
+  journal_.record_replace(key, r.index_, old_arguments, new_arguments, r.changed_epoch_ != journal_.epoch());
   r.changed_epoch_ = journal_.epoch();
   return true;
 }

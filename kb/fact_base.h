@@ -20,6 +20,9 @@ struct Change {
   ChangeKind kind = ChangeKind::asserted;
   PredicateKey predicate;
   std::uint32_t arguments_offset = 0;  ///< into Journal::arguments storage
+  /// The index of the predicate's relation in its FactBase::relations(): stable for the base's life,
+  /// so that a reader can keep what it knows about a predicate in an array instead of a hash map.
+  std::uint32_t relation = 0;
 };
 
 /// The changes of one cycle, in the order they happened, indexed by predicate. Its cost is proportional
@@ -33,6 +36,8 @@ class Journal {
   }
   /// Every predicate changed this cycle, each once, in the order of its first change.
   std::span<const PredicateKey> changed_predicates() const { return changed_predicates_; }
+  /// The relation index (as in Change::relation) of each of changed_predicates(), in the same order.
+  std::span<const std::uint32_t> changed_relations() const { return changed_relations_; }
   /// The number of the current cycle's epoch; it grows by one at every clear().
   std::uint64_t epoch() const { return epoch_; }
   std::size_t size() const { return changes_.size(); }
@@ -43,12 +48,13 @@ class Journal {
 
  private:
   friend class FactBase;
-  void record(ChangeKind kind, PredicateKey predicate, std::span<const Term> arguments, bool first_change);
+  void record(ChangeKind kind, PredicateKey predicate, std::uint32_t relation,
+              std::span<const Term> arguments, bool first_change);
   // Room for `n` more argument terms; returns where they go. The storage is raw, not a vector: a
   // fact's few terms are copied in place without a capacity check per term.
   Term* append_arguments(std::size_t n);
   // The retract and the assert of a replace_fact, recorded at once.
-  void record_replace(PredicateKey predicate, std::span<const Term> old_arguments,
+  void record_replace(PredicateKey predicate, std::uint32_t relation, std::span<const Term> old_arguments,
                       std::span<const Term> new_arguments, bool first_change);
 
   std::vector<Change> changes_;
@@ -56,6 +62,7 @@ class Journal {
   std::size_t arguments_size_ = 0;
   std::size_t arguments_capacity_ = 0;
   std::vector<PredicateKey> changed_predicates_;
+  std::vector<std::uint32_t> changed_relations_;
   std::uint64_t epoch_ = 1;
 };
 

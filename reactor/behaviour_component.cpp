@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cassert>
 #include <unordered_map>
 
@@ -102,28 +103,39 @@ struct BehaviourComponent::Impl {
   // Indexes: which patterns read which predicate. A flat open-addressing map from a predicate to its
   // entry in `readers`: the journal scan looks every change up, and a node-based map costs a
   // division and a pointer chase per change.
-  struct Readers {
+  // A keyed atom as its key sees it: where it is, and the first few of its other ground arguments
+  // (position, value), which a new fact must equal to reach it (the rest are left to unification).
+  struct KeyedAtom {
+    std::int32_t pattern = -1;
+    std::int32_t atom = -1;  // index in plans[pattern].atoms
+    std::uint32_t test_count = 0;
+    std::array<std::pair<std::uint32_t, kb::Term>, 3> tests{};
+    bool matches(std::span<const kb::Term> fact) const {
+      for (std::uint32_t t = 0; t < test_count; ++t) {
+        if (!(fact[tests[t].first] == tests[t].second)) return false;
+      }
+      return true;
+    }
+  };
+  // Cache-line aligned, with what the journal scan reads and writes for every change in the first
+  // line: with many predicates the entries are cold, and the scan should miss once per predicate.
+  struct alignas(64) Readers {
     std::uint64_t predicate = 0;
+    // The journal position + 1 of the predicate's last retraction this cycle (0: none): a fact
+    // asserted before it may be gone again.
+    std::uint32_t last_retraction = 0;
+    bool delta = false;    // some activation condition reads it in an unkeyed delta atom
+    bool keyed = false;    // some activation condition reads it in a keyed delta atom
+    bool touched = false;  // listed in touched_readers
+    // This cycle's facts of the predicate asserted since the last cycle, in journal order.
+    std::vector<std::uint32_t> new_facts;  // offsets into new_fact_terms
+    std::vector<std::uint32_t> new_fact_positions;
+
     std::vector<std::int32_t> guards;
     std::vector<std::int32_t> activations;
-    bool delta = false;  // some activation condition reads it in an unkeyed delta atom
     // The keyed delta atoms reading it (those with a ground first argument), by that argument: an
     // open-addressing table of indexes into `keys`, so that a new fact reaches the conditions it can
     // match in one probe and the others never see it.
-    // A keyed atom as its key sees it: where it is, and the first few of its other ground arguments
-    // (position, value), which a new fact must equal to reach it (the rest are left to unification).
-    struct KeyedAtom {
-      std::int32_t pattern = -1;
-      std::int32_t atom = -1;  // index in plans[pattern].atoms
-      std::uint32_t test_count = 0;
-      std::array<std::pair<std::uint32_t, kb::Term>, 3> tests{};
-      bool matches(std::span<const kb::Term> fact) const {
-        for (std::uint32_t t = 0; t < test_count; ++t) {
-          if (!(fact[tests[t].first] == tests[t].second)) return false;
-        }
-        return true;
-      }
-    };
     struct Key {
       kb::Term first;
       std::vector<KeyedAtom> atoms;
@@ -139,10 +151,11 @@ struct BehaviourComponent::Impl {
       }
     }
     Key& key_for(const kb::Term& first) {
+      keyed = true;
       if (const std::int32_t k = find_key(first); k >= 0) return keys[static_cast<std::size_t>(k)];
       keys.emplace_back().first = first;
       if (keys.size() * 2 > key_slots.size()) {
-        key_slots.assign(std::max<std::size_t>(16, key_slots.size() * 2), -1);
+        key_slots.assign(std::max<std::size_t>(16, std::bit_ceil(keys.size() * 4)), -1);
         for (std::size_t k = 0; k < keys.size(); ++k)
           place_key(static_cast<std::int32_t>(k));
       } else {
@@ -157,12 +170,6 @@ struct BehaviourComponent::Impl {
         i = (i + 1) & mask;
       key_slots[i] = k;
     }
-    // This cycle's facts of the predicate asserted since the last cycle, in journal order, and the
-    // journal position of its last retraction (a fact asserted before that may be gone again).
-    std::vector<std::uint32_t> new_facts;  // offsets into new_fact_terms
-    std::vector<std::uint32_t> new_fact_positions;
-    std::uint64_t last_retraction = 0;  // journal position + 1; 0: none this cycle
-    bool touched = false;               // listed in touched_readers
   };
   std::vector<Readers> readers;
   std::vector<std::pair<std::uint64_t, std::int32_t>> reader_slots;  // predicate -> index, -1 free
@@ -180,8 +187,19 @@ struct BehaviourComponent::Impl {
     return kb::PredicateKey{kb::Symbol::from_id(static_cast<std::uint32_t>(packed >> 32)),
                             static_cast<std::uint32_t>(packed)};
   }
+  // find_readers by a journal change's relation index: an array read, looked up by hash only the
+  // first time a relation shows up (kUnknownReaders), and forgotten when a predicate gains readers.
+  static constexpr std::int32_t kUnknownReaders = -2;
+  std::vector<std::int32_t> readers_by_relation;
+  std::int32_t readers_of_relation(std::uint32_t relation, std::uint64_t predicate) {
+    if (relation >= readers_by_relation.size()) readers_by_relation.resize(relation + 1, kUnknownReaders);
+    std::int32_t& r = readers_by_relation[relation];
+    if (r == kUnknownReaders) r = find_readers(predicate);
+    return r;
+  }
   Readers& readers_for(std::uint64_t predicate) {
     if (const std::int32_t r = find_readers(predicate); r >= 0) return readers[static_cast<std::size_t>(r)];
+    std::fill(readers_by_relation.begin(), readers_by_relation.end(), kUnknownReaders);
     readers.emplace_back().predicate = predicate;
     if ((readers.size() + 1) * 2 > reader_slots.size()) {
       reader_slots.assign(std::max<std::size_t>(16, reader_slots.size() * 2), {0, -1});
@@ -247,6 +265,7 @@ struct BehaviourComponent::Impl {
   kb::Bindings activation_bindings, activation_start;
   std::vector<kb::Term> activation_starts;
   std::vector<std::int32_t> candidate_patterns;
+  std::vector<std::uint64_t> candidate_bits;
   std::vector<std::pair<std::int32_t, std::uint64_t>> guard_order;
   std::vector<SelectionCandidate> selection_candidates;
   std::vector<std::int32_t> selection_slots;
@@ -348,7 +367,7 @@ struct BehaviourComponent::Impl {
       d.rest_query = kb::CompiledQuery(*d.rest, world);
       Readers& r = readers_for(d.predicate);
       if (d.keyed) {
-        Readers::KeyedAtom keyed;
+        KeyedAtom keyed;
         keyed.pattern = static_cast<std::int32_t>(pattern);
         keyed.atom = static_cast<std::int32_t>(plan.atoms.size());
         const auto& arguments = parts[k]->arguments;
@@ -786,9 +805,9 @@ struct BehaviourComponent::Impl {
       // Perception writes a predicate's facts together, so consecutive changes mostly share one.
       if (c.predicate.packed() != last_predicate) {
         last_predicate = c.predicate.packed();
-        const std::int32_t r = find_readers(last_predicate);
+        const std::int32_t r = readers_of_relation(c.relation, last_predicate);
         last_readers = r >= 0 && (readers[static_cast<std::size_t>(r)].delta ||
-                                  !readers[static_cast<std::size_t>(r)].keys.empty())
+                                  readers[static_cast<std::size_t>(r)].keyed)
                            ? &readers[static_cast<std::size_t>(r)]
                            : nullptr;
         if (last_readers != nullptr && !last_readers->touched) {
@@ -798,7 +817,7 @@ struct BehaviourComponent::Impl {
       }
       if (last_readers == nullptr) continue;
       if (c.kind == kb::ChangeKind::retracted) {
-        last_readers->last_retraction = position + 1;
+        last_readers->last_retraction = static_cast<std::uint32_t>(position + 1);
         continue;
       }
       const auto args = journal.arguments(c);
@@ -810,8 +829,8 @@ struct BehaviourComponent::Impl {
         last_readers->new_fact_positions.push_back(at);
         used = true;
       }
-      if (const std::int32_t k = last_readers->find_key(args[0]); k >= 0) {
-        for (const Readers::KeyedAtom& keyed : last_readers->keys[static_cast<std::size_t>(k)].atoms) {
+      if (const std::int32_t k = last_readers->keyed ? last_readers->find_key(args[0]) : -1; k >= 0) {
+        for (const KeyedAtom& keyed : last_readers->keys[static_cast<std::size_t>(k)].atoms) {
           if (!keyed.matches(args)) continue;
           DeltaAtom& d =
               plans[static_cast<std::size_t>(keyed.pattern)].atoms[static_cast<std::size_t>(keyed.atom)];
@@ -824,8 +843,11 @@ struct BehaviourComponent::Impl {
       }
       if (used) new_fact_terms.insert(new_fact_terms.end(), args.begin(), args.end());
     }
-    for (const kb::PredicateKey& k : journal.changed_predicates()) {
-      const std::int32_t r = find_readers(k.packed());
+    const auto changed = journal.changed_predicates();
+    const auto changed_relations = journal.changed_relations();
+    for (std::size_t n = 0; n < changed.size(); ++n) {
+      const kb::PredicateKey& k = changed[n];
+      const std::int32_t r = readers_of_relation(changed_relations[n], k.packed());
       if (r < 0) continue;
       const Readers& entry = readers[static_cast<std::size_t>(r)];
       for (std::int32_t p : entry.guards)
@@ -857,8 +879,24 @@ struct BehaviourComponent::Impl {
     for (const Request& r : requests)
       start_requested(r);
     // Library order; the candidates usually arrive in it already (readers are listed in it).
-    if (!std::is_sorted(candidates.begin(), candidates.end()))
-      std::sort(candidates.begin(), candidates.end());
+    if (!std::is_sorted(candidates.begin(), candidates.end())) {
+      // Many candidates come back in order faster from a scan of the marks (a word per 64 patterns
+      // of the library) than from a sort; a few are sorted.
+      const std::size_t words = (evaluation_mode.size() + 63) / 64;
+      if (candidates.size() * 16 >= words) {
+        candidate_bits.assign(words, 0);
+        for (std::int32_t p : candidates)
+          candidate_bits[static_cast<std::size_t>(p) / 64] |= std::uint64_t{1} << (p % 64);
+        candidates.clear();
+        for (std::size_t w = 0; w < words; ++w) {
+          for (std::uint64_t bits = candidate_bits[w]; bits != 0; bits &= bits - 1)
+            candidates.push_back(
+                static_cast<std::int32_t>(w * 64 + static_cast<std::size_t>(std::countr_zero(bits))));
+        }
+      } else {
+        std::sort(candidates.begin(), candidates.end());
+      }
+    }
     for (std::int32_t p : candidates) {
       std::uint8_t& mode = evaluation_mode[static_cast<std::size_t>(p)];
       activate_by_condition(p, /*delta=*/mode == 2);

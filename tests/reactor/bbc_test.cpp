@@ -1276,7 +1276,7 @@ TEST(IncrementalActivation, KeyedAtomsMatchWholeEvaluationOnARandomRun) {
   Agent<> incremental, whole;
   const std::string body = " :exec_body ex(act(y)))\n";
   std::string keyed, unkeyed;
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < 12; ++k) {  // more keys than a key table first holds
     const std::string n = std::to_string(k);
     keyed += "(PoB hot" + n + " :type reactor :args (y) :activation reading(" + n + ", y, 1) and limit(" + n +
              ", y)" + body;
@@ -1287,12 +1287,12 @@ TEST(IncrementalActivation, KeyedAtomsMatchWholeEvaluationOnARandomRun) {
   incremental.load(keyed);
   whole.load(unkeyed);
   std::mt19937 random(11);
-  for (int cycle = 0; cycle < 400; ++cycle) {
-    const std::string key = std::to_string(random() % 5);
+  for (int cycle = 0; cycle < 1200; ++cycle) {
+    const std::string key = std::to_string(random() % 13);
     const std::string reading =
         "reading(" + key + ", " + std::to_string(random() % 3) + ", " + std::to_string(random() % 2) + ")";
     const std::string limit =
-        "limit(" + std::to_string(random() % 4) + ", " + std::to_string(random() % 3) + ")";
+        "limit(" + std::to_string(random() % 12) + ", " + std::to_string(random() % 3) + ")";
     const unsigned what = random() % 4;
     for (auto* a : {&incremental, &whole}) {
       if (what == 0) a->world.clear(reading);
