@@ -59,6 +59,10 @@ interrap_add_test(regression_test SOURCES reliability/regression_test.cpp LIBS i
 interrap_add_test(cooperation_test SOURCES cooperation/message_test.cpp cooperation/transport_test.cpp
   cooperation/contract_net_test.cpp cooperation/contract_net_invariant_test.cpp cooperation/wait_graph_test.cpp
   LIBS interrap::cooperation)
+# joint_plan_test runs `interrap run --trace` for its golden trace.
+interrap_add_test(joint_plan_test SOURCES cooperation/joint_plan_test.cpp
+  LIBS interrap::cooperation interrap::planner interrap::domains)
+add_dependencies(joint_plan_test interrap)
 interrap_add_test(fault_test SOURCES domains/fault_test.cpp LIBS interrap::domains)
 
 # tests/cli: the pictures, replay page, progress bar and benchmark report of the CLI (cli/render.h,

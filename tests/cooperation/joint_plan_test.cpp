@@ -1,0 +1,201 @@
+// Joint plans in the dock (cooperation/forks_cooperation.h): the commitments of a joint plan in both
+// agents' social models, and a golden trace of the two-agent aisle deadlock (tests/scenarios/aisle.yaml)
+// resolved by a joint plan, as `interrap run --trace` writes it.
+//
+// The golden trace is tests/cooperation/golden/aisle_joint_plan.jsonl. When a change to the agents is
+// meant to change it, rewrite it and read the diff:
+//   INTERRAP_UPDATE_GOLDEN=1 build/release/tests/joint_plan_test --gtest_filter='JointPlanGolden.*'
+//   git diff tests/cooperation/golden/
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cooperation/forks_cooperation.h"
+#include "domains/scenario.h"
+#include "domains/simulation.h"
+#include "kb/blackboard.h"
+#include "kb/printer.h"
+#include "planner/forks_agent.h"
+
+namespace interrap::cooperation {
+namespace {
+
+std::string source(const std::string& relative) {
+  return std::string(INTERRAP_SOURCE_DIR) + "/" + relative;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+double counter(const domains::RunSummary& s, const std::string& name) {
+  for (const auto& [n, v] : s.counters) {
+    if (n == name) return v;
+  }
+  return -1;
+}
+
+// The committed(...) facts of an agent's social model, as text, sorted.
+std::vector<std::string> commitments(const kb::Blackboard& board) {
+  std::vector<std::string> out;
+  for (const kb::Term& fact : board.layer(kb::Layer::social).facts()) {
+    if (fact.is_compound() && fact.functor().name() == "committed") out.push_back(kb::to_string(fact));
+  }
+  return out;
+}
+
+// When a joint plan is agreed, both agents' social models hold their commitment, and it is retracted
+// when the joint plan ends: committed(Self, yield(cell(X, Y)), Partner, Conversation) for the yielder
+// (its yield field), committed(Self, pass(cell(X, Y)), Partner, Conversation) for the passer (the field
+// the yielder leaves).
+TEST(JointPlanCommitments, BothSocialModelsHoldTheCommitmentWhileTheJointPlanRuns) {
+  kb::Diagnostics d;
+  const auto scenario = domains::load_scenario(source("tests/scenarios/aisle.yaml"), d);
+  ASSERT_TRUE(scenario) << d.format();
+  reactor::PatternLibrary library;
+  ASSERT_TRUE(domains::load_forklift_library(domains::WorldKind::grid, library, d, /*planned=*/true))
+      << d.format();
+  const auto plans = planner::ForksPlanLibrary::load(d);
+  ASSERT_TRUE(plans) << d.format();
+
+  std::vector<domains::AgentContext*> contexts;
+  const domains::AgentLayersFactory planning = planner::forks_planning_layers(*plans);
+  domains::RunOptions options;
+  options.layers = [&](domains::AgentContext& context) {
+    contexts.push_back(&context);
+    return planning(context);
+  };
+  options.allocation = contract_net_allocation();
+  // Per step: the two agents' commitments.
+  struct Seen {
+    double time = 0.0;
+    std::vector<std::string> f1, f2;
+  };
+  std::vector<Seen> seen;
+  options.observer = [&](const domains::StepSnapshot& s) {
+    ASSERT_EQ(contexts.size(), 2u);
+    seen.push_back(Seen{s.time, commitments(contexts[0]->blackboard), commitments(contexts[1]->blackboard)});
+  };
+  domains::Simulation simulation(*scenario, library, options);
+  const domains::RunSummary summary = simulation.run();
+  EXPECT_EQ(summary.orders_done, 2u) << summary.to_json();
+  EXPECT_EQ(counter(summary, "joint_plans"), 1.0);
+  EXPECT_EQ(counter(summary, "deadlocks_unresolved"), 0.0);
+
+  const std::vector<std::string> passer{R"(committed(f1, pass(cell(8, 2)), f2, "joint#1"))"};
+  const std::vector<std::string> yielder{R"(committed(f2, yield(cell(9, 1)), f1, "joint#1"))"};
+  std::optional<double> first_both, last_any;
+  for (const Seen& step : seen) {
+    // Only this joint plan's commitments, ever.
+    EXPECT_TRUE(step.f1.empty() || step.f1 == passer)
+        << step.time << ": " << ::testing::PrintToString(step.f1);
+    EXPECT_TRUE(step.f2.empty() || step.f2 == yielder)
+        << step.time << ": " << ::testing::PrintToString(step.f2);
+    if (!first_both && step.f1 == passer && step.f2 == yielder) first_both = step.time;
+    if (!step.f1.empty() || !step.f2.empty()) last_any = step.time;
+  }
+  ASSERT_TRUE(first_both) << "the two commitments were never held together";
+  ASSERT_TRUE(last_any);
+  // Held while the joint plan runs, retracted when it ends (both forklifts left their fields), long
+  // before the run ends.
+  EXPECT_GT(*last_any, *first_both);
+  EXPECT_LT(*last_any, summary.sim_seconds - 10.0);
+  EXPECT_TRUE(commitments(contexts[0]->blackboard).empty());
+  EXPECT_TRUE(commitments(contexts[1]->blackboard).empty());
+}
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out;
+};
+
+CliRun run_cli(const std::string& args) {
+  CliRun r;
+  FILE* pipe = popen((std::string(INTERRAP_CLI) + " " + args + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buffer[4096];
+  std::size_t n;
+  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0)
+    r.out.append(buffer, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1))
+    ++n;
+  return n;
+}
+
+// The two-agent aisle deadlock, resolved by a joint plan: the trace of `interrap run --trace` in the
+// grid world, byte for byte against the golden file (see the top of this file to rewrite it).
+TEST(JointPlanGolden, TheAisleDeadlockTraceMatchesTheGoldenFile) {
+  const std::string stem = ::testing::TempDir() + "aisle_" + std::to_string(getpid());
+  const std::string trace_file = stem + ".jsonl", summary_file = stem + ".json";
+  const CliRun run =
+      run_cli("run " + source("tests/scenarios/aisle.yaml") + " --world grid --quiet --trace " + trace_file +
+              " --summary-json " + summary_file);
+  EXPECT_EQ(run.exit_code, 0) << run.out;  // every order done
+  const std::string trace = read_file(trace_file);
+  const std::string summary = read_file(summary_file);
+  ASSERT_FALSE(trace.empty()) << run.out;
+
+  // Both orders done, one deadlock, one joint plan, nothing left unresolved.
+  EXPECT_NE(summary.find("\"orders_done\":2,"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"deadlocks\":1.000"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"joint_plans\":1.000"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"deadlocks_unresolved\":0.000"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"cooperative_planning\":1.000"), std::string::npos) << summary;
+  // The joint plan in the trace: both BBCs note it (f2 makes way to field 22, (9, 1), for f1), and in
+  // the same cycle the yielder's BBC starts the drive to its yield field that its PBC requested.
+  EXPECT_EQ(count(trace, "\"agent\":\"f1\",\"active\":"), count(trace, "\"agent\":\"f2\",\"active\":"));
+  std::size_t noted_f1 = 0, noted_f2 = 0, yield_moves = 0;
+  std::istringstream lines(trace);
+  for (std::string line; std::getline(lines, line);) {
+    const auto from = line.find("\"activated\":[");
+    ASSERT_NE(from, std::string::npos) << line;
+    const std::string activated = line.substr(from, line.find(']', from) - from);
+    const bool noted = activated.find("\"joint_plan_agreed(f1, f2, 22)#") != std::string::npos;
+    if (noted && line.find("\"agent\":\"f1\"") != std::string::npos) ++noted_f1;
+    if (noted && line.find("\"agent\":\"f2\"") != std::string::npos) {
+      ++noted_f2;
+      if (activated.find("\"goto_landmark(9, 1)#") != std::string::npos) ++yield_moves;
+    }
+  }
+  EXPECT_EQ(noted_f1, 1u);
+  EXPECT_EQ(noted_f2, 1u);
+  EXPECT_EQ(yield_moves, 1u);
+
+  const std::string golden_path = source("tests/cooperation/golden/aisle_joint_plan.jsonl");
+  if (const char* update = std::getenv("INTERRAP_UPDATE_GOLDEN"); update != nullptr && *update == '1')
+    std::ofstream(golden_path, std::ios::binary) << trace;
+  const std::string golden = read_file(golden_path);
+  ASSERT_FALSE(golden.empty()) << "no golden trace " << golden_path
+                               << ": write it with INTERRAP_UPDATE_GOLDEN=1";
+  EXPECT_TRUE(trace == golden) << "the trace differs from " << golden_path
+                               << "; if the change is meant, rewrite it with INTERRAP_UPDATE_GOLDEN=1 and "
+                                  "read the diff";
+  // Same seed, same trace.
+  const CliRun again =
+      run_cli("run " + source("tests/scenarios/aisle.yaml") + " --world grid --quiet --trace " + trace_file);
+  EXPECT_EQ(again.exit_code, 0);
+  EXPECT_TRUE(read_file(trace_file) == trace);
+  std::remove(trace_file.c_str());
+  std::remove(summary_file.c_str());
+}
+
+}  // namespace
+}  // namespace interrap::cooperation
