@@ -61,7 +61,13 @@ case "$mode" in
   test)
     install_packages "${packages[@]}" "${test_packages[@]}"
     configure_and_build "$here/build/release" -DCMAKE_BUILD_TYPE=Release
-    ctest --test-dir "$here/build/release" --output-on-failure -j "$jobs" "$@"
+    ctest --test-dir "$here/build/release" --output-on-failure -j "$jobs" -LE soak "$@"
+    ;;
+  soak)
+    # The soak run (docs/reliability.md): 10,000 simulated seconds per world with faults, memory flat.
+    install_packages "${packages[@]}" "${test_packages[@]}"
+    configure_and_build "$here/build/release" -DCMAKE_BUILD_TYPE=Release
+    ctest --test-dir "$here/build/release" --output-on-failure -L soak "$@"
     ;;
   sanitize)
     install_packages "${packages[@]}"
@@ -69,7 +75,7 @@ case "$mode" in
       -DINTERRAP_BUILD_BENCHMARKS=OFF
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-      ctest --test-dir "$here/build/sanitize" --output-on-failure -j "$jobs" "$@"
+      ctest --test-dir "$here/build/sanitize" --output-on-failure -j "$jobs" -LE soak "$@"
     ;;
   fuzz)
     # docs/reliability.md. Each harness runs on a working copy of its corpus in build/fuzz/corpus/NAME,
@@ -113,7 +119,7 @@ case "$mode" in
     [ ${#failed[@]} -eq 0 ]
     ;;
   *)
-    echo "usage: bash scripts/quickstart.sh run|test|sanitize|fuzz [ARGS...]" >&2
+    echo "usage: bash scripts/quickstart.sh run|test|soak|sanitize|fuzz [ARGS...]" >&2
     exit 2
     ;;
 esac

@@ -81,6 +81,13 @@ interrap_add_test(cli_browser_test SOURCES cli/browser_test.cpp LIBS interrap::k
 add_dependencies(cli_browser_test interrap)
 target_compile_definitions(cli_browser_test PRIVATE INTERRAP_TEST_ARTEFACTS="${CMAKE_CURRENT_BINARY_DIR}/artefacts")
 interrap_add_test(fault_invariants_test SOURCES reliability/fault_invariants_test.cpp LIBS interrap::cooperation interrap::planner interrap::domains)
+# The soak run: 10,000 simulated seconds per world, memory flat (docs/reliability.md). Label `soak`, not
+# in the default run: `ctest -L soak` runs it, the suite's invocations exclude it with -LE soak.
+add_executable(soak_test reliability/soak_test.cpp)
+target_link_libraries(soak_test PRIVATE interrap::cooperation interrap::planner interrap::domains GTest::gtest
+                                        GTest::gtest_main)
+target_compile_definitions(soak_test PRIVATE INTERRAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(soak_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3600 LABELS soak)
 # CompiledQuery against kb::solve: the same solutions in the same order (bench/bbc relies on it).
 interrap_add_test(compiled_query_test SOURCES kb/compiled_query_test.cpp LIBS interrap::kb)
 # interrap tune: the parameter file, a tiny tuning run on tiny.yaml, deterministic evaluations.
