@@ -225,9 +225,11 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   // them the next one is tried with another yielder (and, once every member has yielded, with yield
   // fields further away).
   //
-  // An episode is resolved when every member that had an order has left the field it was stuck on. It
-  // is unresolved when it is still open at the end of the run, or when it ended otherwise: a member lost
-  // its order on the spot (its PBC gave up, the dock took the order back) or crashed.
+  // An episode is resolved when its forklifts are no longer blocked by each other: every member that
+  // had an order has left the field it was stuck on, or no other member stands where it waits any more.
+  // It is unresolved when it is still open at the end of the run, or when it ended otherwise: a member
+  // lost its order on the spot while still blocked (its PBC gave up, the dock took the order back) or
+  // crashed.
   static constexpr double kStuckSeconds = 20.0;
   static constexpr double kAttemptSeconds = 45.0;
   static constexpr int kMaxEscalation = 3;
@@ -395,8 +397,10 @@ class ContractNetAllocation final : public domains::OrderAllocation {
           abandoned = true;
         } else if (!(office_.agent_cell(m.agent) == m.cell)) {
           continue;  // it moved on
+        } else if (!blocked_by(m.agent, e)) {
+          continue;  // the way it waited for is clear
         } else if (office_.agent_idle(m.agent)) {
-          abandoned = !delivered_since(m.agent, e.since) || abandoned;
+          abandoned = !delivered_since(m.agent, e.since) || abandoned;  // its order ended where it waited
         } else {
           free = false;
         }
@@ -419,6 +423,20 @@ class ContractNetAllocation final : public domains::OrderAllocation {
       }
     }
     std::erase_if(episodes_, [](const Episode& e) { return e.members.empty(); });
+  }
+
+  // True when another member of the episode stands where the forklift waits for it: on the field it
+  // faces or the one after, or on the next field of its route.
+  bool blocked_by(std::size_t agent, const Episode& e) const {
+    const domains::Cell one = domains::step(office_.agent_cell(agent), office_.agent_heading(agent));
+    const domains::Cell two = domains::step(one, office_.agent_heading(agent));
+    const std::vector<int> route = route_of(agent);
+    for (const Member& k : e.members) {
+      if (k.agent == agent || office_.agent_crashed(k.agent)) continue;
+      const domains::Cell c = office_.agent_cell(k.agent);
+      if (c == one || c == two || (!route.empty() && route.front() == node(c))) return true;
+    }
+    return false;
   }
 
   // True when the forklift brought an order's box since `since` (an order can end on the field where it
