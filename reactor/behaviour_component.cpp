@@ -897,10 +897,28 @@ struct BehaviourComponent::Impl {
         std::sort(candidates.begin(), candidates.end());
       }
     }
-    for (std::int32_t p : candidates) {
+    for (std::size_t n = 0; n < candidates.size(); ++n) {
+      // With many patterns their plans are cold: ask for the next candidates' memory while this one
+      // is evaluated, two levels deep (the plan and pattern, then the plan's atoms).
+      if (n + 2 < candidates.size()) prefetch_plan(candidates[n + 2]);
+      if (n + 1 < candidates.size()) prefetch_atoms(candidates[n + 1]);
+      const std::int32_t p = candidates[n];
       std::uint8_t& mode = evaluation_mode[static_cast<std::size_t>(p)];
       activate_by_condition(p, /*delta=*/mode == 2);
       mode = 0;
+    }
+  }
+
+  void prefetch_plan(std::int32_t p) const {
+    __builtin_prefetch(&plans[static_cast<std::size_t>(p)]);
+    __builtin_prefetch(pattern_table[static_cast<std::size_t>(p)]);
+    __builtin_prefetch(&instances_of[static_cast<std::size_t>(p)]);
+  }
+  void prefetch_atoms(std::int32_t p) const {
+    const ActivationPlan& plan = plans[static_cast<std::size_t>(p)];
+    if (!plan.atoms.empty()) {
+      __builtin_prefetch(plan.atoms.data());
+      __builtin_prefetch(plan.atoms.front().atom);
     }
   }
 
