@@ -426,9 +426,13 @@ TEST(JointPlans, AHeadOnAisleDeadlockIsResolvedOnlyByTheCooperativePath) {
   EXPECT_EQ(counter(coop, "joint_plans_carried_out"), 1.0);
   EXPECT_EQ(counter(coop, "paths.cooperative_planning"), 1.0);
   EXPECT_EQ(counter(coop, "deadlocks_unresolved"), 0.0);
-  // The yielder's BBC ran the joint plan: a goto_landmark requested by its PBC with no parent.
+  // The yielder's BBC ran the joint plan: a goto_landmark requested by its PBC with no parent (no
+  // plan_<agent>_<n> root nor p<n>_ node in the line; the BBC's note joint_plan_agreed may be there).
   std::string made_way;
-  for (const auto& line : trace.lines) {
+  for (std::string line : trace.lines) {
+    for (auto at = line.find("joint_plan_agreed"); at != std::string::npos;
+         at = line.find("joint_plan_agreed"))
+      line.erase(at, std::string_view("joint_plan_agreed").size());
     if (line.find("\"activated\":[\"goto_landmark(") != std::string::npos &&
         line.find("plan_") == std::string::npos)
       made_way = line;
