@@ -44,6 +44,7 @@ class StableArray {
     return static_cast<std::uint32_t>(index);
   }
 
+  std::size_t size() const { return size_; }
   const T& operator[](std::size_t index) const {
     return chunks_[index >> kChunkBits].load(std::memory_order_acquire)[index & (kChunkSize - 1)];
   }
@@ -74,6 +75,10 @@ class TextTable {
     return id;
   }
   std::string_view text(std::uint32_t id) const { return texts_[id]; }
+  std::size_t size() {
+    std::lock_guard lock(mutex_);
+    return texts_.size() - 1;
+  }
 
  private:
   std::mutex mutex_;
@@ -124,6 +129,10 @@ class CompoundTable {
     return id;
   }
   const CompoundEntry& entry(std::uint32_t id) const { return entries_[id]; }
+  std::size_t size() {
+    std::lock_guard lock(mutex_);
+    return entries_.size();
+  }
 
  private:
   Term* allocate(std::size_t n) {
@@ -175,6 +184,10 @@ int kind_rank(Term::Kind k) {
 }
 
 }  // namespace
+
+InternedCounts interned_counts() {
+  return InternedCounts{texts().size(), compounds().size()};
+}
 
 Symbol Symbol::intern(std::string_view name) {
   return Symbol(texts().intern(name));

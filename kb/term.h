@@ -107,6 +107,14 @@ struct TermHash {
   }
 };
 
+/// How many texts (symbol names and strings) and compound terms are interned. Interned terms live as
+/// long as the process: a long run that keeps making new names or terms grows these tables.
+struct InternedCounts {
+  std::size_t texts = 0;
+  std::size_t compounds = 0;
+};
+InternedCounts interned_counts();
+
 /// Hash of a sequence of terms (a fact's arguments). Inline: every fact-base probe starts with it.
 /// One multiply per term and one final mix, which brings the high bits (of reals, say) down to the
 /// low bits that pick a table slot; mixing every term fully would lengthen the dependency chain.

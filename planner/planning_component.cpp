@@ -102,7 +102,17 @@ void PlanningComponent::wait_or_give_up(GoalRecord& record) {
   record.retry_at = now_ + options_.replan_delay_seconds * record.attempts;
 }
 
+void PlanningComponent::retire_plan(GoalRecord& record) {
+  if (!record.patterns.empty()) {
+    bbc_.forget_patterns(record.patterns);
+    statistics_.patterns_retired += library_.retire(record.patterns);
+    record.patterns.clear();
+  }
+  if (record.plan_number != 0) free_plan_numbers_.insert(std::exchange(record.plan_number, 0));
+}
+
 bool PlanningComponent::attempt(GoalRecord& record) {
+  retire_plan(record);  // the last plan for this goal ended: its patterns are not needed any more
   ++record.attempts;
   const auto began = std::chrono::steady_clock::now();
   auto spent = [&] {
@@ -118,8 +128,16 @@ bool PlanningComponent::attempt(GoalRecord& record) {
     spent();
     return false;
   }
-  // Unique names: the root is plan_<problem>, every node pattern gets the plan's prefix.
-  const std::uint64_t n = ++plans_made_;
+  // Names unique among the plans in the library: the root is plan_<problem>, every node pattern gets
+  // the plan's prefix; the number is the smallest one no plan in the library has.
+  std::uint64_t n = 0;
+  if (free_plan_numbers_.empty()) {
+    n = ++plans_made_;
+  } else {
+    n = *free_plan_numbers_.begin();
+    free_plan_numbers_.erase(free_plan_numbers_.begin());
+  }
+  record.plan_number = n;
   problem->name = options_.agent + "_" + std::to_string(n);
   PlannerOptions limits;
   limits.time_limit_seconds = options_.time_limit_seconds;
@@ -139,6 +157,11 @@ bool PlanningComponent::attempt(GoalRecord& record) {
   compile.motion = motion_;
   std::optional<CompiledPlan> compiled =
       compile_plan(domain_, *problem, result, bindings_, diagnostics, compile);
+  std::vector<kb::Symbol> names;
+  if (compiled) {
+    for (const reactor::Pattern& p : compiled->patterns)
+      names.push_back(p.name);
+  }
   if (!compiled || !library_.extend(std::move(compiled->patterns), diagnostics)) {
     last_error_ = diagnostics.format();
     record.reason =
@@ -147,6 +170,7 @@ bool PlanningComponent::attempt(GoalRecord& record) {
     return false;
   }
   statistics_.patterns += compiled->actions + compiled->decompositions + 1;
+  record.patterns = std::move(names);
   const std::uint64_t request = next_request_++;
   if (!bbc_.request_activation(kb::Term::symbol(compiled->root), request)) {
     record.reason = "the BBC refused the plan's root " + std::string(compiled->root.name());
@@ -162,6 +186,7 @@ bool PlanningComponent::attempt(GoalRecord& record) {
 }
 
 void PlanningComponent::end(GoalRecord& record, GoalState state, std::string reason) {
+  retire_plan(record);
   record.state = state;
   record.reason = reason;
   view_.mental().retract_fact(kb::Term::compound("intends", {record.goal}));

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -58,6 +59,10 @@ struct GoalRecord {
   std::uint64_t request = 0;   ///< the activation request of the plan running now; 0 while waiting
   double retry_at = 0.0;       ///< while waiting: the time at which the next attempt is made
   std::string root;            ///< that plan's root pattern
+  /// The patterns compiled for that plan: retired (PatternLibrary::retire) when the goal ends or
+  /// the next plan for it is made, so that a long run's library holds only the plans that run.
+  std::vector<kb::Symbol> patterns;
+  std::uint64_t plan_number = 0;  ///< the number in that plan's names (0: none)
 };
 
 /// A goal that ended (done, failed or withdrawn), for the layer above.
@@ -76,6 +81,7 @@ struct PlanningStatistics {
   std::uint64_t done_after_replanning = 0;  ///< goals done by a plan made after one failed: local planning
   std::uint64_t joint_plans = 0;            ///< make_way calls carried out
   std::uint64_t patterns = 0;               ///< compiled patterns added to the library
+  std::uint64_t patterns_retired = 0;       ///< of those, retired again when their plan ended
   double planning_seconds = 0.0;
 };
 
@@ -117,6 +123,7 @@ class PlanningComponent {
   void start(const kb::Term& goal);
   /// Plans and hands over one attempt for `record`; false (with record.reason) when it could not.
   bool attempt(GoalRecord& record);
+  void retire_plan(GoalRecord& record);
   void end(GoalRecord& record, GoalState state, std::string reason);
   /// After a failed attempt or plan: wait before the next attempt, or fail the goal when none is left.
   void wait_or_give_up(GoalRecord& record);
@@ -137,6 +144,9 @@ class PlanningComponent {
   std::uint64_t next_request_ = 1;
   std::uint64_t make_way_request_ = 0;  // the request of the last make_way call, aborted by the next
   std::uint64_t plans_made_ = 0;
+  // Numbers of retired plans, for the next plans' names: names (and the terms built from them) are
+  // interned for the process's life, so a long run reuses them instead of making new ones.
+  std::set<std::uint64_t> free_plan_numbers_;
   double now_ = 0.0;
 };
 

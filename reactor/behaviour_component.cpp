@@ -90,10 +90,12 @@ struct BehaviourComponent::Impl {
   std::vector<std::int32_t> active;  // slots in activation order
   std::uint64_t next_id = 1;
 
-  std::size_t indexed = 0;                   // library patterns indexed so far
-  std::vector<Request> pending;              // ACT-REQ for the next cycle
-  std::vector<kb::Term> posted;              // messages from the upper layers for the next cycle
-  std::vector<kb::Term> delivered_messages;  // msg(activate(...)) facts asserted this cycle
+  std::size_t indexed = 0;                    // library patterns indexed so far
+  std::uint64_t seen_library_version = 0;     // PatternLibrary::version() at the last indexing
+  std::vector<std::int32_t> forgotten_slots;  // forgotten (or retired) slots, to index when refilled
+  std::vector<Request> pending;               // ACT-REQ for the next cycle
+  std::vector<kb::Term> posted;               // messages from the upper layers for the next cycle
+  std::vector<kb::Term> delivered_messages;   // msg(activate(...)) facts asserted this cycle
 
   std::vector<PlannerCall> planner_calls;
   std::uint64_t reactor_successes = 0;
@@ -303,6 +305,16 @@ struct BehaviourComponent::Impl {
   void index_patterns() {
     const std::size_t first = indexed;
     const std::size_t n = library.size();
+    if (library.version() != seen_library_version) {
+      // Slots this component forgot that the library has filled again: indexed as new patterns.
+      seen_library_version = library.version();
+      std::erase_if(forgotten_slots, [&](std::int32_t p) {
+        if (static_cast<std::size_t>(p) >= first || library.retired(static_cast<std::size_t>(p)))
+          return false;
+        index_pattern(static_cast<std::size_t>(p));
+        return true;
+      });
+    }
     if (n == first) return;
     indexed = n;
     guard_dirty.resize(n, 0);
@@ -312,36 +324,124 @@ struct BehaviourComponent::Impl {
     for (std::size_t i = first; i < n; ++i)
       pattern_table.push_back(&library.pattern(i));
     for (std::size_t i = first; i < n; ++i) {
-      const Pattern& p = library.pattern(i);
-      std::vector<kb::PredicateKey> guards;
-      auto add = [&](const std::optional<Condition>& c) {
-        if (c) c->formula.collect_predicates(guards);
-      };
-      add(p.monitor);
-      add(p.holding);
-      if (p.failure) p.failure->condition.formula.collect_predicates(guards);
-      if (p.success) p.success->condition.formula.collect_predicates(guards);
-      for (const auto& e : p.exceptions)
-        e.condition.formula.collect_predicates(guards);
-      for (const auto& k : guards)
-        readers_for(k.packed()).guards.push_back(static_cast<std::int32_t>(i));
-      if (p.activation_given) {
-        std::vector<kb::PredicateKey> reads;
-        p.activation->formula.collect_predicates(reads);
-        build_plan(i, reads);
-        if (reads.empty()) activation_constant.push_back(static_cast<std::int32_t>(i));
-        // A predicate read only by keyed atoms reaches the pattern through their keys alone.
-        const ActivationPlan& plan = plans[i];
-        for (const auto& k : reads) {
-          const bool through_keys =
-              std::find(plan.whole.begin(), plan.whole.end(), k.packed()) == plan.whole.end() &&
-              std::none_of(plan.atoms.begin(), plan.atoms.end(),
-                           [&](const DeltaAtom& d) { return d.predicate == k.packed() && !d.keyed; });
-          if (!through_keys) readers_for(k.packed()).activations.push_back(static_cast<std::int32_t>(i));
-        }
-        recheck.push_back(static_cast<std::int32_t>(i));  // the first cycle evaluates every activation
+      if (library.retired(i)) {
+        forgotten_slots.push_back(static_cast<std::int32_t>(i));
+      } else {
+        index_pattern(i);
       }
     }
+  }
+
+  // Lists pattern i among the readers of the predicates its conditions read, in library order.
+  static void insert_sorted(std::vector<std::int32_t>& v, std::int32_t i) {
+    if (v.empty() || v.back() < i) {
+      v.push_back(i);
+    } else {
+      v.insert(std::lower_bound(v.begin(), v.end(), i), i);
+    }
+  }
+
+  void index_pattern(std::size_t i) {
+    const Pattern& p = library.pattern(i);
+    std::vector<kb::PredicateKey> guards;
+    auto add = [&](const std::optional<Condition>& c) {
+      if (c) c->formula.collect_predicates(guards);
+    };
+    add(p.monitor);
+    add(p.holding);
+    if (p.failure) p.failure->condition.formula.collect_predicates(guards);
+    if (p.success) p.success->condition.formula.collect_predicates(guards);
+    for (const auto& e : p.exceptions)
+      e.condition.formula.collect_predicates(guards);
+    for (const auto& k : guards)
+      insert_sorted(readers_for(k.packed()).guards, static_cast<std::int32_t>(i));
+    if (p.activation_given) {
+      std::vector<kb::PredicateKey> reads;
+      p.activation->formula.collect_predicates(reads);
+      build_plan(i, reads);
+      if (reads.empty()) insert_sorted(activation_constant, static_cast<std::int32_t>(i));
+      // A predicate read only by keyed atoms reaches the pattern through their keys alone.
+      const ActivationPlan& plan = plans[i];
+      for (const auto& k : reads) {
+        const bool through_keys =
+            std::find(plan.whole.begin(), plan.whole.end(), k.packed()) == plan.whole.end() &&
+            std::none_of(plan.atoms.begin(), plan.atoms.end(),
+                         [&](const DeltaAtom& d) { return d.predicate == k.packed() && !d.keyed; });
+        if (!through_keys) insert_sorted(readers_for(k.packed()).activations, static_cast<std::int32_t>(i));
+      }
+      recheck.push_back(static_cast<std::int32_t>(i));  // the first cycle evaluates every activation
+    }
+  }
+
+  // Forgets the named patterns before their library retires them (BehaviourComponent::forget_patterns):
+  // ends their instances as aborted, drops their pending requests, their status facts and every index
+  // entry, and frees their plans; the slots are indexed again when the library fills them.
+  std::size_t forget(std::span<const kb::Symbol> names) {
+    index_patterns();
+    std::vector<std::uint8_t> gone(indexed, 0);
+    std::vector<std::int32_t> slots;
+    for (const kb::Symbol name : names) {
+      const std::int32_t p = library.find(name);
+      if (p < 0 || static_cast<std::size_t>(p) >= indexed || gone[static_cast<std::size_t>(p)]) continue;
+      gone[static_cast<std::size_t>(p)] = 1;
+      slots.push_back(p);
+    }
+    if (slots.empty()) return 0;
+    auto is_gone = [&](std::int32_t p) { return p >= 0 && gone[static_cast<std::size_t>(p)] != 0; };
+    for (std::int32_t p : slots) {
+      auto& instances = instances_of[static_cast<std::size_t>(p)];
+      while (!instances.empty())
+        end_instance(instances.back(), Outcome::aborted, "its pattern was retired");
+    }
+    std::erase_if(pending, [&](const Request& r) { return is_gone(r.pattern); });
+    for (const auto& [p, a] : touched_atoms) {
+      DeltaAtom& d = plans[static_cast<std::size_t>(p)].atoms[static_cast<std::size_t>(a)];
+      d.keyed_facts.clear();
+      d.keyed_positions.clear();
+    }
+    touched_atoms.clear();
+    for (Readers& r : readers) {
+      std::erase_if(r.guards, is_gone);
+      std::erase_if(r.activations, is_gone);
+      if (!r.keyed) continue;
+      bool emptied = false;
+      for (auto& k : r.keys) {
+        std::erase_if(k.atoms, [&](const KeyedAtom& a) { return is_gone(a.pattern); });
+        emptied = emptied || k.atoms.empty();
+      }
+      if (emptied) {
+        // Keys no atom reads any more go, so that unique constants of ended plans do not pile up.
+        std::vector<Readers::Key> keys;
+        for (auto& k : r.keys) {
+          if (!k.atoms.empty()) keys.push_back(std::move(k));
+        }
+        r.keys.clear();
+        r.key_slots.clear();
+        r.keyed = false;
+        for (auto& k : keys)
+          r.key_for(k.first).atoms = std::move(k.atoms);
+        r.keyed = !r.keys.empty();
+      }
+    }
+    std::erase_if(activation_constant, is_gone);
+    std::erase_if(recheck, is_gone);
+    for (std::int32_t p : slots) {
+      const kb::Symbol name = pattern_at(p).name;
+      if (auto it = status_of.find(name.id()); it != status_of.end()) {
+        const std::array<kb::Term, 2> fact{kb::Term::symbol(name), it->second};
+        world.retract_fact(return_status, fact);
+        status_of.erase(it);
+      }
+      plans[static_cast<std::size_t>(p)] = ActivationPlan{};
+      evaluation_mode[static_cast<std::size_t>(p)] = 0;
+      guard_dirty[static_cast<std::size_t>(p)] = 0;
+      if (last_pattern == p) {
+        last_pattern = -1;
+        last_statement = nullptr;
+      }
+      forgotten_slots.push_back(p);
+    }
+    return slots.size();
   }
 
   void build_plan(std::size_t pattern, const std::vector<kb::PredicateKey>& reads) {
@@ -1386,6 +1486,10 @@ bool BehaviourComponent::request_activation(const kb::Term& call, std::uint64_t 
   impl_->index_patterns();
   impl_->queue_request(p, call, -1, false, request);
   return true;
+}
+
+std::size_t BehaviourComponent::forget_patterns(std::span<const kb::Symbol> names) {
+  return impl_->forget(names);
 }
 
 bool BehaviourComponent::abort_request(std::uint64_t request, std::string_view reason) {

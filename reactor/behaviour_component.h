@@ -97,6 +97,12 @@ class BehaviourComponent {
   /// request is pending or active. Used by the PBC to drop a plan whose goal was withdrawn.
   bool abort_request(std::uint64_t request, std::string_view reason);
 
+  /// Forgets the named patterns, which their library is about to retire (PatternLibrary::retire):
+  /// their instances end as aborted (reported as usual), their pending requests and
+  /// `return_status` facts go, and nothing of them stays in the component's indices. Call between
+  /// cycles. Returns how many patterns it forgot.
+  std::size_t forget_patterns(std::span<const kb::Symbol> names);
+
   /// A message from the agent's upper layers (the PBC's answer to a call, the CC's commitments): it is
   /// the fact `msg(message)` during the next cycle, as messages from other agents are.
   void post_message(const kb::Term& message);

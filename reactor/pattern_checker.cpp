@@ -111,8 +111,9 @@ class Checker {
   bool run(std::size_t first) {
     const std::size_t before = diagnostics_.error_count();
     index_names(first);
-    for (std::size_t i = first; i < patterns_.size(); ++i)
-      check(patterns_[i]);
+    for (std::size_t i = first; i < patterns_.size(); ++i) {
+      if (patterns_[i].name.valid()) check(patterns_[i]);  // a retired slot has no name
+    }
     return diagnostics_.error_count() == before;
   }
 
@@ -127,6 +128,7 @@ class Checker {
   void index_names(std::size_t first) {
     for (std::size_t i = 0; i < patterns_.size(); ++i) {
       const Pattern& p = patterns_[i];
+      if (!p.name.valid()) continue;  // a retired slot (PatternLibrary::retire)
       auto [it, inserted] = by_name_.try_emplace(p.name.id(), static_cast<std::int32_t>(i));
       if (!inserted && i >= first) {
         const Pattern& first = patterns_[static_cast<std::size_t>(it->second)];

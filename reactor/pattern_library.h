@@ -37,6 +37,21 @@ class PatternLibrary {
   /// this library sees the new patterns from its next cycle on.
   bool extend(std::vector<Pattern> more, kb::Diagnostics& diagnostics);
 
+  /// Retires the named patterns (those of a plan that ended): their memory is freed, their names are
+  /// unknown from now on, and later extend() calls reuse their slots, so that a long run's library
+  /// stays as large as what runs at once. A retired slot holds an empty pattern with no valid name.
+  /// A BehaviourComponent over the library must forget them first
+  /// (BehaviourComponent::forget_patterns), which the planning component does. Unknown names are
+  /// skipped; returns how many were retired.
+  std::size_t retire(std::span<const kb::Symbol> names);
+  /// Whether the slot `index` is retired and not yet reused.
+  bool retired(std::size_t index) const { return index < retired_.size() && retired_[index] != 0; }
+  /// Patterns in the library, not counting retired slots.
+  std::size_t live_size() const { return patterns_.size() - free_slots_.size(); }
+  /// Grows by one at every extend() that reused a retired slot: a BehaviourComponent indexes such
+  /// slots again when it sees a new version.
+  std::uint64_t version() const { return version_; }
+
   const std::deque<Pattern>& patterns() const { return patterns_; }
   const Pattern& pattern(std::size_t index) const { return patterns_[index]; }
   std::size_t size() const { return patterns_.size(); }
@@ -50,6 +65,9 @@ class PatternLibrary {
  private:
   std::deque<Pattern> patterns_;
   std::unordered_map<std::uint32_t, std::int32_t> by_name_;
+  std::vector<std::uint8_t> retired_;     // per slot
+  std::vector<std::int32_t> free_slots_;  // retired slots, reused last-retired first
+  std::uint64_t version_ = 0;
   std::vector<PrimitiveSignature> primitives_;
   std::vector<kb::Symbol> primitive_names_;
   bool checked_ = false;

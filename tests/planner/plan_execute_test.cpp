@@ -174,11 +174,15 @@ TEST(PlanningComponent, PlansAGoalTheBbcCalledAndRunsThePlan) {
   EXPECT_EQ(a.pbc->statistics().plans, 1u);
   EXPECT_EQ(a.pbc->statistics().replans, 0u);
   EXPECT_EQ(a.pbc->statistics().goals_done, 1u);
-  // The plan's patterns were added to the library the BBC runs: the root, light and press.
+  // The plan's patterns were added to the library the BBC runs (the root, light and press) and
+  // retired when the goal was done: their slots are free, their names unknown.
   ASSERT_EQ(a.library.size(), before + 3);
-  EXPECT_EQ(a.library.pattern(before).name.name(), "plan_agent_1");
-  EXPECT_EQ(a.library.pattern(before + 1).name.name(), "p1_light_1");
-  EXPECT_EQ(a.library.pattern(before + 2).name.name(), "p1_press_0");
+  EXPECT_EQ(a.library.live_size(), before);
+  EXPECT_EQ(a.pbc->statistics().patterns_retired, 3u);
+  for (std::size_t i = before; i < before + 3; ++i)
+    EXPECT_TRUE(a.library.retired(i)) << i;
+  EXPECT_EQ(a.library.find(kb::Symbol::intern("p1_light_1")), -1);
+  EXPECT_FALSE(a.holds("return_status(p1_light_1, success)"));
   EXPECT_TRUE(a.pbc->goals().empty());
   EXPECT_FALSE(a.blackboard.planning_view().mental().contains(
       kb::Term::compound("intends", {kb::Term::compound("light", {kb::Term::symbol("s1")})})));
@@ -186,6 +190,24 @@ TEST(PlanningComponent, PlansAGoalTheBbcCalledAndRunsThePlan) {
   ASSERT_EQ(events.size(), 1u);
   EXPECT_EQ(events[0].state, GoalState::done);
   EXPECT_EQ(kb::to_string(events[0].goal), "light(s1)");
+}
+
+// A long run's library holds only the plans that run: the second goal's plan takes the slots the
+// first one's left, and the BBC runs it from them.
+TEST(PlanningComponent, ThePatternsOfAnEndedPlanAreRetiredAndTheirSlotsReused) {
+  LampAgent a("");
+  const std::size_t before = a.library.size();
+  a.world.inbox.push_back(kb::Term::compound("go", {kb::Term::symbol("s1")}));
+  a.run(10);
+  ASSERT_EQ(a.pbc->statistics().goals_done, 1u);
+  a.world.inbox.push_back(kb::Term::compound("go", {kb::Term::symbol("s2")}));
+  a.run(10);
+  EXPECT_TRUE(a.holds("lit(s2)"));
+  EXPECT_EQ(a.pbc->statistics().goals_done, 2u);
+  EXPECT_EQ(a.pbc->statistics().plans, 2u);
+  EXPECT_EQ(a.pbc->statistics().patterns_retired, 6u);
+  EXPECT_EQ(a.library.size(), before + 3);  // reused, not grown
+  EXPECT_EQ(a.library.live_size(), before);
 }
 
 TEST(PlanningComponent, AGoalAlreadyReachedGivesAnEmptyPlanThatSucceeds) {
@@ -217,7 +239,8 @@ TEST(PlanningComponent, ReplansAfterAFailureWaitingLongerEachTimeThenGivesUp) {
   const auto events = a.pbc->take_events();
   ASSERT_EQ(events.size(), 1u);
   EXPECT_EQ(events[0].state, GoalState::failed);
-  EXPECT_EQ(events[0].reason.rfind("gave up after 3 attempts; last: plan plan_agent_3 failure", 0), 0u)
+  // The third plan reused the first one's number: names are unique among the plans in the library.
+  EXPECT_EQ(events[0].reason.rfind("gave up after 3 attempts; last: plan plan_agent_1 failure", 0), 0u)
       << events[0].reason;
   // The caller heard of it, with the reason.
   kb::FactBase& world = a.blackboard.behaviour_view().world();

@@ -36,12 +36,8 @@ constexpr double kOrderInterval = 20.0;
 constexpr double kMaxHeapGrowthBytes = 4.0 * 1024 * 1024;
 /// The same for the resident set (which also holds freed pages malloc has not returned).
 constexpr double kMaxRssGrowthBytes = 8.0 * 1024 * 1024;
-/// KNOWN GROWTH (docs/reliability.md, "Soak run"): the patterns a PBC compiles for a plan stay in its
-/// agent's library after the plan ended (reactor::PatternLibrary::extend adds, nothing retires), and
-/// reactor/ offers no way to drop them yet. Measured: 10,071 bytes of heap per added pattern in the
-/// grid, 12,962 in the KHEPERA world (24,338 and 34,848 patterns added after the warm-up). While the
-/// libraries grow, the test allows that much per added pattern and no more: any other growth fails.
-constexpr double kMaxHeapBytesPerAddedPattern = 16384.0;
+/// Memory is measured a second time half way, to tell growth that goes on from a late plateau.
+constexpr double kMidSeconds = 5500.0;
 /// Invariant bounds, as in fault_invariants_test.
 constexpr double kMaxGridPushingSeconds = 6.0;
 constexpr double kMaxKheperaPushingSeconds = 15.0;
@@ -114,9 +110,11 @@ Memory memory_now() {
 struct SoakResult {
   domains::RunSummary summary;
   domains::StepSnapshot last;
-  Memory warm, end;
+  Memory warm, mid, end;
+  kb::InternedCounts interned_warm, interned_end;
   double wall_seconds = 0;
-  std::size_t patterns_warm = 0, patterns_end = 0;  // patterns in the agents' own libraries, summed
+  std::size_t patterns_warm = 0, patterns_end = 0;  // pattern slots in the agents' own libraries, summed
+  bool mid_taken = false;
 };
 
 std::size_t library_patterns(const std::vector<domains::AgentContext*>& agents) {
@@ -153,7 +151,12 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
     if (!warm && snapshot.time >= kWarmUpSeconds) {
       warm = true;
       r.warm = memory_now();
+      r.interned_warm = kb::interned_counts();
       r.patterns_warm = library_patterns(agents);
+    }
+    if (!r.mid_taken && snapshot.time >= kMidSeconds) {
+      r.mid_taken = true;
+      r.mid = memory_now();
     }
     if (snapshot.time + 1e-9 >= kSoakSeconds - 1.0) r.last = snapshot;
   };
@@ -162,6 +165,7 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
   while (simulation.step()) {
   }
   r.end = memory_now();
+  r.interned_end = kb::interned_counts();
   r.patterns_end = library_patterns(agents);
   r.summary = simulation.summary();
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -205,32 +209,23 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
   const double heap_growth = r.end.heap - r.warm.heap;
   const double rss_growth = r.end.rss - r.warm.rss;
   std::printf(
-      "%s: %.0f s simulated in %.1f s wall; %zu of %zu orders done; heap in use %.1f MiB after %.0f s, %.1f "
-      "MiB "
-      "at the end (%+.2f MiB); RSS %.1f MiB, %.1f MiB (%+.2f MiB)\n",
+      "%s: %.0f s simulated in %.1f s wall; %zu of %zu orders done; heap in use %.1f MiB after %.0f s, "
+      "%.1f MiB after %.0f s, %.1f MiB at the end (%+.2f MiB); RSS %.1f, %.1f, %.1f MiB (%+.2f MiB)\n",
       label.c_str(), summary.sim_seconds, r.wall_seconds, summary.orders_done, summary.orders_total,
-      r.warm.heap / 1048576.0, kWarmUpSeconds, r.end.heap / 1048576.0, heap_growth / 1048576.0,
-      r.warm.rss / 1048576.0, r.end.rss / 1048576.0, rss_growth / 1048576.0);
-  const double added = static_cast<double>(r.patterns_end - r.patterns_warm);
-  std::printf(
-      "%s: the agents' pattern libraries grew from %zu to %zu patterns (%.0f bytes of heap growth per "
-      "pattern added)\n",
-      label.c_str(), r.patterns_warm, r.patterns_end, added > 0 ? heap_growth / added : 0.0);
-  if (r.patterns_end > r.patterns_warm) {
-    // The known cause (see kMaxHeapBytesPerAddedPattern): expected to fail the flat-memory check until
-    // reactor::PatternLibrary can retire the patterns of ended plans. Reported, and bounded by it.
-    std::printf(
-        "%s: KNOWN FAILURE of the flat-memory check: %+.2f MiB of heap with %.0f patterns of ended "
-        "plans kept (docs/reliability.md)\n",
-        label.c_str(), heap_growth / 1048576.0, added);
-    EXPECT_LT(heap_growth, kMaxHeapGrowthBytes + added * kMaxHeapBytesPerAddedPattern)
-        << label << ": the heap grew by more than the patterns of ended plans explain";
-    EXPECT_LT(rss_growth, kMaxRssGrowthBytes + added * kMaxHeapBytesPerAddedPattern)
-        << label << ": the resident set grew by more than the patterns of ended plans explain";
-  } else {
-    EXPECT_LT(heap_growth, kMaxHeapGrowthBytes) << label << ": the heap grew after the warm-up";
-    EXPECT_LT(rss_growth, kMaxRssGrowthBytes) << label << ": the resident set grew after the warm-up";
-  }
+      r.warm.heap / 1048576.0, kWarmUpSeconds, r.mid.heap / 1048576.0, kMidSeconds, r.end.heap / 1048576.0,
+      heap_growth / 1048576.0, r.warm.rss / 1048576.0, r.mid.rss / 1048576.0, r.end.rss / 1048576.0,
+      rss_growth / 1048576.0);
+  // The patterns of ended plans are retired and their slots reused (PatternLibrary::retire): the
+  // libraries hold the plans that run at once, a few more slots at a busier moment at most.
+  std::printf("%s: pattern slots in the agents' libraries: %zu after the warm-up, %zu at the end\n",
+              label.c_str(), r.patterns_warm, r.patterns_end);
+  // Terms are interned for the process's life (kb/term.h): new names and terms grow those tables.
+  std::printf("%s: interned texts %zu -> %zu, compound terms %zu -> %zu\n", label.c_str(),
+              r.interned_warm.texts, r.interned_end.texts, r.interned_warm.compounds,
+              r.interned_end.compounds);
+  EXPECT_LT(r.patterns_end, r.patterns_warm + r.patterns_warm / 4) << label << ": the libraries grew";
+  EXPECT_LT(heap_growth, kMaxHeapGrowthBytes) << label << ": the heap grew after the warm-up";
+  EXPECT_LT(rss_growth, kMaxRssGrowthBytes) << label << ": the resident set grew after the warm-up";
 }
 
 TEST(Soak, CrowdedGridTenThousandSecondsWithFaults) {
