@@ -16,6 +16,7 @@
 #include "kb/parser.h"
 #include "kb/printer.h"
 #include "reactor/behaviour_component.h"
+#include "reactor/pattern_parser.h"
 #include "tests/reactor/grid_fixture.h"
 
 namespace interrap::testing {
@@ -1321,6 +1322,65 @@ TEST(IncrementalActivation, AKeyedAtomIgnoresFactsOfOtherKeysAndValues) {
   a.world.set("reading(3, 2, 1)");
   a.run();
   EXPECT_EQ(a.world.log, (Strings{"act(3)"}));
+}
+
+}  // namespace
+}  // namespace interrap::testing
+
+// --- retiring patterns (the patterns of ended plans) -----------------------------------------------
+
+namespace interrap::testing {
+namespace {
+
+std::vector<reactor::Pattern> parsed(std::string_view text) {
+  kb::Diagnostics d;
+  auto patterns = reactor::parse_patterns(text, "more.pob", d);
+  EXPECT_FALSE(d.has_errors()) << d.format();
+  return patterns;
+}
+
+TEST(RetiredPatterns, AreForgottenAndTheirSlotsServeTheNextPatterns) {
+  Agent<> a;
+  a.load("(PoB base :type reactor :activation start :exec_body ex(act(base)))");
+  kb::Diagnostics d;
+  ASSERT_TRUE(a.library.extend(
+      parsed(
+          "(PoB old_r :type reactor :activation reading(1, C, 1) :exec_body while true do ex(act(old)) od)\n"
+          "(PoB old_q :type reactor :args (x) :activation left(x) :exec_body ex(act(x)))"),
+      d))
+      << d.format();
+  a.world.set("reading(1, 0, 1)");
+  a.run();
+  EXPECT_EQ(a.active(), (Strings{"old_r"}));
+  // Forgotten while an instance runs: it ends as aborted and leaves no status fact.
+  const std::vector<kb::Symbol> names{kb::Symbol::intern("old_r"), kb::Symbol::intern("old_q")};
+  EXPECT_EQ(a.bbc->forget_patterns(names), 2u);
+  EXPECT_TRUE(a.active().empty());
+  EXPECT_EQ(a.library.retire(names), 2u);
+  EXPECT_EQ(a.library.live_size(), 1u);
+  EXPECT_EQ(a.library.find(kb::Symbol::intern("old_r")), -1);
+  EXPECT_FALSE(a.blackboard.behaviour_view().world().contains(parse_fact("return_status(old_r, aborted)")));
+  // Their conditions activate nothing any more.
+  a.world.log.clear();
+  a.world.set("reading(1, 1, 1)");
+  a.world.set("left(7)");
+  a.run(2);
+  EXPECT_TRUE(a.world.log.empty());
+  // New patterns take the retired slots (the library does not grow) and run from them, a call between
+  // two of them included.
+  const std::size_t slots = a.library.size();
+  ASSERT_TRUE(a.library.extend(
+      parsed("(PoB new_r :type reactor :activation reading(1, C, 1) :exec_body activate([new_child(C)]))\n"
+             "(PoB new_child :args (c) :exec_body ex(act(c)))"),
+      d))
+      << d.format();
+  EXPECT_EQ(a.library.size(), slots);
+  EXPECT_EQ(a.library.live_size(), 3u);
+  a.world.clear("reading(1, 0, 1)");
+  a.world.clear("reading(1, 1, 1)");
+  a.world.set("reading(1, 2, 1)");
+  a.run(3);
+  EXPECT_EQ(a.world.log, (Strings{"act(2)"}));
 }
 
 }  // namespace
