@@ -152,12 +152,29 @@ struct ContactCounter final : b2ContactListener {
     return {b2Dot(va, m.normal) / kScale, -b2Dot(vb, m.normal) / kScale};
   }
 
+  // The two fixtures of a contact, by tag; it counts when one is a robot's and the other not the same
+  // robot's.
+  struct Touch {
+    std::uintptr_t a = 0, b = 0;
+    bool robot_a = false, robot_b = false;
+    bool counts() const {
+      return (robot_a || robot_b) && !(robot_a && robot_b && tag_index(a) == tag_index(b));
+    }
+  };
+  static Touch touch(b2Contact* contact) {
+    Touch t;
+    t.a = contact->GetFixtureA()->GetUserData().pointer;
+    t.b = contact->GetFixtureB()->GetUserData().pointer;
+    t.robot_a = robot_like(tag_kind(t.a));
+    t.robot_b = robot_like(tag_kind(t.b));
+    return t;
+  }
+
   void BeginContact(b2Contact* contact) override {
-    const std::uintptr_t a = contact->GetFixtureA()->GetUserData().pointer;
-    const std::uintptr_t b = contact->GetFixtureB()->GetUserData().pointer;
-    const bool ra = robot_like(tag_kind(a)), rb = robot_like(tag_kind(b));
-    if (!ra && !rb) return;
-    if (ra && rb && tag_index(a) == tag_index(b)) return;
+    const Touch t = touch(contact);
+    if (!t.counts()) return;
+    const std::uintptr_t a = t.a, b = t.b;
+    const bool ra = t.robot_a, rb = t.robot_b;
     const std::array<double, 2> speed = approach(contact);
     const double fastest = std::max(speed[0], speed[1]);
     auto caused = [&](std::size_t k) {
@@ -191,11 +208,10 @@ struct ContactCounter final : b2ContactListener {
   // Every touching contact, every physics step: a robot that drives into what it touches pushes.
   void PreSolve(b2Contact* contact, const b2Manifold* old_manifold) override {
     (void)old_manifold;
-    const std::uintptr_t a = contact->GetFixtureA()->GetUserData().pointer;
-    const std::uintptr_t b = contact->GetFixtureB()->GetUserData().pointer;
-    const bool ra = robot_like(tag_kind(a)), rb = robot_like(tag_kind(b));
-    if (!ra && !rb) return;
-    if (ra && rb && tag_index(a) == tag_index(b)) return;
+    const Touch t = touch(contact);
+    if (!t.counts()) return;
+    const std::uintptr_t a = t.a, b = t.b;
+    const bool ra = t.robot_a, rb = t.robot_b;
     const std::array<double, 2> speed = approach(contact);
     if (ra && speed[0] > kMinApproachSpeed) world->pushing_[tag_index(a)] = 1;
     if (rb && speed[1] > kMinApproachSpeed) world->pushing_[tag_index(b)] = 1;

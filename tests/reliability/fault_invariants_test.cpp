@@ -19,6 +19,7 @@
 #include "domains/scenario.h"
 #include "domains/simulation.h"
 #include "planner/forks_agent.h"
+#include "tests/reliability/box_count.h"
 
 namespace interrap {
 namespace {
@@ -90,19 +91,6 @@ FaultyRun run(const domains::Scenario& s, domains::WorldKind world, std::uint64_
   return r;
 }
 
-std::map<std::string, int> initial_boxes(const domains::Scenario& s) {
-  std::map<std::string, int> boxes;
-  for (const auto& shelf : s.shelves) {
-    for (const auto& g : shelf.goods)
-      ++boxes[g];
-  }
-  for (const auto& truck : s.trucks) {
-    for (const auto& g : truck.goods)
-      ++boxes[g];
-  }
-  return boxes;
-}
-
 void expect_invariants(const domains::Scenario& s, const FaultyRun& r, const std::string& crashed,
                        double crash_time, const std::string& label) {
   const domains::RunSummary& summary = r.summary;
@@ -116,15 +104,8 @@ void expect_invariants(const domains::Scenario& s, const FaultyRun& r, const std
       EXPECT_NE(o.forklift, crashed) << label << ": " << o.id << " done at " << o.finished;
   }
   ASSERT_TRUE(r.last) << label;
-  std::map<std::string, int> boxes;
-  for (const auto& [place, goods] : r.last->stock) {
-    for (const auto& g : goods)
-      ++boxes[g];
-  }
-  for (const auto& robot : r.last->robots) {
-    if (robot.carrying) ++boxes[*robot.carrying];
-  }
-  EXPECT_EQ(boxes, initial_boxes(s)) << label << ": a box was lost or made twice";
+  EXPECT_EQ(testing::boxes_in(*r.last), testing::initial_boxes(s))
+      << label << ": a box was lost or made twice";
   ASSERT_EQ(summary.crashed, std::vector<std::string>{crashed}) << label;
 
   // Collision attribution: every collision of the summary was seen as it began, and the robots' counts

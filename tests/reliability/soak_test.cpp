@@ -22,6 +22,7 @@
 #include "domains/scenario.h"
 #include "domains/simulation.h"
 #include "planner/forks_agent.h"
+#include "tests/reliability/box_count.h"
 
 namespace interrap {
 namespace {
@@ -172,19 +173,6 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
   return r;
 }
 
-std::map<std::string, int> initial_boxes(const domains::Scenario& s) {
-  std::map<std::string, int> boxes;
-  for (const auto& shelf : s.shelves) {
-    for (const auto& g : shelf.goods)
-      ++boxes[g];
-  }
-  for (const auto& truck : s.trucks) {
-    for (const auto& g : truck.goods)
-      ++boxes[g];
-  }
-  return boxes;
-}
-
 void check(const SoakResult& r, double max_pushing, const std::string& label) {
   const domains::RunSummary& summary = r.summary;
   EXPECT_GE(summary.sim_seconds, kSoakSeconds - 1.0) << label;
@@ -194,15 +182,8 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
     if (o.state == domains::OrderState::done && o.finished > 200.0) EXPECT_NE(o.forklift, "f3") << label;
   }
   EXPECT_EQ(summary.crashed, std::vector<std::string>{"f3"}) << label;
-  std::map<std::string, int> boxes;
-  for (const auto& [place, goods] : r.last.stock) {
-    for (const auto& g : goods)
-      ++boxes[g];
-  }
-  for (const auto& robot : r.last.robots) {
-    if (robot.carrying) ++boxes[*robot.carrying];
-  }
-  EXPECT_EQ(boxes, initial_boxes(soak_scenario())) << label << ": a box was lost or made twice";
+  EXPECT_EQ(testing::boxes_in(r.last), testing::initial_boxes(soak_scenario()))
+      << label << ": a box was lost or made twice";
   for (const auto& robot : summary.robot_collisions)
     EXPECT_LE(robot.max_pushing_seconds, max_pushing) << label << ": " << robot.id;
 
