@@ -204,24 +204,30 @@ std::optional<ForksQuery> forks_query(const kb::FactBase& world, const std::stri
   q.goods = std::string(goal.arguments()[1].as_symbol().name());
   q.from = std::string(goal.arguments()[2].as_symbol().name());
   q.to = std::string(goal.arguments()[3].as_symbol().name());
-  bool placed = false;
-  for (const kb::Term& f : world.facts()) {
-    if (!f.is_compound() || f.arity() != 2 || !f.arguments()[0].is_symbol() || !f.arguments()[1].is_symbol())
-      continue;
-    const std::string_view name = f.functor().name();
-    const std::string_view first = f.arguments()[0].as_symbol().name();
-    const std::string_view second = f.arguments()[1].as_symbol().name();
-    if (name == "stocked") {
-      q.stock.emplace_back(first, second);
-    } else if (name == "at" && first == forklift) {
-      if (auto c = parse_location(second)) {
-        q.position = *c;
-        placed = true;
-      }
-    } else if (name == "carrying" && first == forklift) {
-      q.carrying = std::string(second);
+  // Read from the relations, not world.facts(), which would intern every fact of the world model as a
+  // term; the stock in kb::compare order of its facts, as a listing gives it.
+  auto pairs = [&world](std::string_view predicate, auto visit) {
+    const kb::Relation* r = world.relation({kb::Symbol::intern(predicate), 2});
+    if (r == nullptr) return;
+    for (std::uint32_t id : r->rows()) {
+      const auto a = r->row(id);
+      if (a[0].is_symbol() && a[1].is_symbol()) visit(a[0].as_symbol().name(), a[1].as_symbol().name());
     }
-  }
+  };
+  pairs("stocked",
+        [&q](std::string_view place, std::string_view goods) { q.stock.emplace_back(place, goods); });
+  std::sort(q.stock.begin(), q.stock.end());
+  bool placed = false;
+  pairs("at", [&](std::string_view who, std::string_view where) {
+    if (who != forklift) return;
+    if (auto c = parse_location(where)) {
+      q.position = *c;
+      placed = true;
+    }
+  });
+  pairs("carrying", [&](std::string_view who, std::string_view goods) {
+    if (who == forklift) q.carrying = std::string(goods);
+  });
   if (!placed) return std::nullopt;
   return q;
 }

@@ -198,7 +198,8 @@ class FactBase {
   /// The number of facts.
   std::size_t size() const { return size_; }
 
-  /// Every fact as an atom term, sorted by kb::compare: a deterministic listing.
+  /// Every fact as an atom term, sorted by kb::compare: a deterministic listing. It interns every fact
+  /// as a compound term (kb/term.h), so code that runs every cycle reads `relation(key)` instead.
   std::vector<Term> facts() const;
 
   const Journal& journal() const { return journal_; }

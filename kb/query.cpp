@@ -65,6 +65,43 @@ bool unify_into(const Term& pattern, const Term& ground, Bindings& bindings) {
 // kInlineArity: 8 covers every predicate of the shipped domains.
 constexpr std::size_t kInlineArity = 8;
 
+enum class Resolution { ground, partial, absent };
+
+// A compound argument with variables, resolved under `bindings` without interning anything (matching
+// must not grow the term tables: a long run meets ever new partial terms). ground: `out` is the
+// interned ground term; partial: some variable is unbound, `out` is `t` itself, which unify_into
+// matches under the bindings; absent: the ground term was never made, so no fact holds it.
+Resolution resolve_existing(const Term& t, const Bindings& bindings, Term& out) {
+  const auto args = t.arguments();
+  std::array<Term, kInlineArity> inline_values;
+  std::vector<Term> heap;
+  std::span<Term> values(inline_values.data(), args.size());
+  if (args.size() > kInlineArity) {
+    heap.resize(args.size());
+    values = heap;
+  }
+  bool partial = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const Term& a = args[i];
+    if (a.is_variable()) {
+      values[i] = bindings[a.variable_slot()];
+      partial = partial || values[i].is_none();
+    } else if (a.is_compound() && !a.is_ground()) {
+      const Resolution r = resolve_existing(a, bindings, values[i]);
+      if (r == Resolution::absent) return r;
+      partial = partial || r == Resolution::partial;
+    } else {
+      values[i] = a;
+    }
+  }
+  if (partial) {
+    out = t;
+    return Resolution::partial;
+  }
+  out = Term::find_compound(t.functor(), values);
+  return out.is_none() ? Resolution::absent : Resolution::ground;
+}
+
 struct ResolvedArguments {
   // Raw storage, constructed only as far as the atom's arity: value-initialising all eight terms
   // costs more than resolving a typical atom (this runs for every atom a query meets).
@@ -72,6 +109,7 @@ struct ResolvedArguments {
   std::vector<Term> heap;
   std::span<Term> values;
   std::uint32_t unbound = 0;  // how many arguments still need unification
+  bool absent = false;        // an argument is a ground term no fact can hold: the atom has no solution
 
   ResolvedArguments(std::span<const Term> pattern, const Bindings& bindings) {
     Term* out;
@@ -89,8 +127,10 @@ struct ResolvedArguments {
         new (out + i) Term(value);
         if (!value.is_ground()) ++unbound;
       } else if (p.is_compound() && !p.is_ground()) {
-        new (out + i) Term(substitute(p, bindings));
-        if (!out[i].is_ground()) ++unbound;
+        new (out + i) Term();
+        const Resolution r = resolve_existing(p, bindings, out[i]);
+        if (r == Resolution::partial) ++unbound;
+        absent = absent || r == Resolution::absent;
       } else {
         new (out + i) Term(p);
       }
@@ -101,6 +141,7 @@ struct ResolvedArguments {
 
 bool solve_atom(const Formula& f, const FactSource& facts, Bindings& bindings, SolutionVisitor visit) {
   ResolvedArguments args(f.arguments, bindings);
+  if (args.absent) return false;
   if (args.unbound == 0) {
     for (const FactBase* base : facts.bases()) {
       const Relation* r = base->relation(f.predicate);

@@ -107,16 +107,9 @@ class CompoundTable {
   static constexpr std::size_t kArgumentBlock = 16384;
 
   std::uint32_t intern(Symbol functor, std::span<const Term> arguments) {
-    const std::size_t h = hash_terms(arguments) * 31 + functor.id();
+    const std::size_t h = hash(functor, arguments);
     std::lock_guard lock(mutex_);
-    auto [first, last] = ids_.equal_range(h);
-    for (auto it = first; it != last; ++it) {
-      const CompoundEntry& e = entries_[it->second];
-      if (e.functor == functor && e.arity == arguments.size() &&
-          std::equal(arguments.begin(), arguments.end(), e.arguments)) {
-        return it->second;
-      }
-    }
+    if (const std::uint32_t id = find_locked(h, functor, arguments); id != kAbsent) return id;
     Term* stored = allocate(arguments.size());
     bool ground = true;
     for (std::size_t i = 0; i < arguments.size(); ++i) {
@@ -128,6 +121,13 @@ class CompoundTable {
     ids_.emplace(h, id);
     return id;
   }
+  static constexpr std::uint32_t kAbsent = 0xffffffffU;
+  // The id of the compound, or kAbsent when it was never interned.
+  std::uint32_t find(Symbol functor, std::span<const Term> arguments) {
+    const std::size_t h = hash(functor, arguments);
+    std::lock_guard lock(mutex_);
+    return find_locked(h, functor, arguments);
+  }
   const CompoundEntry& entry(std::uint32_t id) const { return entries_[id]; }
   std::size_t size() {
     std::lock_guard lock(mutex_);
@@ -135,6 +135,21 @@ class CompoundTable {
   }
 
  private:
+  static std::size_t hash(Symbol functor, std::span<const Term> arguments) {
+    return hash_terms(arguments) * 31 + functor.id();
+  }
+  // Caller holds the lock.
+  std::uint32_t find_locked(std::size_t h, Symbol functor, std::span<const Term> arguments) const {
+    auto [first, last] = ids_.equal_range(h);
+    for (auto it = first; it != last; ++it) {
+      const CompoundEntry& e = entries_[it->second];
+      if (e.functor == functor && e.arity == arguments.size() &&
+          std::equal(arguments.begin(), arguments.end(), e.arguments)) {
+        return it->second;
+      }
+    }
+    return kAbsent;
+  }
   Term* allocate(std::size_t n) {
     if (blocks_.empty() || used_ + n > block_size_) {
       block_size_ = std::max(kArgumentBlock, n);
@@ -189,6 +204,13 @@ InternedCounts interned_counts() {
   return InternedCounts{texts().size(), compounds().size()};
 }
 
+std::vector<Term> interned_compounds(std::size_t from) {
+  std::vector<Term> out;
+  for (std::size_t id = from, n = compounds().size(); id < n; ++id)
+    out.push_back(Term::compound_with_id(static_cast<std::uint32_t>(id)));
+  return out;
+}
+
 Symbol Symbol::intern(std::string_view name) {
   return Symbol(texts().intern(name));
 }
@@ -209,6 +231,12 @@ Term Term::string(std::string_view text) {
 Term Term::compound(Symbol functor, std::span<const Term> arguments) {
   if (arguments.empty()) return symbol(functor);
   return Term(Kind::compound, compounds().intern(functor, arguments));
+}
+
+Term Term::find_compound(Symbol functor, std::span<const Term> arguments) {
+  if (arguments.empty()) return symbol(functor);
+  const std::uint32_t id = compounds().find(functor, arguments);
+  return id == CompoundTable::kAbsent ? Term() : Term(Kind::compound, id);
 }
 
 Term Term::compound(std::string_view functor, std::initializer_list<Term> arguments) {

@@ -11,6 +11,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace interrap::kb {
 
@@ -54,6 +55,9 @@ class Term {
   /// The compound term `functor(arguments...)`; with no arguments this is the symbol `functor`.
   static Term compound(Symbol functor, std::span<const Term> arguments);
   static Term compound(std::string_view functor, std::initializer_list<Term> arguments);
+  /// The compound term `functor(arguments...)` if it was ever made, else none; interns nothing. A term
+  /// that was never made is in no fact, so matching needs no more than this.
+  static Term find_compound(Symbol functor, std::span<const Term> arguments);
 
   constexpr Kind kind() const { return kind_; }
   constexpr bool is_none() const { return kind_ == Kind::none; }
@@ -90,6 +94,8 @@ class Term {
   friend constexpr bool operator==(const Term&, const Term&) = default;
 
  private:
+  friend std::vector<Term> interned_compounds(std::size_t from);
+  static Term compound_with_id(std::uint32_t id) { return Term(Kind::compound, id); }
   constexpr Term(Kind kind, std::uint64_t bits) : bits_(bits), kind_(kind) {}
   bool compound_is_ground() const;
   std::uint64_t bits_ = 0;
@@ -114,6 +120,9 @@ struct InternedCounts {
   std::size_t compounds = 0;
 };
 InternedCounts interned_counts();
+/// The compound terms interned after the first `from` (in interning order), to see what a run that
+/// keeps growing the table makes: `interned_compounds(interned_counts().compounds)` later.
+std::vector<Term> interned_compounds(std::size_t from);
 
 /// Hash of a sequence of terms (a fact's arguments). Inline: every fact-base probe starts with it.
 /// One multiply per term and one final mix, which brings the high bits (of reals, say) down to the

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <map>
 #include <string>
+#include <tuple>
 #include <utility>
 
 #include "domains/embedded.h"
@@ -107,8 +108,12 @@ class ForksPlanningLayer final : public domains::AgentLayers {
       const int width = context_.scenario.width;
       const auto node = static_cast<int>(a[2].as_integer());
       const kb::Term call = kb::Term::compound(
-          "goto_landmark", {kb::Term::integer(node % width), kb::Term::integer(node / width)});
+          "make_way", {kb::Term::integer(node % width), kb::Term::integer(node / width)});
       pbc_.make_way(call, kMakeWaySeconds);
+    } else if (name == "deadlock" && m.arity() == 1) {
+      // deadlock(open) from the CC: this forklift is in a deadlock that the CCs resolve with joint
+      // plans, and its own plans fail against it: they do not count until deadlock(ended).
+      pbc_.hold_goals(m.arguments()[0].as_symbol().name() == "open");
     } else if (name == "cancel" && m.arity() == 1) {
       const std::string id(m.arguments()[0].as_symbol().name());
       for (auto it = orders_.begin(); it != orders_.end(); ++it) {
@@ -166,27 +171,40 @@ class ForksPlanningLayer final : public domains::AgentLayers {
       error = "expected two fields l_X_Y";
       return std::nullopt;
     }
-    // Forklifts the agent sees now: agent_at(Id, X, Y).
-    std::vector<domains::Cell> avoid;
+    // Forklifts the agent sees now: agent_at(Id, X, Y), in kb::compare order of the facts. Read from the
+    // relations, not world.facts(): that would intern every percept as a term.
+    std::vector<std::pair<std::string_view, domains::Cell>> seen;
     const kb::FactBase& world = context_.blackboard.planning_view().world();
-    for (const kb::Term& f : world.facts()) {
-      if (f.is_compound() && f.functor().name() == "agent_at" && f.arity() == 3 &&
-          f.arguments()[1].is_integer() && f.arguments()[2].is_integer())
-        avoid.push_back(domains::Cell{static_cast<int>(f.arguments()[1].as_integer()),
-                                      static_cast<int>(f.arguments()[2].as_integer())});
+    if (const kb::Relation* r = world.relation({kb::Symbol::intern("agent_at"), 3})) {
+      for (std::uint32_t id : r->rows()) {
+        const auto a = r->row(id);
+        if (a[0].is_symbol() && a[1].is_integer() && a[2].is_integer())
+          seen.emplace_back(a[0].as_symbol().name(), domains::Cell{static_cast<int>(a[1].as_integer()),
+                                                                   static_cast<int>(a[2].as_integer())});
+      }
     }
+    std::sort(seen.begin(), seen.end(), [](const auto& a, const auto& b) {
+      return std::tie(a.first, a.second.x, a.second.y) < std::tie(b.first, b.second.x, b.second.y);
+    });
+    std::vector<domains::Cell> avoid;
+    for (const auto& s : seen)
+      avoid.push_back(s.second);
     // Something in front (a robot the KHEPERA sensors see, which has no agent_at): the field ahead.
     if (world.contains(kb::Term::symbol("object_in_front"))) {
       std::optional<domains::Cell> me;
       std::optional<domains::Heading> heading;
-      for (const kb::Term& f : world.facts()) {
-        if (!f.is_compound()) continue;
-        if (f.functor().name() == "my_pos" && f.arity() == 2 && f.arguments()[0].is_integer() &&
-            f.arguments()[1].is_integer())
-          me = domains::Cell{static_cast<int>(f.arguments()[0].as_integer()),
-                             static_cast<int>(f.arguments()[1].as_integer())};
-        if (f.functor().name() == "heading" && f.arity() == 1 && f.arguments()[0].is_symbol())
-          heading = domains::parse_heading(f.arguments()[0].as_symbol().name());
+      if (const kb::Relation* r = world.relation({kb::Symbol::intern("my_pos"), 2})) {
+        for (std::uint32_t id : r->rows()) {
+          const auto a = r->row(id);
+          if (a[0].is_integer() && a[1].is_integer())
+            me = domains::Cell{static_cast<int>(a[0].as_integer()), static_cast<int>(a[1].as_integer())};
+        }
+      }
+      if (const kb::Relation* r = world.relation({kb::Symbol::intern("heading"), 1})) {
+        for (std::uint32_t id : r->rows()) {
+          const auto a = r->row(id);
+          if (a[0].is_symbol()) heading = domains::parse_heading(a[0].as_symbol().name());
+        }
       }
       if (me && heading) avoid.push_back(domains::step(*me, *heading));
     }

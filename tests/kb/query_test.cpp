@@ -117,6 +117,32 @@ TEST_F(QueryTest, RepeatedVariablesMustAgree) {
   EXPECT_EQ(solutions("at(A, _, _)", world_), (Solutions{"A=r4 _=7", "A=r5 _=3"}));
 }
 
+// Matching a compound argument whose variables are bound, wholly or in part, makes no new term: a long
+// run meets ever new combinations (issue 8's soak run), and a ground term never made is in no fact.
+TEST(QueryNestedTest, MatchingCompoundArgumentsInternsNoTerm) {
+  FactBase facts;
+  load(facts,
+       "want(l1). want(l3). want(l9).\n"
+       "msg(activate(goto_landmark(l1, l2))).\n"
+       "msg(activate(goto_landmark(l3, l3))).\n");
+  Query partial("want(X) and msg(activate(goto_landmark(X, Y)))");
+  Query ground("want(X) and want(Y) and msg(activate(goto_landmark(X, Y)))");
+  Query negated("want(X) and want(Y) and not msg(activate(goto_landmark(X, Y)))");
+  const InternedCounts before = interned_counts();
+  std::vector<std::string> got;
+  for (const auto& v : all_solutions(partial.formula, facts, partial.variables.size()))
+    got.push_back(show(partial.variables, v));
+  EXPECT_EQ(got, (Solutions{"X=l1 Y=l2", "X=l3 Y=l3"}));
+  got.clear();
+  for (const auto& v : all_solutions(ground.formula, facts, ground.variables.size()))
+    got.push_back(show(ground.variables, v));
+  EXPECT_EQ(got, (Solutions{"X=l3 Y=l3"}));
+  EXPECT_EQ(all_solutions(negated.formula, facts, negated.variables.size()).size(), 8u);
+  const InternedCounts after = interned_counts();
+  EXPECT_EQ(after.compounds, before.compounds);
+  EXPECT_EQ(after.texts, before.texts);
+}
+
 TEST(QueryNestedTest, CompoundArgumentsWithNestedVariables) {
   FactBase facts;
   load(facts,

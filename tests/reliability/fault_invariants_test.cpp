@@ -98,10 +98,13 @@ void expect_invariants(const domains::Scenario& s, const FaultyRun& r, const std
   for (const auto& o : summary.orders) {
     EXPECT_TRUE(o.state == domains::OrderState::done || o.state == domains::OrderState::failed)
         << label << ": order " << o.id << " is " << to_string(o.state);
-    if (o.state == domains::OrderState::failed) EXPECT_FALSE(o.reason.empty()) << label << ": " << o.id;
+    if (o.state == domains::OrderState::failed) {
+      EXPECT_FALSE(o.reason.empty()) << label << ": " << o.id;
+    }
     // After the crash, an order the crashed forklift had was given to another, or failed with its reason.
-    if (o.state == domains::OrderState::done && o.finished > crash_time)
+    if (o.state == domains::OrderState::done && o.finished > crash_time) {
       EXPECT_NE(o.forklift, crashed) << label << ": " << o.id << " done at " << o.finished;
+    }
   }
   ASSERT_TRUE(r.last) << label;
   EXPECT_EQ(testing::boxes_in(*r.last), testing::initial_boxes(s))

@@ -21,6 +21,7 @@
 #include "domains/faults.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
+#include "kb/term.h"
 #include "planner/forks_agent.h"
 #include "tests/reliability/box_count.h"
 
@@ -116,7 +117,23 @@ struct SoakResult {
   double wall_seconds = 0;
   std::size_t patterns_warm = 0, patterns_end = 0;  // pattern slots in the agents' own libraries, summed
   bool mid_taken = false;
+  std::string grown;  // the functors of the compound terms interned after the warm-up, most first
 };
+
+// "name/arity count, ..." of the compound terms interned after the first `from`, the six most common.
+std::string grown_functors(std::size_t from) {
+  std::map<std::string, std::size_t> count;
+  for (const kb::Term& t : kb::interned_compounds(from))
+    ++count[kb::to_string(kb::PredicateKey{t.functor(), t.arity()})];
+  std::vector<std::pair<std::size_t, std::string>> most;
+  for (const auto& [name, n] : count)
+    most.emplace_back(n, name);
+  std::sort(most.begin(), most.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::string out;
+  for (std::size_t i = 0; i < most.size() && i < 6; ++i)
+    out += (i ? ", " : "") + most[i].second + " " + std::to_string(most[i].first);
+  return out;
+}
 
 std::size_t library_patterns(const std::vector<domains::AgentContext*>& agents) {
   std::size_t n = 0;
@@ -167,6 +184,7 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
   }
   r.end = memory_now();
   r.interned_end = kb::interned_counts();
+  r.grown = grown_functors(r.interned_warm.compounds);
   r.patterns_end = library_patterns(agents);
   r.summary = simulation.summary();
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -178,8 +196,12 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
   EXPECT_GE(summary.sim_seconds, kSoakSeconds - 1.0) << label;
   EXPECT_EQ(summary.orders_done + summary.orders_failed, summary.orders_total) << label;
   for (const auto& o : summary.orders) {
-    if (o.state == domains::OrderState::failed) EXPECT_FALSE(o.reason.empty()) << label << ": " << o.id;
-    if (o.state == domains::OrderState::done && o.finished > 200.0) EXPECT_NE(o.forklift, "f3") << label;
+    if (o.state == domains::OrderState::failed) {
+      EXPECT_FALSE(o.reason.empty()) << label << ": " << o.id;
+    }
+    if (o.state == domains::OrderState::done && o.finished > 200.0) {
+      EXPECT_NE(o.forklift, "f3") << label;
+    }
   }
   EXPECT_EQ(summary.crashed, std::vector<std::string>{"f3"}) << label;
   EXPECT_EQ(testing::boxes_in(r.last), testing::initial_boxes(soak_scenario()))
@@ -204,6 +226,7 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
   std::printf("%s: interned texts %zu -> %zu, compound terms %zu -> %zu\n", label.c_str(),
               r.interned_warm.texts, r.interned_end.texts, r.interned_warm.compounds,
               r.interned_end.compounds);
+  std::printf("%s: new compound terms by functor: %s\n", label.c_str(), r.grown.c_str());
   EXPECT_LT(r.patterns_end, r.patterns_warm + r.patterns_warm / 4) << label << ": the libraries grew";
   EXPECT_LT(heap_growth, kMaxHeapGrowthBytes) << label << ": the heap grew after the warm-up";
   EXPECT_LT(rss_growth, kMaxRssGrowthBytes) << label << ": the resident set grew after the warm-up";
