@@ -201,12 +201,23 @@ void ContractNetManager::record(const TaskRecord& task, ContractEvent::Kind kind
                                 std::string detail, double now, int round) {
   history_.push_back(
       ContractEvent{now, task.id, round < 0 ? task.round : round, kind, std::move(agent), std::move(detail)});
+  trim(history_);
+}
+
+template <typename Log>
+void ContractNetManager::trim(Log& log) {
+  if (policy_.history_limit == 0) return;
+  while (log.size() > policy_.history_limit) {
+    log.pop_front();
+    ++counters_.history_dropped;
+  }
 }
 
 void ContractNetManager::anomaly(const Message& message, std::string what, double now) {
   ++counters_.anomalies;
   anomalies_.push_back(
       ProtocolAnomaly{now, message.sender, message.performative, message.conversation_id, std::move(what)});
+  trim(anomalies_);
 }
 
 void ContractNetManager::send(Message message, double now) {

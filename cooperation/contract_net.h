@@ -85,6 +85,10 @@ struct ManagerPolicy {
   bool exclude_previous_contractors = true;  ///< a contractor that failed or fell silent is not invited again
   bool accept_late_done = true;  ///< inform-done from an earlier contractor of the task still completes it
   bool record_bids = true;       ///< proposal and refusal events in the history (off for fleets of thousands)
+  /// Events kept in history() and anomalies() each, the oldest dropped first (counted in
+  /// ManagerCounters::history_dropped), so a manager that runs for days stays bounded; 0 keeps all.
+  std::size_t history_limit = kDefaultHistoryLimit;
+  static constexpr std::size_t kDefaultHistoryLimit = 4096;
 };
 
 /// True for a message of the contract net: a cfp, propose, accept-proposal, reject-proposal or
@@ -180,7 +184,8 @@ struct ManagerCounters {
   std::uint64_t done = 0;
   std::uint64_t failed = 0;
   std::uint64_t anomalies = 0;
-  std::uint64_t messages_sent = 0;  ///< send calls (a cfp to 1,000 agents is one)
+  std::uint64_t messages_sent = 0;    ///< send calls (a cfp to 1,000 agents is one)
+  std::uint64_t history_dropped = 0;  ///< events and anomalies dropped past ManagerPolicy::history_limit
 };
 
 /// The announcer of the contract net. It owns nothing but its state: the transport must outlive it.
@@ -226,9 +231,9 @@ class ContractNetManager {
   const std::deque<TaskRecord>& tasks() const { return tasks_; }
   /// Tasks neither done nor failed.
   std::size_t open_tasks() const { return open_count_; }
-  /// The history of all tasks, in the order it happened.
-  const std::vector<ContractEvent>& history() const { return history_; }
-  const std::vector<ProtocolAnomaly>& anomalies() const { return anomalies_; }
+  /// The history of the tasks, in the order it happened: the last ManagerPolicy::history_limit events.
+  const std::deque<ContractEvent>& history() const { return history_; }
+  const std::deque<ProtocolAnomaly>& anomalies() const { return anomalies_; }
   const ManagerCounters& counters() const { return counters_; }
 
   /// Called once per task when it becomes done or failed, after its record is updated. The callback
@@ -249,6 +254,8 @@ class ContractNetManager {
   void record(const TaskRecord& task, ContractEvent::Kind kind, std::string agent, std::string detail,
               double now, int round = -1);
   void anomaly(const Message& message, std::string what, double now);
+  template <typename Log>
+  void trim(Log& log);
   void send(Message message, double now);
   void acknowledge(const Message& report, const TaskRecord& task, double now);
 
@@ -271,8 +278,8 @@ class ContractNetManager {
   std::vector<std::size_t> open_;  // indexes of tasks not final (and some just ended), in announce order
   std::size_t open_count_ = 0;
 
-  std::vector<ContractEvent> history_;
-  std::vector<ProtocolAnomaly> anomalies_;
+  std::deque<ContractEvent> history_;
+  std::deque<ProtocolAnomaly> anomalies_;
   ManagerCounters counters_;
   std::function<void(const TaskRecord&)> on_final_;
   std::vector<Delivery> inbox_;

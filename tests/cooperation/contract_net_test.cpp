@@ -98,6 +98,27 @@ kb::Term c1(std::string_view f, kb::Term a) {
   return kb::Term::compound(f, {a});
 }
 
+// The history keeps the last history_limit events, so a manager that runs for days stays bounded.
+TEST(ContractNetTest, TheHistoryKeepsTheLastEventsUpToItsLimit) {
+  ManagerPolicy policy;
+  policy.history_limit = 3;
+  Net net(policy);
+  net.add_cost("a", 5.0);
+  net.add_cost("b", 3.0);
+  ASSERT_TRUE(net.manager.announce("o1", order(1), 0.0));
+  net.tick();
+  net.tick();
+  EXPECT_TRUE(net.contractor("b").report_done("o1", net.now));
+  net.tick();
+  net.tick();
+  ASSERT_EQ(net.manager.task("o1")->state, TaskState::done);
+  // announced, two proposals, awarded, done: five events, the first two dropped.
+  EXPECT_EQ(net.history(),
+            (std::vector<std::string>{"t=0.2 o1#1 proposal b cost 3", "t=0.2 o1#1 awarded b cost 3",
+                                      "t=0.30000000000000004 o1#1 done b"}));
+  EXPECT_EQ(net.manager.counters().history_dropped, 2u);
+}
+
 TEST(ContractNetTest, AwardsTheCheapestRejectsTheOthersAndCompletes) {
   Net net;
   net.add_cost("a", 5.0);
