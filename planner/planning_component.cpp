@@ -54,6 +54,16 @@ void PlanningComponent::step(double now) {
     start(is_do ? t.arguments()[0] : t);
   }
   for (const reactor::RequestOutcome& outcome : bbc_.take_request_outcomes()) {
+    if (outcome.request != 0 && outcome.request == make_way_request_) {
+      // The yield move ended (on the yield field, or it could not be driven): the goals are planned
+      // again once the passer had its time.
+      make_way_request_ = 0;
+      for (GoalRecord& g : goals_) {
+        if (g.state == GoalState::running && g.request == 0)
+          g.retry_at = std::min(g.retry_at, now_ + make_way_wait_);
+      }
+      continue;
+    }
     auto it = std::find_if(goals_.begin(), goals_.end(), [&](const GoalRecord& g) {
       return g.state == GoalState::running && g.request == outcome.request;
     });
@@ -93,7 +103,9 @@ void PlanningComponent::start(const kb::Term& goal) {
 
 void PlanningComponent::wait_or_give_up(GoalRecord& record) {
   record.request = 0;
-  if (record.attempts >= options_.max_attempts) {
+  // Held (hold_goals): the failure does not count, but the next attempt still waits at least one delay.
+  if (held_ && record.attempts > 1) --record.attempts;
+  if (!held_ && record.attempts >= options_.max_attempts) {
     end(record, GoalState::failed,
         "gave up after " + std::to_string(record.attempts) + " attempt" + (record.attempts == 1 ? "" : "s") +
             "; last: " + record.reason);
@@ -171,6 +183,8 @@ bool PlanningComponent::attempt(GoalRecord& record) {
   }
   statistics_.patterns += compiled->actions + compiled->decompositions + 1;
   record.patterns = std::move(names);
+  // A joint plan's yield move still running ends: the agent follows its own plan again.
+  if (make_way_request_ != 0) bbc_.abort_request(std::exchange(make_way_request_, 0), "planning again");
   const std::uint64_t request = next_request_++;
   if (!bbc_.request_activation(kb::Term::symbol(compiled->root), request)) {
     record.reason = "the BBC refused the plan's root " + std::string(compiled->root.name());
@@ -218,6 +232,7 @@ bool PlanningComponent::make_way(const kb::Term& call, double wait) {
   const std::uint64_t request = next_request_++;
   if (!bbc_.request_activation(call, request)) return false;
   make_way_request_ = request;
+  make_way_wait_ = wait;
   for (GoalRecord& record : goals_) {
     if (record.state != GoalState::running) continue;
     if (record.request != 0) {
@@ -226,7 +241,8 @@ bool PlanningComponent::make_way(const kb::Term& call, double wait) {
       bbc_.abort_request(request, "making way for a joint plan");
       if (record.attempts > 0) --record.attempts;  // the plan did not fail
     }
-    record.retry_at = now_ + wait;
+    // `wait` after the yield move ends; at the latest, the move is aborted and the goal planned again.
+    record.retry_at = now_ + kMakeWayLimit * wait;
   }
   ++statistics_.joint_plans;
   return true;

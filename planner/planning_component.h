@@ -103,14 +103,22 @@ class PlanningComponent {
 
   /// Carries out the agent's part of a joint plan (section 3, the cooperative planning path): the plans
   /// running now are aborted, the BBC is asked to run `call` (a ground pattern call, such as
-  /// goto_landmark(X, Y) to a yield field), and every goal is planned again `wait` seconds later, from
-  /// wherever the agent is then. The aborted plans do not count as failed attempts. False when the BBC
-  /// refuses the call. A make_way still running from an earlier joint plan is aborted first.
+  /// make_way(X, Y) to a yield field), and every goal is planned again `wait` seconds after the call
+  /// ended (or at the latest kMakeWayLimit x `wait` after it, when the call is aborted), from wherever the
+  /// agent is then. The aborted plans do not count as failed attempts. False when the BBC refuses the
+  /// call. A make_way still running from an earlier joint plan is aborted first, and so is one still
+  /// running when the next plan is handed to the BBC.
   bool make_way(const kb::Term& call, double wait);
+  static constexpr double kMakeWayLimit = 3.0;
   /// The other side of a joint plan: another agent makes way, so every goal waiting to be planned again
   /// is planned at the latest `wait` seconds from now instead of after its replanning delay. Returns the
   /// number of goals brought forward.
   std::size_t replan_within(double wait);
+  /// While `held`, the agent is in a conflict its CC works on with joint plans (a deadlock episode):
+  /// its plans fail against the forklifts the joint plans move, so a plan that fails meanwhile does not
+  /// count as an attempt and no goal is given up. `false` ends the hold; attempts count again.
+  void hold_goals(bool held) { held_ = held; }
+  bool goals_held() const { return held_; }
 
   /// Goals that ended since the last take.
   std::vector<GoalEvent> take_events();
@@ -143,11 +151,13 @@ class PlanningComponent {
   std::uint64_t next_goal_ = 1;
   std::uint64_t next_request_ = 1;
   std::uint64_t make_way_request_ = 0;  // the request of the last make_way call, aborted by the next
+  double make_way_wait_ = 0.0;          // its wait
   std::uint64_t plans_made_ = 0;
   // Numbers of retired plans, for the next plans' names: names (and the terms built from them) are
   // interned for the process's life, so a long run reuses them instead of making new ones.
   std::set<std::uint64_t> free_plan_numbers_;
   double now_ = 0.0;
+  bool held_ = false;  // hold_goals
 };
 
 }  // namespace interrap::planner
