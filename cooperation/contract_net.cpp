@@ -16,6 +16,12 @@ std::string format_number(double value) {
   return std::string(buffer, end);
 }
 
+// The states after which a contract needs no more messages: forget_finished may drop it.
+bool is_final(ContractState s) {
+  return s == ContractState::acknowledged || s == ContractState::cancelled || s == ContractState::expired ||
+         s == ContractState::unacknowledged;
+}
+
 void check_seconds(double value, const char* type, const char* field, bool allow_zero) {
   if (!std::isfinite(value) || value < 0.0 || (!allow_zero && value == 0.0)) {
     throw std::invalid_argument(std::string(type) + "." + field + " must be a finite number of seconds " +
@@ -642,6 +648,7 @@ ContractNetContractor::ContractNetContractor(std::string name, Transport& transp
   check_seconds(policy_.offer_lifetime, "ContractorPolicy", "offer_lifetime", true);
   check_seconds(policy_.report_interval, "ContractorPolicy", "report_interval", false);
   check_count(policy_.max_reports, "ContractorPolicy", "max_reports");
+  check_seconds(policy_.forget_after, "ContractorPolicy", "forget_after", true);
   transport_.register_agent(name_);
 }
 
@@ -839,6 +846,19 @@ void ContractNetContractor::update(double now, std::vector<Delivery>* others) {
   }
   inbox_.clear();
   step(now);
+  if (policy_.forget_after > 0.0 && now >= next_sweep_) {
+    // Forget what was final at the last sweep; mark what is final now for the next one.
+    for (auto it = contracts_.begin(); it != contracts_.end();) {
+      Contract& c = it->second;
+      if (is_final(c.state) && c.seen_final) {
+        it = contracts_.erase(it);
+        continue;
+      }
+      c.seen_final = is_final(c.state);
+      ++it;
+    }
+    next_sweep_ = now + policy_.forget_after;
+  }
 }
 
 Contract* ContractNetContractor::held(std::string_view task_id) {
@@ -884,11 +904,7 @@ bool ContractNetContractor::report_failure(std::string_view task_id, std::string
 }
 
 std::size_t ContractNetContractor::forget_finished() {
-  return std::erase_if(contracts_, [](const auto& entry) {
-    const ContractState s = entry.second.state;
-    return s == ContractState::acknowledged || s == ContractState::cancelled || s == ContractState::expired ||
-           s == ContractState::unacknowledged;
-  });
+  return std::erase_if(contracts_, [](const auto& entry) { return is_final(entry.second.state); });
 }
 
 }  // namespace interrap::cooperation

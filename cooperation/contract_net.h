@@ -88,7 +88,7 @@ struct ManagerPolicy {
   /// Events kept in history() and anomalies() each, the oldest dropped first (counted in
   /// ManagerCounters::history_dropped), so a manager that runs for days stays bounded; 0 keeps all.
   std::size_t history_limit = kDefaultHistoryLimit;
-  static constexpr std::size_t kDefaultHistoryLimit = 4096;
+  static constexpr std::size_t kDefaultHistoryLimit = 1024;
 };
 
 /// True for a message of the contract net: a cfp, propose, accept-proposal, reject-proposal or
@@ -319,6 +319,9 @@ struct ContractorPolicy {
   double offer_lifetime = 10.0;  ///< an unanswered bid lapses this long after the cfp's reply_by
   double report_interval = 1.0;  ///< a report is repeated this often until acknowledged
   int max_reports = 30;          ///< reports sent (first one included) before giving up
+  /// A contract in a final state is forgotten (as forget_finished does) between forget_after and twice
+  /// that after it ended, so a contractor that works for days stays bounded; 0 keeps them all.
+  double forget_after = 600.0;
 };
 
 /// One of the contractor's bids or contracts.
@@ -336,6 +339,7 @@ struct Contract {
   double last_report_at = 0.0;
   std::string failure_reason;
   std::string proposal_tag;  ///< reply_with of the bid
+  bool seen_final = false;   ///< in a final state at the last sweep of ContractorPolicy::forget_after
 };
 
 struct ContractorCounters {
@@ -415,6 +419,7 @@ class ContractNetContractor {
   std::map<std::string, Contract> contracts_;  // by conversation id
   std::vector<ProtocolAnomaly> anomalies_;
   ContractorCounters counters_;
+  double next_sweep_ = -1.0;  // when update() next forgets the contracts final since the last sweep
   std::function<void(const Contract&, double)> on_award_, on_cancel_, on_expire_;
   std::vector<Delivery> inbox_;
 };

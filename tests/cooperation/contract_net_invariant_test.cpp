@@ -60,7 +60,10 @@ Outcome run(std::uint64_t seed) {
   InProcessTransport transport(
       {.latency = 0.05, .jitter = 0.1, .drop_probability = 0.1, .reorder_probability = 0.05, .seed = seed});
   ContractNetManager manager("dispatcher", transport,
-                             ManagerPolicy{.bidding_time = 1.0, .completion_timeout = 30.0, .max_awards = 4});
+                             ManagerPolicy{.bidding_time = 1.0,
+                                           .completion_timeout = 30.0,
+                                           .max_awards = 4,
+                                           .history_limit = 0});  // the checks read the whole history
   Outcome out;
   std::set<std::string> failed_once;  // tasks whose first attempt failed
   std::vector<Agent> agents(kContractors);

@@ -119,6 +119,25 @@ TEST(ContractNetTest, TheHistoryKeepsTheLastEventsUpToItsLimit) {
   EXPECT_EQ(net.manager.counters().history_dropped, 2u);
 }
 
+// A contractor forgets a finished contract between forget_after and twice that after it ended.
+TEST(ContractNetTest, AContractorForgetsFinishedContractsAfterAWhile) {
+  Net net;
+  ContractorPolicy policy;
+  policy.forget_after = 10.0;
+  net.add(
+      "b", [](const CallForProposals&) { return std::optional<double>(3.0); }, policy);
+  ASSERT_TRUE(net.manager.announce("o1", order(1), 0.0));
+  net.tick();
+  net.tick();
+  EXPECT_TRUE(net.contractor("b").report_done("o1", net.now));
+  net.run_until(15.0);
+  ASSERT_EQ(net.manager.task("o1")->state, TaskState::done);
+  ASSERT_EQ(net.contractor("b").contracts().size(), 1u);
+  EXPECT_EQ(net.contractor("b").contracts().at("o1#1").state, ContractState::acknowledged);
+  net.run_until(20.5);
+  EXPECT_TRUE(net.contractor("b").contracts().empty());
+}
+
 TEST(ContractNetTest, AwardsTheCheapestRejectsTheOthersAndCompletes) {
   Net net;
   net.add_cost("a", 5.0);
