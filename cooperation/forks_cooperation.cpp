@@ -57,6 +57,19 @@ class ContractNetAllocation final : public domains::OrderAllocation {
         manager_("dock", transport_, options.manager),
         geometry_(office.scenario()),
         announced_(office.order_count(), false) {
+    // The fields from which a shelf or truck is served.
+    std::vector<domains::Cell> places;
+    for (const domains::Shelf& s : office.scenario().shelves)
+      places.push_back(s.cell);
+    for (const domains::Truck& t : office.scenario().trucks)
+      places.push_back(t.bay);
+    for (const domains::Cell& p : places) {
+      for (domains::Heading h : {domains::Heading::north, domains::Heading::east, domains::Heading::south,
+                                 domains::Heading::west}) {
+        const domains::Cell f = domains::step(p, h);
+        if (geometry_.walkable(f)) access_nodes_.push_back(node(f));
+      }
+    }
     transport_.register_agent("dock");
     for (std::size_t a = 0; a < office.agent_count(); ++a) {
       const std::string& id = office.agent_id(a);
@@ -86,6 +99,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
         negotiate(a, *d.message, now);
     }
     resolve_conflicts(now);
+    tell_members();
     // New orders are announced while some forklift is free to bid: in release order, at most as many
     // at once as there are free forklifts.
     std::size_t free = 0;
@@ -381,6 +395,23 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     }
   }
 
+  // A forklift's CC tells its agent when it becomes a member of a deadlock episode, deadlock(open), and
+  // when it is a member of none any more, deadlock(ended): meanwhile its PBC does not give its order up
+  // (the plans fail against the forklifts the joint plans move).
+  void tell_members() {
+    const std::size_t n = office_.agent_count();
+    if (in_episode_.size() != n) in_episode_.assign(n, false);
+    for (std::size_t a = 0; a < n; ++a) {
+      const bool member =
+          std::any_of(episodes_.begin(), episodes_.end(), [a](const Episode& e) { return e.has(a); });
+      if (member == in_episode_[a]) continue;
+      in_episode_[a] = member;
+      static const kb::Term open = kb::Term::compound("deadlock", {kb::Term::symbol("open")});
+      static const kb::Term ended = kb::Term::compound("deadlock", {kb::Term::symbol("ended")});
+      if (!office_.agent_crashed(a)) office_.tell_agent(a, member ? open : ended);
+    }
+  }
+
   // Open episodes: resolved when their forklifts are free; a joint plan that has not freed them in its
   // time is given up, and the next one is planned.
   void follow_episodes(double now) {
@@ -462,13 +493,16 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   }
 
   // The next joint plan of an episode: the member (not yet tried at this level) with the nearest yield
-  // field off the routes of all the others makes way, a forklift without an order before one with; ties
-  // by name. Its CC is asked to commit by the CC of the member that waits for it.
+  // field off the routes of all the others makes way, a forklift without an order before one with, a
+  // clear yield path before one that is not; ties by name. Its CC is asked to commit by the CC of the
+  // member that waits for it.
   void propose_joint_plan(Episode& e, double now) {
-    for (int round = 0; round < 2; ++round) {
+    for (int round = 0; round <= kMaxEscalation + 1; ++round) {
       if (try_joint_plan(e, now)) return;
-      if (e.tried.empty()) return;
-      // Every member yielded at this level: yield further away (after the furthest, start again).
+      // Nobody can yield at all (no free field off the others' routes): wait for the floor to change.
+      if (e.tried.empty() && e.level == 0) return;
+      // Every member yielded at this level, or none can yield this far: yield further away (after the
+      // furthest, start again).
       e.tried.clear();
       e.level = e.level >= kMaxEscalation ? 0 : e.level + 1;
     }
@@ -478,16 +512,34 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     const NeighbourFunction neighbours = [this](int from, std::vector<int>& out) {
       neighbours_of(from, out);
     };
+    // A yield path is clear when no step of it drives up to another forklift: the field beyond each
+    // field it enters, in the direction it enters it, is free. A KHEPERA robot's sensors see a robot
+    // there, and its move fails (walk_ahead), so a yield path that is not clear may never be driven.
+    std::size_t yielder = 0;
+    const NeighbourFunction clear_neighbours = [&](int from, std::vector<int>& out) {
+      neighbours_of(from, out);
+      const domains::Cell f = cell(from);
+      std::erase_if(out, [&](int to) {
+        const domains::Cell t = cell(to);
+        const domains::Cell beyond{2 * t.x - f.x, 2 * t.y - f.y};
+        for (std::size_t k = 0; k < office_.agent_count(); ++k) {
+          if (k != yielder && !office_.agent_crashed(k) && office_.agent_cell(k) == beyond) return true;
+        }
+        return false;
+      });
+    };
     struct Choice {
       std::size_t yielder = 0;
       std::size_t passer = 0;
       YieldCell cell;
+      int quality = 0;  // the first of the searches below that found it
     };
     std::optional<Choice> best;
     const auto better = [&](const Choice& c) {
       if (!best) return true;
       const bool idle_c = office_.agent_idle(c.yielder), idle_b = office_.agent_idle(best->yielder);
       if (idle_c != idle_b) return idle_c;
+      if (c.quality != best->quality) return c.quality < best->quality;
       if (c.cell.steps() != best->cell.steps()) return c.cell.steps() < best->cell.steps();
       return office_.agent_id(c.yielder) < office_.agent_id(best->yielder);
     };
@@ -534,10 +586,24 @@ class ContractNetAllocation final : public domains::OrderAllocation {
       for (std::size_t k = 0; k < office_.agent_count(); ++k) {
         if (k != y.agent && k != *passer) blocked.push_back(node(office_.agent_cell(k)));
       }
-      std::optional<YieldCell> cell =
-          find_yield_cell(neighbours, start, node(office_.agent_cell(*passer)), route, blocked);
+      // The searches, best first: a clear yield path, then any. A forklift without an order is sent to
+      // a field that serves no shelf or truck first: it would leave an access field again at once
+      // (clear_access_field), back into the way.
+      yielder = y.agent;
+      const bool idle = office_.agent_idle(y.agent);
+      std::vector<int> off_access = route;
+      if (idle) off_access.insert(off_access.end(), access_nodes_.begin(), access_nodes_.end());
+      const int passer_node = node(office_.agent_cell(*passer));
+      std::optional<YieldCell> cell;
+      int quality = 0;
+      for (int q = 0; q < 4 && !cell; ++q) {
+        if (!idle && q % 2 == 0) continue;
+        cell = find_yield_cell(q < 2 ? clear_neighbours : neighbours, start, passer_node,
+                               q % 2 == 0 ? off_access : route, blocked);
+        quality = q;
+      }
       if (!cell) continue;
-      Choice c{y.agent, *passer, std::move(*cell)};
+      Choice c{y.agent, *passer, std::move(*cell), quality};
       if (better(c)) best = std::move(c);
     }
     if (!best) return false;
@@ -634,6 +700,8 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   std::vector<domains::Cell> last_cell_;
   std::vector<double> still_since_;
   std::vector<Episode> episodes_;  // deadlocks open
+  std::vector<bool> in_episode_;   // per forklift: its agent was told deadlock(open)
+  std::vector<int> access_nodes_;  // the fields that serve a shelf or truck
   std::uint64_t deadlocks_ = 0, joint_plans_ = 0, joint_plans_failed_ = 0, resolved_ = 0,
                 resolved_without_plan_ = 0, unresolved_ = 0;
 };
