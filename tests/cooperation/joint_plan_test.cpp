@@ -58,7 +58,8 @@ std::vector<std::string> commitments(const kb::Blackboard& board) {
 // When a joint plan is agreed, both agents' social models hold their commitment, and it is retracted
 // when the joint plan ends: committed(Self, yield(cell(X, Y)), Partner, Conversation) for the yielder
 // (its yield field), committed(Self, pass(cell(X, Y)), Partner, Conversation) for the passer (the field
-// the yielder leaves).
+// the yielder leaves). The head-on deadlock is joint#1; a later conflict (f1, without an order, parked
+// in front of the bay f2 comes to) has its own joint plan, which starts after joint#1 ended.
 TEST(JointPlanCommitments, BothSocialModelsHoldTheCommitmentWhileTheJointPlanRuns) {
   kb::Diagnostics d;
   const auto scenario = domains::load_scenario(source("tests/scenarios/aisle.yaml"), d);
@@ -90,30 +91,91 @@ TEST(JointPlanCommitments, BothSocialModelsHoldTheCommitmentWhileTheJointPlanRun
   domains::Simulation simulation(*scenario, library, options);
   const domains::RunSummary summary = simulation.run();
   EXPECT_EQ(summary.orders_done, 2u) << summary.to_json();
-  EXPECT_EQ(counter(summary, "joint_plans"), 1.0);
+  // Every joint plan freed its forklifts: one per deadlock, none given up.
+  EXPECT_EQ(counter(summary, "joint_plans"), counter(summary, "deadlocks"));
+  EXPECT_EQ(counter(summary, "joint_plans_failed"), 0.0);
   EXPECT_EQ(counter(summary, "deadlocks_unresolved"), 0.0);
 
   const std::vector<std::string> passer{R"(committed(f1, pass(cell(8, 2)), f2, "joint#1"))"};
   const std::vector<std::string> yielder{R"(committed(f2, yield(cell(9, 1)), f1, "joint#1"))"};
-  std::optional<double> first_both, last_any;
+  const auto of_first = [](const std::vector<std::string>& c) {
+    return !c.empty() && c[0].find("\"joint#1\"") != std::string::npos;
+  };
+  std::optional<double> first_both, last_first, first_other, last_any;
   for (const Seen& step : seen) {
-    // Only this joint plan's commitments, ever.
-    EXPECT_TRUE(step.f1.empty() || step.f1 == passer)
-        << step.time << ": " << ::testing::PrintToString(step.f1);
-    EXPECT_TRUE(step.f2.empty() || step.f2 == yielder)
-        << step.time << ": " << ::testing::PrintToString(step.f2);
+    // At most one commitment each, and joint#1's are exactly these.
+    EXPECT_LE(step.f1.size(), 1u) << step.time << ": " << ::testing::PrintToString(step.f1);
+    EXPECT_LE(step.f2.size(), 1u) << step.time << ": " << ::testing::PrintToString(step.f2);
+    if (of_first(step.f1)) {
+      EXPECT_EQ(step.f1, passer) << step.time;
+    }
+    if (of_first(step.f2)) {
+      EXPECT_EQ(step.f2, yielder) << step.time;
+    }
     if (!first_both && step.f1 == passer && step.f2 == yielder) first_both = step.time;
+    if (of_first(step.f1) || of_first(step.f2)) last_first = step.time;
+    if (!first_other &&
+        ((!step.f1.empty() && !of_first(step.f1)) || (!step.f2.empty() && !of_first(step.f2))))
+      first_other = step.time;
     if (!step.f1.empty() || !step.f2.empty()) last_any = step.time;
   }
   ASSERT_TRUE(first_both) << "the two commitments were never held together";
+  ASSERT_TRUE(last_first);
   ASSERT_TRUE(last_any);
-  // Held while the joint plan runs, retracted when it ends (both forklifts left their fields), long
-  // before the run ends.
-  EXPECT_GT(*last_any, *first_both);
+  // Held while the joint plan runs, retracted when it ends (both forklifts left their fields) and
+  // before any later joint plan; every commitment is gone long before the run ends.
+  EXPECT_GT(*last_first, *first_both);
+  if (first_other) {
+    EXPECT_GT(*first_other, *last_first);
+  }
   EXPECT_LT(*last_any, summary.sim_seconds - 10.0);
   EXPECT_TRUE(commitments(contexts[0]->blackboard).empty());
   EXPECT_TRUE(commitments(contexts[1]->blackboard).empty());
 }
+
+// crowded.yaml (twelve forklifts, one-cell aisles) with cooperative agents: deadlocks happen, and the
+// CCs leave none unresolved, in either world. A member of a deadlock does not lose its order while the
+// joint plans work on it (its CC holds its PBC's goals), and the yield moves are driven. The seeds are
+// ones on which KHEPERA robots used to leave several deadlocks unresolved (members gave their orders up
+// while blocked, yielders that never left their fields).
+struct CrowdedCase {
+  domains::WorldKind world;
+  std::uint64_t seed;
+};
+
+class CrowdedDock : public ::testing::TestWithParam<CrowdedCase> {};
+
+TEST_P(CrowdedDock, CooperativeAgentsLeaveNoDeadlockUnresolved) {
+  kb::Diagnostics d;
+  const auto scenario = domains::load_scenario(source("domains/forks/scenarios/crowded.yaml"), d);
+  ASSERT_TRUE(scenario) << d.format();
+  reactor::PatternLibrary library;
+  ASSERT_TRUE(domains::load_forklift_library(GetParam().world, library, d, /*planned=*/true)) << d.format();
+  const auto plans = planner::ForksPlanLibrary::load(d);
+  ASSERT_TRUE(plans) << d.format();
+  domains::RunOptions options;
+  options.world = GetParam().world;
+  options.seed = GetParam().seed;
+  options.layers = planner::forks_planning_layers(*plans);
+  options.allocation = contract_net_allocation();
+  domains::Simulation simulation(*scenario, library, options);
+  const domains::RunSummary summary = simulation.run();
+  EXPECT_GT(counter(summary, "deadlocks"), 0.0);
+  EXPECT_EQ(counter(summary, "deadlocks_unresolved"), 0.0) << summary.to_json();
+  EXPECT_GE(counter(summary, "joint_plans"), counter(summary, "deadlocks"));
+  EXPECT_GT(counter(summary, "joint_plans_carried_out"), 0.0);
+  EXPECT_GT(summary.orders_done, summary.orders_total / 2);
+}
+
+INSTANTIATE_TEST_SUITE_P(BothWorlds, CrowdedDock,
+                         ::testing::Values(CrowdedCase{domains::WorldKind::grid, 11},
+                                           CrowdedCase{domains::WorldKind::khepera, 5},
+                                           CrowdedCase{domains::WorldKind::khepera, 9},
+                                           CrowdedCase{domains::WorldKind::khepera, 10}),
+                         [](const auto& info) {
+                           return std::string(domains::to_string(info.param.world)) + "_seed_" +
+                                  std::to_string(info.param.seed);
+                         });
 
 struct CliRun {
   int exit_code = -1;
@@ -153,14 +215,19 @@ TEST(JointPlanGolden, TheAisleDeadlockTraceMatchesTheGoldenFile) {
   const std::string summary = read_file(summary_file);
   ASSERT_FALSE(trace.empty()) << run.out;
 
-  // Both orders done, one deadlock, one joint plan, nothing left unresolved.
-  EXPECT_NE(summary.find("\"orders_done\":2,"), std::string::npos) << summary;
-  EXPECT_NE(summary.find("\"deadlocks\":1.000"), std::string::npos) << summary;
-  EXPECT_NE(summary.find("\"joint_plans\":1.000"), std::string::npos) << summary;
-  EXPECT_NE(summary.find("\"deadlocks_unresolved\":0.000"), std::string::npos) << summary;
-  EXPECT_NE(summary.find("\"cooperative_planning\":1.000"), std::string::npos) << summary;
-  // The joint plan in the trace: both BBCs note it (f2 makes way to field 22, (9, 1), for f1), and in
-  // the same cycle the yielder's BBC starts the drive to its yield field that its PBC requested.
+  // Both orders done; every deadlock resolved by its first joint plan, nothing left unresolved.
+  const auto number = [&summary](const std::string& key) {
+    const auto at = summary.find("\"" + key + "\":");
+    return at == std::string::npos ? -1.0 : std::strtod(summary.c_str() + at + key.size() + 3, nullptr);
+  };
+  EXPECT_EQ(number("orders_done"), 2.0) << summary;
+  EXPECT_GE(number("deadlocks"), 1.0) << summary;
+  EXPECT_EQ(number("joint_plans"), number("deadlocks")) << summary;
+  EXPECT_EQ(number("joint_plans_failed"), 0.0) << summary;
+  EXPECT_EQ(number("deadlocks_unresolved"), 0.0) << summary;
+  EXPECT_EQ(number("cooperative_planning"), number("deadlocks")) << summary;
+  // The head-on joint plan in the trace: both BBCs note it (f2 makes way to field 22, (9, 1), for f1),
+  // and in the same cycle the yielder's BBC starts the yield move (make_way) that its PBC requested.
   EXPECT_EQ(count(trace, "\"agent\":\"f1\",\"active\":"), count(trace, "\"agent\":\"f2\",\"active\":"));
   std::size_t noted_f1 = 0, noted_f2 = 0, yield_moves = 0;
   std::istringstream lines(trace);
@@ -172,7 +239,7 @@ TEST(JointPlanGolden, TheAisleDeadlockTraceMatchesTheGoldenFile) {
     if (noted && line.find("\"agent\":\"f1\"") != std::string::npos) ++noted_f1;
     if (noted && line.find("\"agent\":\"f2\"") != std::string::npos) {
       ++noted_f2;
-      if (activated.find("\"goto_landmark(9, 1)#") != std::string::npos) ++yield_moves;
+      if (activated.find("\"make_way(9, 1)#") != std::string::npos) ++yield_moves;
     }
   }
   EXPECT_EQ(noted_f1, 1u);

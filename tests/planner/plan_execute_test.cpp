@@ -250,6 +250,36 @@ TEST(PlanningComponent, ReplansAfterAFailureWaitingLongerEachTimeThenGivesUp) {
   EXPECT_TRUE(noted) << kb::format_facts(world);
 }
 
+// While the CC holds the goals (the agent is in a deadlock it resolves with joint plans), failed plans
+// do not count: the goal is planned again and again, past max_attempts, and is not given up. Once the
+// hold ends, the attempts count again and the goal is given up within max_attempts more plans.
+TEST(PlanningComponent, HeldGoalsAreNotGivenUpUntilTheHoldEnds) {
+  PlanningOptions options;
+  options.max_attempts = 3;
+  options.replan_delay_seconds = 1.0;
+  LampAgent a("press -> ex(press(?s))", options);
+  a.world.broken.insert("press(s1)");
+  a.pbc->hold_goals(true);
+  EXPECT_TRUE(a.pbc->goals_held());
+  a.world.inbox.push_back(kb::Term::compound("go", {kb::Term::symbol("s1")}));
+  a.run(40);
+  const std::size_t held_presses = a.world.presses.size();
+  EXPECT_GT(held_presses, 2u * options.max_attempts);
+  EXPECT_EQ(a.pbc->statistics().goals_failed, 0u);
+  EXPECT_TRUE(a.pbc->take_events().empty());
+  ASSERT_EQ(a.pbc->goals().size(), 1u);
+  EXPECT_LT(a.pbc->goals()[0].attempts, options.max_attempts);
+
+  a.pbc->hold_goals(false);
+  a.run(60);
+  EXPECT_EQ(a.pbc->statistics().goals_failed, 1u);
+  EXPECT_LE(a.world.presses.size() - held_presses, options.max_attempts);
+  const auto events = a.pbc->take_events();
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].state, GoalState::failed);
+  EXPECT_EQ(events[0].reason.rfind("gave up after 3 attempts", 0), 0u) << events[0].reason;
+}
+
 TEST(PlanningComponent, AGoalWithoutAProblemFailsWithTheBuildersDiagnostic) {
   PlanningOptions options;
   options.max_attempts = 2;
@@ -444,23 +474,26 @@ TEST(JointPlans, AHeadOnAisleDeadlockIsResolvedOnlyByTheCooperativePath) {
   reactor::MemoryTraceSink trace;
   const domains::RunSummary coop = run_aisle("cooperative", &trace);
   EXPECT_EQ(coop.orders_done, 2u) << coop.to_json();
-  EXPECT_EQ(counter(coop, "deadlocks"), 1.0);
-  EXPECT_EQ(counter(coop, "joint_plans"), 1.0);
-  EXPECT_EQ(counter(coop, "joint_plans_carried_out"), 1.0);
-  EXPECT_EQ(counter(coop, "paths.cooperative_planning"), 1.0);
+  // Every deadlock (the head-on one, and the forklift without an order parked in front of the bay
+  // afterwards) was resolved by its first joint plan, which the yielder carried out.
+  EXPECT_GE(counter(coop, "deadlocks"), 1.0);
+  EXPECT_EQ(counter(coop, "joint_plans"), counter(coop, "deadlocks"));
+  EXPECT_EQ(counter(coop, "joint_plans_failed"), 0.0);
+  EXPECT_EQ(counter(coop, "joint_plans_carried_out"), counter(coop, "joint_plans"));
+  EXPECT_EQ(counter(coop, "paths.cooperative_planning"), counter(coop, "deadlocks"));
   EXPECT_EQ(counter(coop, "deadlocks_unresolved"), 0.0);
-  // The yielder's BBC ran the joint plan: a goto_landmark requested by its PBC with no parent (no
+  // The yielder's BBC ran the joint plan: a make_way requested by its PBC with no parent (no
   // plan_<agent>_<n> root nor p<n>_ node in the line; the BBC's note joint_plan_agreed may be there).
   std::string made_way;
   for (std::string line : trace.lines) {
     for (auto at = line.find("joint_plan_agreed"); at != std::string::npos;
          at = line.find("joint_plan_agreed"))
       line.erase(at, std::string_view("joint_plan_agreed").size());
-    if (line.find("\"activated\":[\"goto_landmark(") != std::string::npos &&
+    if (line.find("\"activated\":[\"make_way(") != std::string::npos &&
         line.find("plan_") == std::string::npos)
       made_way = line;
   }
-  EXPECT_FALSE(made_way.empty()) << "no goto_landmark outside a plan: the yield move";
+  EXPECT_FALSE(made_way.empty()) << "no make_way outside a plan: the yield move";
   // Same run, same outcome.
   const domains::RunSummary again = run_aisle("cooperative");
   auto orders_of = [](const domains::RunSummary& r) {
