@@ -32,14 +32,22 @@ constexpr double kSoakSeconds = 10000.0;
 /// Memory is first measured here: the fleet has planned, compiled and run patterns, the contract net
 /// has had its first rounds, every buffer has reached its working size.
 constexpr double kWarmUpSeconds = 1000.0;
-/// An order every this many seconds, to the end of the run (see soak_scenario).
+/// An order every this many seconds until kLastOrderSeconds (see soak_scenario).
 constexpr double kOrderInterval = 20.0;
+/// No order is released after this: every order has ended (done, or failed after its contracts) by
+/// kIdleSeconds, and from there to the end the fleet idles with its faults on, so what memory does
+/// then shows growth with time apart from growth with work.
+constexpr double kLastOrderSeconds = 7000.0;
+constexpr double kIdleSeconds = 9000.0;
 /// The largest growth of the heap in use from the warm-up to the end that counts as flat.
 constexpr double kMaxHeapGrowthBytes = 4.0 * 1024 * 1024;
 /// The same for the resident set (which also holds freed pages malloc has not returned).
 constexpr double kMaxRssGrowthBytes = 8.0 * 1024 * 1024;
 /// Memory is measured a second time half way, to tell growth that goes on from a late plateau.
 constexpr double kMidSeconds = 5500.0;
+/// The most the heap may grow while the fleet idles (kIdleSeconds to the end): none, but for malloc's
+/// bookkeeping.
+constexpr double kMaxIdleHeapGrowthBytes = 64.0 * 1024;
 /// Invariant bounds, as in fault_invariants_test.
 constexpr double kMaxGridPushingSeconds = 6.0;
 constexpr double kMaxKheperaPushingSeconds = 15.0;
@@ -78,7 +86,7 @@ domains::Scenario soak_scenario() {
                                {"t3", "sugar", Kind::unload}, {"t2", "rice", Kind::load}};
   s->orders.clear();
   int n = 0;
-  for (double t = 0.0; t + 2 * kOrderInterval < kSoakSeconds - 500.0; t += 2 * kOrderInterval) {
+  for (double t = 0.0; t + 2 * kOrderInterval <= kLastOrderSeconds; t += 2 * kOrderInterval) {
     const Trip& trip = trips[static_cast<std::size_t>(n / 2) % std::size(trips)];
     for (int half = 0; half < 2; ++half) {
       domains::Order o;
@@ -112,11 +120,11 @@ Memory memory_now() {
 struct SoakResult {
   domains::RunSummary summary;
   domains::StepSnapshot last;
-  Memory warm, mid, end;
+  Memory warm, mid, idle, end;
   kb::InternedCounts interned_warm, interned_end;
   double wall_seconds = 0;
   std::size_t patterns_warm = 0, patterns_end = 0;  // pattern slots in the agents' own libraries, summed
-  bool mid_taken = false;
+  bool mid_taken = false, idle_taken = false;
   std::string grown;  // the functors of the compound terms interned after the warm-up, most first
 };
 
@@ -176,6 +184,10 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
       r.mid_taken = true;
       r.mid = memory_now();
     }
+    if (!r.idle_taken && snapshot.time >= kIdleSeconds) {
+      r.idle_taken = true;
+      r.idle = memory_now();
+    }
     if (snapshot.time + 1e-9 >= kSoakSeconds - 1.0) r.last = snapshot;
   };
   const auto started = std::chrono::steady_clock::now();
@@ -211,12 +223,20 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
 
   const double heap_growth = r.end.heap - r.warm.heap;
   const double rss_growth = r.end.rss - r.warm.rss;
+  const double idle_growth = r.end.heap - r.idle.heap;
+  std::size_t later_orders = 0;  // released after the warm-up
+  for (const auto& o : soak_scenario().orders)
+    later_orders += o.release >= kWarmUpSeconds ? 1 : 0;
   std::printf(
       "%s: %.0f s simulated in %.1f s wall; %zu of %zu orders done; heap in use %.1f MiB after %.0f s, "
-      "%.1f MiB after %.0f s, %.1f MiB at the end (%+.2f MiB); RSS %.1f, %.1f, %.1f MiB (%+.2f MiB)\n",
+      "%.1f MiB after %.0f s, %.1f MiB after %.0f s (idle from there), %.1f MiB at the end (%+.2f MiB; "
+      "%.1f KiB per order released after the warm-up; %+.1f KiB while idle); RSS %.1f, %.1f, %.1f MiB "
+      "(%+.2f MiB)\n",
       label.c_str(), summary.sim_seconds, r.wall_seconds, summary.orders_done, summary.orders_total,
-      r.warm.heap / 1048576.0, kWarmUpSeconds, r.mid.heap / 1048576.0, kMidSeconds, r.end.heap / 1048576.0,
-      heap_growth / 1048576.0, r.warm.rss / 1048576.0, r.mid.rss / 1048576.0, r.end.rss / 1048576.0,
+      r.warm.heap / 1048576.0, kWarmUpSeconds, r.mid.heap / 1048576.0, kMidSeconds, r.idle.heap / 1048576.0,
+      kIdleSeconds, r.end.heap / 1048576.0, heap_growth / 1048576.0,
+      (r.idle.heap - r.warm.heap) / 1024.0 / static_cast<double>(std::max<std::size_t>(later_orders, 1)),
+      idle_growth / 1024.0, r.warm.rss / 1048576.0, r.mid.rss / 1048576.0, r.end.rss / 1048576.0,
       rss_growth / 1048576.0);
   // The patterns of ended plans are retired and their slots reused (PatternLibrary::retire): the
   // libraries hold the plans that run at once, a few more slots at a busier moment at most.
@@ -229,6 +249,7 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
   std::printf("%s: new compound terms by functor: %s\n", label.c_str(), r.grown.c_str());
   EXPECT_LT(r.patterns_end, r.patterns_warm + r.patterns_warm / 4) << label << ": the libraries grew";
   EXPECT_LT(heap_growth, kMaxHeapGrowthBytes) << label << ": the heap grew after the warm-up";
+  EXPECT_LT(idle_growth, kMaxIdleHeapGrowthBytes) << label << ": the heap grew while the fleet idled";
   EXPECT_LT(rss_growth, kMaxRssGrowthBytes) << label << ": the resident set grew after the warm-up";
 }
 
