@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -223,11 +224,20 @@ TEST(Cli, RunSelectsWithTheParametersTuneWrote) {
 
 TEST(Cli, SvgMarksTheEventsOfTheRunWhereTheyHappened) {
   const std::string svg = temp_path("aisle.svg");
-  CliRun r =
-      run_cli("run " + std::string(INTERRAP_SOURCE_DIR) + "/tests/scenarios/aisle.yaml --quiet --svg " + svg);
+  const std::string summary = temp_path("aisle.json");
+  CliRun r = run_cli("run " + std::string(INTERRAP_SOURCE_DIR) +
+                     "/tests/scenarios/aisle.yaml --quiet --svg " + svg + " --summary-json " + summary);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   const std::string text = read_file(svg);
-  EXPECT_EQ(count(text, "class=\"event joint_plan\""), 1u) << text.substr(0, 400);
+  // One mark per joint plan a yielder carried out (the head-on deadlock's, and any later one).
+  const std::string json = read_file(summary);
+  const auto at = json.find("\"joint_plans_carried_out\":");
+  ASSERT_NE(at, std::string::npos) << json;
+  const double carried_out =
+      std::strtod(json.c_str() + at + std::strlen("\"joint_plans_carried_out\":"), nullptr);
+  EXPECT_GE(carried_out, 1.0);
+  EXPECT_EQ(static_cast<double>(count(text, "class=\"event joint_plan\"")), carried_out)
+      << text.substr(0, 400);
   EXPECT_GE(count(text, "class=\"event replan\""), 2u);
   EXPECT_GE(count(text, "class=\"event blocked\""), 1u);
   EXPECT_NE(text.find("<title>f"), std::string::npos);
