@@ -2,10 +2,13 @@
 // worlds, and the determinism of a run.
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "domains/scenario.h"
 #include "domains/simulation.h"
+#include "kb/printer.h"
 #include "reactor/pattern_library.h"
 #include "reactor/trace.h"
 
@@ -82,6 +85,68 @@ TEST(Forklift, DefaultDockRunsToItsTimeLimitAndAccountsForEveryOrder) {
       EXPECT_FALSE(o.reason.empty()) << o.id;
     }
   }
+}
+
+// The yield move of a joint plan (plan.pob's make_way) gives up after its third failed attempt and
+// cleans up its beliefs: a forklift told to make way past one that does not move must not keep driving
+// at it (issue 8: bounded pushing).
+class AskOnce final : public AgentLayers {
+ public:
+  AskOnce(AgentContext& context, kb::Term call, std::vector<reactor::RequestOutcome>& outcomes)
+      : context_(context), call_(call), outcomes_(outcomes) {}
+  void after_cycle(double) override {
+    if (!asked_) asked_ = context_.bbc.request_activation(call_, 1);
+    for (auto& o : context_.bbc.take_request_outcomes())
+      outcomes_.push_back(std::move(o));
+  }
+
+ private:
+  AgentContext& context_;
+  kb::Term call_;
+  std::vector<reactor::RequestOutcome>& outcomes_;
+  bool asked_ = false;
+};
+
+TEST(Forklift, AYieldMoveThatCannotGetThroughGivesUpAfterThreeAttempts) {
+  kb::Diagnostics diagnostics;
+  auto loaded = load_scenario(std::string(INTERRAP_SOURCE_DIR) + "/tests/scenarios/aisle.yaml", diagnostics);
+  ASSERT_TRUE(loaded.has_value()) << diagnostics.format();
+  Scenario scenario = *loaded;
+  scenario.orders.resize(1);
+  scenario.orders[0].release = 1000;  // after the end: the run goes on to its time limit, f2 stays put
+  scenario.time_limit = 120;
+  scenario.forklifts[1].start = Cell{6, 2};  // f2 stands in the aisle, in f1's way east
+  reactor::PatternLibrary library;
+  ASSERT_TRUE(load_forklift_library(WorldKind::grid, library, diagnostics, true)) << diagnostics.format();
+  reactor::MemoryTraceSink trace;
+  RunOptions options;
+  options.world = WorldKind::grid;
+  options.trace = &trace;
+  const kb::FactBase* f1_world = nullptr;
+  std::vector<reactor::RequestOutcome> outcomes;
+  options.layers = [&f1_world, &outcomes](AgentContext& c) -> std::unique_ptr<AgentLayers> {
+    if (c.id != "f1") return nullptr;
+    f1_world = &c.blackboard.behaviour_view().world();
+    return std::make_unique<AskOnce>(
+        c, kb::Term::compound("make_way", {kb::Term::integer(11), kb::Term::integer(2)}), outcomes);
+  };
+  Simulation simulation(scenario, library, options);
+  const RunSummary summary = simulation.run();
+  EXPECT_GE(summary.sim_seconds, 119.0);
+  std::size_t attempts = 0;
+  for (const auto& line : trace.lines) {
+    if (line.find("\"agent\":\"f1\"") != std::string::npos &&
+        line.find("\"activated\":[\"goto_landmark(11, 2)#") != std::string::npos)
+      ++attempts;
+  }
+  EXPECT_EQ(attempts, 3u);
+  ASSERT_EQ(outcomes.size(), 1u);
+  EXPECT_EQ(kb::to_string(outcomes[0].call), "make_way(11, 2)");
+  EXPECT_EQ(outcomes[0].outcome, reactor::Outcome::failure) << outcomes[0].reason;
+  ASSERT_NE(f1_world, nullptr);
+  EXPECT_FALSE(f1_world->contains(kb::Term::symbol("making_way")));
+  const kb::Relation* failures = f1_world->relation({kb::Symbol::intern("yield_failures"), 1});
+  EXPECT_TRUE(failures == nullptr || failures->size() == 0);
 }
 
 }  // namespace
