@@ -656,6 +656,7 @@ void ContractNetContractor::anomaly(const Message& message, std::string what, do
   ++counters_.anomalies;
   anomalies_.push_back(
       ProtocolAnomaly{now, message.sender, message.performative, message.conversation_id, std::move(what)});
+  if (policy_.anomaly_limit > 0 && anomalies_.size() > policy_.anomaly_limit) anomalies_.pop_front();
 }
 
 void ContractNetContractor::handle(const Message& message, double now) {

@@ -322,6 +322,8 @@ struct ContractorPolicy {
   /// A contract in a final state is forgotten (as forget_finished does) between forget_after and twice
   /// that after it ended, so a contractor that works for days stays bounded; 0 keeps them all.
   double forget_after = 600.0;
+  /// Protocol anomalies kept in anomalies(), the oldest dropped first; 0 keeps all.
+  std::size_t anomaly_limit = ManagerPolicy::kDefaultHistoryLimit;
 };
 
 /// One of the contractor's bids or contracts.
@@ -391,7 +393,8 @@ class ContractNetContractor {
   /// a long run would otherwise accumulate; returns how many. A later message about one of them is an
   /// anomaly "unknown conversation".
   std::size_t forget_finished();
-  const std::vector<ProtocolAnomaly>& anomalies() const { return anomalies_; }
+  /// The last ContractorPolicy::anomaly_limit protocol anomalies (all of them are counted).
+  const std::deque<ProtocolAnomaly>& anomalies() const { return anomalies_; }
   const ContractorCounters& counters() const { return counters_; }
 
   /// Called when a contract is awarded (start working), cancelled or expired (stop working). The
@@ -417,7 +420,7 @@ class ContractNetContractor {
   CostEstimator estimator_;
   ContractorPolicy policy_;
   std::map<std::string, Contract> contracts_;  // by conversation id
-  std::vector<ProtocolAnomaly> anomalies_;
+  std::deque<ProtocolAnomaly> anomalies_;
   ContractorCounters counters_;
   double next_sweep_ = -1.0;  // when update() next forgets the contracts final since the last sweep
   std::function<void(const Contract&, double)> on_award_, on_cancel_, on_expire_;

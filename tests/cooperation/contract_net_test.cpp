@@ -138,6 +138,22 @@ TEST(ContractNetTest, AContractorForgetsFinishedContractsAfterAWhile) {
   EXPECT_TRUE(net.contractor("b").contracts().empty());
 }
 
+// A contractor keeps its last anomaly_limit protocol anomalies and counts them all.
+TEST(ContractNetTest, AContractorKeepsItsLastAnomaliesUpToItsLimit) {
+  Net net;
+  ContractorPolicy policy;
+  policy.anomaly_limit = 2;
+  auto& a = net.add(
+      "a", [](const CallForProposals&) { return std::optional<double>(1.0); }, policy);
+  for (int i = 1; i <= 3; ++i)
+    net.peer_send(Performative::accept_proposal, "a", "x#" + std::to_string(i), order(i));
+  net.tick();
+  EXPECT_EQ(a.counters().anomalies, 3u);
+  ASSERT_EQ(a.anomalies().size(), 2u);
+  EXPECT_EQ(a.anomalies().front().conversation_id, "x#2");
+  EXPECT_EQ(a.anomalies().back().conversation_id, "x#3");
+}
+
 TEST(ContractNetTest, AwardsTheCheapestRejectsTheOthersAndCompletes) {
   Net net;
   net.add_cost("a", 5.0);
