@@ -90,15 +90,57 @@ void print_summary(const domains::RunSummary& s, std::ostream& out) {
   rows.emplace_back("BBC cycles", text);
   rows.emplace_back("messages", std::to_string(s.messages) + " delivered, " +
                                     std::to_string(s.undeliverable_messages) + " undeliverable");
-  if (!s.counters.empty()) {
-    std::string counters;
-    for (const auto& [name, value] : s.counters) {
-      std::snprintf(text, sizeof text, name == "planning_seconds" ? "%s %.3f" : "%s %.0f", name.c_str(),
-                    value);
-      counters += (counters.empty() ? "" : ", ") + std::string(text);
+  // The layers' counters (their --summary-json names in docs/cli.md), a row per group so that the
+  // table stays readable: the execution paths, the deadlocks and joint plans, the contract net, the
+  // planner; any other counter by its own name in a last row.
+  struct Shown {
+    std::string_view counter, label;
+  };
+  static const std::pair<const char*, std::vector<Shown>> kCounterRows[] = {
+      {"paths",
+       {{"paths.reactive", "reactive"},
+        {"paths.local_planning", "local planning"},
+        {"paths.cooperative_planning", "cooperative planning"}}},
+      {"deadlocks",
+       {{"deadlocks", "found"},
+        {"deadlocks_unresolved", "unresolved"},
+        {"deadlocks_resolved_without_plan", "resolved without a plan"}}},
+      {"joint plans",
+       {{"joint_plans", "made"},
+        {"joint_plans_carried_out", "carried out"},
+        {"joint_plans_failed", "failed"}}},
+      {"contract net", {{"awards", "awards"}, {"cc_messages", "messages"}, {"cc_dropped", "dropped"}}},
+      {"planning",
+       {{"plans", "plans"},
+        {"replans", "replans"},
+        {"goals_failed", "goals failed"},
+        {"planning_seconds", "seconds"}}},
+  };
+  auto counter_text = [&text](std::string_view label, const std::string& name, double value) {
+    std::snprintf(text, sizeof text, name == "planning_seconds" ? "%.*s %.3f" : "%.*s %.0f",
+                  static_cast<int>(label.size()), label.data(), value);
+    return std::string(text);
+  };
+  std::vector<bool> shown(s.counters.size(), false);
+  for (const auto& [row, names] : kCounterRows) {
+    std::string value;
+    for (const Shown& wanted : names) {
+      for (std::size_t i = 0; i < s.counters.size(); ++i) {
+        if (shown[i] || s.counters[i].first != wanted.counter) continue;
+        shown[i] = true;
+        value += (value.empty() ? "" : ", ") +
+                 counter_text(wanted.label, s.counters[i].first, s.counters[i].second);
+      }
     }
-    rows.emplace_back("planning", counters);
+    if (!value.empty()) rows.emplace_back(row, value);
   }
+  std::string others;
+  for (std::size_t i = 0; i < s.counters.size(); ++i) {
+    if (!shown[i])
+      others += (others.empty() ? "" : ", ") +
+                counter_text(s.counters[i].first, s.counters[i].first, s.counters[i].second);
+  }
+  if (!others.empty()) rows.emplace_back("counters", others);
   auto print_table = [&out](const std::string& left, const std::string& right,
                             const std::vector<std::pair<std::string, std::string>>& table) {
     std::size_t a = left.size(), b = right.size();

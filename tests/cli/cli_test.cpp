@@ -280,10 +280,15 @@ TEST(Cli, RunSummaryIsAnAlignedTableWithTheMeanOrderTime) {
   EXPECT_EQ(r.out.rfind("| figure          | value ", 0), 0u) << r.out;
   for (const char* row :
        {"| mean order time | ", "| collisions      | 0 (blocked moves)", "| sim time        | ",
-        "| wall time       | ", "| BBC cycles      | ", "| planning        | ", "over 2 done orders)"}) {
+        "| wall time       | ", "| BBC cycles      | ", "over 2 done orders)",
+        // The layers' counters, a row per group (docs/cli.md).
+        "| paths           | reactive 0, local planning 0, cooperative planning 0 ",
+        "| deadlocks       | found 0, unresolved 0, resolved without a plan 0 ",
+        "| joint plans     | made 0, carried out 0, failed 0 ", "| contract net    | awards 2, messages ",
+        "| planning        | plans 2, replans 0, goals failed 0, seconds "}) {
     EXPECT_NE(r.out.find(row), std::string::npos) << row << "\n" << r.out;
   }
-  EXPECT_NE(r.out.find("plans 2"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("| counters"), std::string::npos) << r.out;  // every counter has its group
 }
 
 TEST(Cli, RunWritesTheSameSvgAndHtmlForTheSameRun) {
