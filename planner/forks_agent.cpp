@@ -107,8 +107,8 @@ class ForksPlanningLayer final : public domains::AgentLayers {
       }
       const int width = context_.scenario.width;
       const auto node = static_cast<int>(a[2].as_integer());
-      const kb::Term call = kb::Term::compound(
-          "make_way", {kb::Term::integer(node % width), kb::Term::integer(node / width)});
+      const kb::Term call =
+          kb::Term::compound("make_way", {kb::Term::integer(node % width), kb::Term::integer(node / width)});
       pbc_.make_way(call, kMakeWaySeconds);
     } else if (name == "deadlock" && m.arity() == 1) {
       // deadlock(open) from the CC: this forklift is in a deadlock that the CCs resolve with joint
