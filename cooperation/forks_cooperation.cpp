@@ -515,6 +515,15 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     // A yield path is clear when no step of it drives up to another forklift: the field beyond each
     // field it enters, in the direction it enters it, is free. A KHEPERA robot's sensors see a robot
     // there, and its move fails (walk_ahead), so a yield path that is not clear may never be driven.
+    // Who stands on each field (the forklifts not crashed: -1 nobody, -2 more than one), looked up once,
+    // not per step of a search.
+    const domains::Scenario& dock = office_.scenario();
+    std::vector<int> standing(static_cast<std::size_t>(dock.width * dock.height), -1);
+    for (std::size_t k = 0; k < office_.agent_count(); ++k) {
+      if (office_.agent_crashed(k)) continue;
+      int& on = standing[static_cast<std::size_t>(node(office_.agent_cell(k)))];
+      on = on == -1 ? static_cast<int>(k) : -2;
+    }
     std::size_t yielder = 0;
     const NeighbourFunction clear_neighbours = [&](int from, std::vector<int>& out) {
       neighbours_of(from, out);
@@ -522,10 +531,9 @@ class ContractNetAllocation final : public domains::OrderAllocation {
       std::erase_if(out, [&](int to) {
         const domains::Cell t = cell(to);
         const domains::Cell beyond{2 * t.x - f.x, 2 * t.y - f.y};
-        for (std::size_t k = 0; k < office_.agent_count(); ++k) {
-          if (k != yielder && !office_.agent_crashed(k) && office_.agent_cell(k) == beyond) return true;
-        }
-        return false;
+        if (!dock.inside(beyond)) return false;
+        const int k = standing[static_cast<std::size_t>(node(beyond))];
+        return k == -2 || (k >= 0 && static_cast<std::size_t>(k) != yielder);
       });
     };
     struct Choice {

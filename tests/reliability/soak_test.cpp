@@ -216,7 +216,8 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
     }
   }
   EXPECT_EQ(summary.crashed, std::vector<std::string>{"f3"}) << label;
-  EXPECT_EQ(testing::boxes_in(r.last), testing::initial_boxes(soak_scenario()))
+  const domains::Scenario scenario = soak_scenario();
+  EXPECT_EQ(testing::boxes_in(r.last), testing::initial_boxes(scenario))
       << label << ": a box was lost or made twice";
   for (const auto& robot : summary.robot_collisions)
     EXPECT_LE(robot.max_pushing_seconds, max_pushing) << label << ": " << robot.id;
@@ -225,7 +226,7 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
   const double rss_growth = r.end.rss - r.warm.rss;
   const double idle_growth = r.end.heap - r.idle.heap;
   std::size_t later_orders = 0;  // released after the warm-up
-  for (const auto& o : soak_scenario().orders)
+  for (const auto& o : scenario.orders)
     later_orders += o.release >= kWarmUpSeconds ? 1 : 0;
   std::printf(
       "%s: %.0f s simulated in %.1f s wall; %zu of %zu orders done; heap in use %.1f MiB after %.0f s, "
