@@ -1,5 +1,6 @@
 #include "kb/term.h"
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <bit>
@@ -8,7 +9,6 @@
 #include <memory>
 #include <mutex>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 namespace interrap::kb {
@@ -54,9 +54,84 @@ class StableArray {
   std::size_t size_ = 0;
 };
 
-struct StringKeyHash {
-  using is_transparent = void;
-  std::size_t operator()(std::string_view s) const noexcept { return std::hash<std::string_view>{}(s); }
+// An open-addressing set of ids, each with 32 bits of its key's hash: 8 bytes a slot, at most half
+// full. A node-based hash map cost 40 to 50 bytes an entry and a cache miss per probe; every interned
+// text and compound term has one entry, for the life of the process. Caller holds the table's lock.
+class IdIndex {
+ public:
+  static constexpr std::uint32_t kEmpty = 0xffffffffU;
+
+  // The id among those with this hash for which `same(id)` holds, or kEmpty.
+  template <typename Same>
+  std::uint32_t find(std::size_t hash, Same same) const {
+    if (slots_.empty()) return kEmpty;
+    const std::uint32_t h = fold(hash);
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t i = h & mask;; i = (i + 1) & mask) {
+      const Slot& slot = slots_[i];
+      if (slot.id == kEmpty) return kEmpty;
+      if (slot.hash == h && same(slot.id)) return slot.id;
+    }
+  }
+  // Adds `id` (not yet present) under `hash`.
+  void insert(std::size_t hash, std::uint32_t id) {
+    if ((used_ + 1) * 2 > slots_.size()) grow();
+    place(Slot{fold(hash), id});
+    ++used_;
+  }
+  std::size_t bytes() const { return slots_.size() * sizeof(Slot); }
+
+ private:
+  struct Slot {
+    std::uint32_t hash = 0;
+    std::uint32_t id = kEmpty;
+  };
+  static std::uint32_t fold(std::size_t hash) {
+    const auto h = static_cast<std::uint64_t>(hash);
+    return static_cast<std::uint32_t>(h ^ (h >> 32));
+  }
+  void place(Slot s) {
+    const std::size_t mask = slots_.size() - 1;
+    std::size_t i = s.hash & mask;
+    while (slots_[i].id != kEmpty)
+      i = (i + 1) & mask;
+    slots_[i] = s;
+  }
+  void grow() {
+    std::vector<Slot> old = std::move(slots_);
+    slots_.assign(std::max<std::size_t>(1024, old.size() * 2), Slot{});
+    for (const Slot& s : old) {
+      if (s.id != kEmpty) place(s);
+    }
+  }
+
+  std::vector<Slot> slots_;
+  std::size_t used_ = 0;
+};
+
+// Storage that hands out pieces of large blocks and never moves them: the interned texts' characters
+// and the compound terms' arguments. A piece never straddles two blocks.
+template <typename T, std::size_t kBlock>
+class BlockStore {
+ public:
+  T* allocate(std::size_t n) {
+    if (blocks_.empty() || used_ + n > block_size_) {
+      block_size_ = std::max(kBlock, n);
+      blocks_.push_back(std::make_unique<T[]>(block_size_));
+      used_ = 0;
+    }
+    T* p = blocks_.back().get() + used_;
+    used_ += n;
+    handed_out_ += n;
+    return p;
+  }
+  std::size_t handed_out() const { return handed_out_; }
+
+ private:
+  std::vector<std::unique_ptr<T[]>> blocks_;
+  std::size_t used_ = 0;
+  std::size_t block_size_ = 0;
+  std::size_t handed_out_ = 0;
 };
 
 // Interned texts: symbol names and string literals share the table; id 0 is the empty invalid entry.
@@ -65,13 +140,14 @@ class TextTable {
   TextTable() { texts_.push({}); }
 
   std::uint32_t intern(std::string_view text) {
+    const std::size_t h = std::hash<std::string_view>{}(text);
     std::lock_guard lock(mutex_);
-    if (auto it = ids_.find(text); it != ids_.end()) return it->second;
-    auto owned = std::make_unique<std::string>(text);
-    std::string_view view = *owned;
-    const std::uint32_t id = texts_.push(view);
-    owned_.push_back(std::move(owned));
-    ids_.emplace(view, id);
+    const std::uint32_t found = index_.find(h, [&](std::uint32_t id) { return texts_[id] == text; });
+    if (found != IdIndex::kEmpty) return found;
+    char* stored = characters_.allocate(text.size());
+    std::copy(text.begin(), text.end(), stored);
+    const std::uint32_t id = texts_.push(std::string_view(stored, text.size()));
+    index_.insert(h, id);
     return id;
   }
   std::string_view text(std::uint32_t id) const { return texts_[id]; }
@@ -79,11 +155,15 @@ class TextTable {
     std::lock_guard lock(mutex_);
     return texts_.size() - 1;
   }
+  std::size_t bytes() {
+    std::lock_guard lock(mutex_);
+    return characters_.handed_out() + texts_.size() * sizeof(std::string_view) + index_.bytes();
+  }
 
  private:
   std::mutex mutex_;
-  std::unordered_map<std::string_view, std::uint32_t, StringKeyHash, std::equal_to<>> ids_;
-  std::vector<std::unique_ptr<std::string>> owned_;
+  IdIndex index_;
+  BlockStore<char, 65536> characters_;
   StableArray<std::string_view> texts_;
 };
 
@@ -94,23 +174,17 @@ struct CompoundEntry {
   bool ground = true;
 };
 
-struct CompoundKey {
-  Symbol functor;
-  std::span<const Term> arguments;
-};
-
 // Hash-consed compound terms: equal functor and arguments give the same id.
 class CompoundTable {
  public:
-  // kArgumentBlock: arguments are stored contiguously in blocks this large; one compound's
-  // arguments never straddle two blocks.
+  // kArgumentBlock: arguments are stored contiguously in blocks this large.
   static constexpr std::size_t kArgumentBlock = 16384;
 
   std::uint32_t intern(Symbol functor, std::span<const Term> arguments) {
     const std::size_t h = hash(functor, arguments);
     std::lock_guard lock(mutex_);
     if (const std::uint32_t id = find_locked(h, functor, arguments); id != kAbsent) return id;
-    Term* stored = allocate(arguments.size());
+    Term* stored = arguments_.allocate(arguments.size());
     bool ground = true;
     for (std::size_t i = 0; i < arguments.size(); ++i) {
       stored[i] = arguments[i];
@@ -118,10 +192,10 @@ class CompoundTable {
     }
     const std::uint32_t id =
         entries_.push(CompoundEntry{functor, static_cast<std::uint32_t>(arguments.size()), stored, ground});
-    ids_.emplace(h, id);
+    index_.insert(h, id);
     return id;
   }
-  static constexpr std::uint32_t kAbsent = 0xffffffffU;
+  static constexpr std::uint32_t kAbsent = IdIndex::kEmpty;
   // The id of the compound, or kAbsent when it was never interned.
   std::uint32_t find(Symbol functor, std::span<const Term> arguments) {
     const std::size_t h = hash(functor, arguments);
@@ -133,6 +207,10 @@ class CompoundTable {
     std::lock_guard lock(mutex_);
     return entries_.size();
   }
+  std::size_t bytes() {
+    std::lock_guard lock(mutex_);
+    return arguments_.handed_out() * sizeof(Term) + entries_.size() * sizeof(CompoundEntry) + index_.bytes();
+  }
 
  private:
   static std::size_t hash(Symbol functor, std::span<const Term> arguments) {
@@ -140,32 +218,16 @@ class CompoundTable {
   }
   // Caller holds the lock.
   std::uint32_t find_locked(std::size_t h, Symbol functor, std::span<const Term> arguments) const {
-    auto [first, last] = ids_.equal_range(h);
-    for (auto it = first; it != last; ++it) {
-      const CompoundEntry& e = entries_[it->second];
-      if (e.functor == functor && e.arity == arguments.size() &&
-          std::equal(arguments.begin(), arguments.end(), e.arguments)) {
-        return it->second;
-      }
-    }
-    return kAbsent;
-  }
-  Term* allocate(std::size_t n) {
-    if (blocks_.empty() || used_ + n > block_size_) {
-      block_size_ = std::max(kArgumentBlock, n);
-      blocks_.push_back(std::make_unique<Term[]>(block_size_));
-      used_ = 0;
-    }
-    Term* p = blocks_.back().get() + used_;
-    used_ += n;
-    return p;
+    return index_.find(h, [&](std::uint32_t id) {
+      const CompoundEntry& e = entries_[id];
+      return e.functor == functor && e.arity == arguments.size() &&
+             std::equal(arguments.begin(), arguments.end(), e.arguments);
+    });
   }
 
   std::mutex mutex_;
-  std::unordered_multimap<std::size_t, std::uint32_t> ids_;
-  std::vector<std::unique_ptr<Term[]>> blocks_;
-  std::size_t used_ = 0;
-  std::size_t block_size_ = 0;
+  IdIndex index_;
+  BlockStore<Term, kArgumentBlock> arguments_;
   StableArray<CompoundEntry> entries_;
 };
 
@@ -201,7 +263,7 @@ int kind_rank(Term::Kind k) {
 }  // namespace
 
 InternedCounts interned_counts() {
-  return InternedCounts{texts().size(), compounds().size()};
+  return InternedCounts{texts().size(), compounds().size(), texts().bytes() + compounds().bytes()};
 }
 
 std::vector<Term> interned_compounds(std::size_t from) {

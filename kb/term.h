@@ -118,6 +118,9 @@ struct TermHash {
 struct InternedCounts {
   std::size_t texts = 0;
   std::size_t compounds = 0;
+  /// What they take: characters, arguments, entries and index slots (not the unused rest of the
+  /// blocks they are allocated in, which makes the heap grow in steps).
+  std::size_t bytes = 0;
 };
 InternedCounts interned_counts();
 /// The compound terms interned after the first `from` (in interning order), to see what a run that
