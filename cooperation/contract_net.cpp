@@ -146,6 +146,7 @@ ContractNetManager::ContractNetManager(std::string name, Transport& transport, M
   check_seconds(policy_.reannounce_delay, "ManagerPolicy", "reannounce_delay", true);
   check_count(policy_.max_rounds_without_proposals, "ManagerPolicy", "max_rounds_without_proposals");
   check_count(policy_.max_awards, "ManagerPolicy", "max_awards");
+  check_seconds(policy_.forget_after, "ManagerPolicy", "forget_after", true);
   transport_.register_agent(name_);
 }
 
@@ -192,14 +193,14 @@ bool ContractNetManager::announce(std::string task_id, kb::Term content, double 
   task.content = content;
   task.completion_timeout = timeout;
   task.created_at = now;
-  const std::size_t index = tasks_.size();
+  const std::size_t index = first_sequence_ + tasks_.size();
   task.sequence = index;
   task_index_.emplace(task.id, index);
   tasks_.push_back(std::move(task));
   round_marks_.emplace_back();
   open_.push_back(index);
   ++open_count_;
-  open_round(tasks_[index], now);
+  open_round(tasks_.back(), now);
   return true;
 }
 
@@ -241,7 +242,7 @@ void ContractNetManager::open_round(TaskRecord& task, double now) {
   task.answers = 0;
   task.proposals.clear();
   task.invited.clear();
-  auto& marks = round_marks_[index];
+  auto& marks = round_marks_[index - first_sequence_];
   marks.assign(slot_names_.size(), 0);
   for (const auto& c : contractors_) {
     if (policy_.exclude_previous_contractors &&
@@ -361,7 +362,8 @@ void ContractNetManager::finish(TaskRecord& task, TaskState state, std::string a
   // A final task needs no bidding state; for a fleet of 1,000 that is most of its memory.
   task.invited = {};
   task.proposals = {};
-  round_marks_[task.sequence] = {};
+  round_marks_[task.sequence - first_sequence_] = {};
+  if (state == TaskState::done && task.awards.size() > 1) ++counters_.done_reawarded;
   --open_count_;
   if (on_final_) on_final_(task);
 }
@@ -369,7 +371,7 @@ void ContractNetManager::finish(TaskRecord& task, TaskState state, std::string a
 bool ContractNetManager::cancel(std::string_view task_id, std::string_view reason, double now) {
   auto it = task_index_.find(task_id);
   if (it == task_index_.end()) return false;
-  TaskRecord& task = tasks_[it->second];
+  TaskRecord& task = at(it->second);
   if (task.final()) return false;
   const std::string why = "cancelled by the manager: " + std::string(reason);
   Message cancel;
@@ -405,7 +407,7 @@ void ContractNetManager::handle(const Message& message, double now) {
     return;
   }
   const Conversation conversation = it->second;
-  TaskRecord& task = tasks_[conversation.task];
+  TaskRecord& task = at(conversation.task);
   if (p == Performative::propose || p == Performative::refuse) {
     handle_answer(message, task, conversation, now);
   } else {
@@ -448,7 +450,7 @@ void ContractNetManager::handle_answer(const Message& message, TaskRecord& task,
     return;
   }
 
-  auto& marks = round_marks_[conversation.task];
+  auto& marks = round_marks_[conversation.task - first_sequence_];
   auto slot = contractor_slot_.find(message.sender);
   std::uint8_t* mark =
       slot != contractor_slot_.end() && slot->second < marks.size() ? &marks[slot->second] : nullptr;
@@ -566,7 +568,7 @@ void ContractNetManager::handle_report(const Message& message, TaskRecord& task,
 
 void ContractNetManager::step(double now) {
   for (std::size_t index : open_) {
-    TaskRecord& task = tasks_[index];
+    TaskRecord& task = at(index);
     switch (task.state) {
       case TaskState::announced:
         if (now >= task.reply_by) close_round(task, now);
@@ -597,7 +599,35 @@ void ContractNetManager::step(double now) {
         break;
     }
   }
-  std::erase_if(open_, [&](std::size_t index) { return tasks_[index].final(); });
+  std::erase_if(open_, [&](std::size_t index) { return at(index).final(); });
+  forget_final(now);
+}
+
+void ContractNetManager::forget_final(double now) {
+  if (policy_.forget_after <= 0.0) return;
+  while (!tasks_.empty() && tasks_.front().final() &&
+         now - tasks_.front().finished_at >= policy_.forget_after) {
+    const TaskRecord& task = tasks_.front();
+    for (int round = 1; round <= task.round; ++round) {
+      if (auto c = conversations_.find(task.id + "#" + std::to_string(round)); c != conversations_.end())
+        conversations_.erase(c);
+    }
+    if (auto i = task_index_.find(task.id); i != task_index_.end() && i->second == task.sequence)
+      task_index_.erase(i);
+    tasks_.pop_front();
+    round_marks_.pop_front();
+    ++first_sequence_;
+    ++counters_.forgotten;
+  }
+}
+
+std::size_t ContractNetManager::bidding_tasks() const {
+  std::size_t n = 0;
+  for (std::size_t index : open_) {
+    const TaskState s = tasks_[index - first_sequence_].state;
+    n += s == TaskState::announced || s == TaskState::waiting ? 1 : 0;
+  }
+  return n;
 }
 
 void ContractNetManager::update(double now) {
@@ -611,7 +641,7 @@ void ContractNetManager::update(double now) {
 
 const TaskRecord* ContractNetManager::task(std::string_view task_id) const {
   auto it = task_index_.find(task_id);
-  return it == task_index_.end() ? nullptr : &tasks_[it->second];
+  return it == task_index_.end() ? nullptr : &tasks_[it->second - first_sequence_];
 }
 
 // ---------------------------------------------------------------------------------------------------

@@ -89,6 +89,11 @@ struct ManagerPolicy {
   /// ManagerCounters::history_dropped), so a manager that runs for days stays bounded; 0 keeps all.
   std::size_t history_limit = kDefaultHistoryLimit;
   static constexpr std::size_t kDefaultHistoryLimit = 1024;
+  /// A task done or failed this long ago is forgotten: its record leaves tasks(), task() no longer
+  /// finds it, and a late message for one of its rounds is an anomaly (unknown conversation). Tasks
+  /// are forgotten oldest first, so one that stays open keeps the later ones until it ends. A manager
+  /// that runs for days stays bounded; 0 keeps them all.
+  double forget_after = 600.0;
 };
 
 /// True for a message of the contract net: a cfp, propose, accept-proposal, reject-proposal or
@@ -117,7 +122,8 @@ struct Award {
 /// Everything the manager knows about one task.
 struct TaskRecord {
   std::string id;
-  std::size_t sequence = 0;  ///< its place in ContractNetManager::tasks(), from 0
+  std::size_t sequence =
+      0;  ///< announcements before it, from 0 (its place in tasks() until some are forgotten)
   kb::Term content;
   kb::Term id_term;  ///< the id as a kb string, as the messages carry it
   TaskState state = TaskState::announced;
@@ -186,6 +192,8 @@ struct ManagerCounters {
   std::uint64_t anomalies = 0;
   std::uint64_t messages_sent = 0;    ///< send calls (a cfp to 1,000 agents is one)
   std::uint64_t history_dropped = 0;  ///< events and anomalies dropped past ManagerPolicy::history_limit
+  std::uint64_t done_reawarded = 0;   ///< tasks done on a later contract than their first
+  std::uint64_t forgotten = 0;        ///< final tasks forgotten after ManagerPolicy::forget_after
 };
 
 /// The announcer of the contract net. It owns nothing but its state: the transport must outlive it.
@@ -224,13 +232,15 @@ class ContractNetManager {
   /// Receives the manager's messages due by `now` from the transport, handles them, then step(now).
   void update(double now);
 
-  /// The task `task_id`, or null. The record lives as long as the manager: later announcements do not
-  /// move it.
+  /// The task `task_id`, or null. The record stays where it is until it is forgotten
+  /// (ManagerPolicy::forget_after): later announcements do not move it.
   const TaskRecord* task(std::string_view task_id) const;
-  /// Every task, in the order announced.
+  /// Every task not forgotten, in the order announced.
   const std::deque<TaskRecord>& tasks() const { return tasks_; }
   /// Tasks neither done nor failed.
   std::size_t open_tasks() const { return open_count_; }
+  /// Open tasks in bidding: announced, or waiting to be announced again.
+  std::size_t bidding_tasks() const;
   /// The history of the tasks, in the order it happened: the last ManagerPolicy::history_limit events.
   const std::deque<ContractEvent>& history() const { return history_; }
   const std::deque<ProtocolAnomaly>& anomalies() const { return anomalies_; }
@@ -261,6 +271,8 @@ class ContractNetManager {
 
   void handle_answer(const Message& message, TaskRecord& task, const Conversation& conversation, double now);
   void handle_report(const Message& message, TaskRecord& task, const Conversation& conversation, double now);
+  TaskRecord& at(std::size_t sequence) { return tasks_[sequence - first_sequence_]; }
+  void forget_final(double now);
 
   std::string name_;
   Transport& transport_;
@@ -270,12 +282,14 @@ class ContractNetManager {
   // Per contractor name, a slot in round_marks_: 0 not invited, 1 invited, 2 answered this round.
   detail::NameMap<std::size_t> contractor_slot_;
   std::vector<std::string> slot_names_;
-  std::vector<std::vector<std::uint8_t>> round_marks_;  // per task, per slot
+  std::deque<std::vector<std::uint8_t>> round_marks_;  // per task (as tasks_), per slot
 
-  std::deque<TaskRecord> tasks_;  // a deque, so that task() pointers stay valid
-  detail::NameMap<std::size_t> task_index_;
+  // A deque, so that task() pointers stay valid; forgotten tasks leave from the front.
+  std::deque<TaskRecord> tasks_;
+  std::size_t first_sequence_ = 0;           // the sequence of tasks_.front()
+  detail::NameMap<std::size_t> task_index_;  // id -> sequence
   detail::NameMap<Conversation> conversations_;
-  std::vector<std::size_t> open_;  // indexes of tasks not final (and some just ended), in announce order
+  std::vector<std::size_t> open_;  // sequences of tasks not final (and some just ended), in announce order
   std::size_t open_count_ = 0;
 
   std::deque<ContractEvent> history_;

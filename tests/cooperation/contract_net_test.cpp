@@ -138,6 +138,52 @@ TEST(ContractNetTest, AContractorForgetsFinishedContractsAfterAWhile) {
   EXPECT_TRUE(net.contractor("b").contracts().empty());
 }
 
+// The manager forgets a task forget_after seconds after it ended, oldest first: a task still open
+// keeps the later ones. A message for a forgotten task's round is an anomaly, and the counters keep
+// what the records told.
+TEST(ContractNetTest, TheManagerForgetsEndedTasksAfterAWhileOldestFirst) {
+  ManagerPolicy policy;
+  policy.forget_after = 10.0;
+  Net net(policy);
+  net.add_cost("b", 3.0);
+  ASSERT_TRUE(net.manager.announce("o1", order(1), 0.0));
+  ASSERT_TRUE(net.manager.announce("o2", order(2), 0.0));
+  net.tick();
+  net.tick();
+  ASSERT_EQ(net.manager.bidding_tasks(), 0u);
+  EXPECT_TRUE(net.contractor("b").report_done("o2", net.now));
+  net.run_until(12.0);
+  ASSERT_NE(net.manager.task("o2"), nullptr);
+  EXPECT_EQ(net.manager.task("o2")->state, TaskState::done);
+  // o2 ended 10 s ago, but o1, before it, is still open.
+  EXPECT_EQ(net.manager.tasks().size(), 2u);
+  EXPECT_TRUE(net.contractor("b").report_done("o1", net.now));
+  net.run_until(15.0);
+  ASSERT_EQ(net.manager.task("o1")->state, TaskState::done);
+  EXPECT_EQ(net.manager.tasks().size(), 2u);
+  net.run_until(22.5);
+  // Now o1 ended 10 s ago: both go, o2 after o1.
+  EXPECT_EQ(net.manager.task("o1"), nullptr);
+  EXPECT_EQ(net.manager.task("o2"), nullptr);
+  EXPECT_TRUE(net.manager.tasks().empty());
+  EXPECT_EQ(net.manager.counters().forgotten, 2u);
+  EXPECT_EQ(net.manager.counters().done, 2u);
+  EXPECT_EQ(net.manager.counters().awards, 2u);
+  net.peer_send(Performative::inform_done, "dispatcher", "o1#1", c1("done", id("o1")));
+  net.tick();
+  ASSERT_FALSE(net.anomalies().empty());
+  EXPECT_NE(net.anomalies().back().find("inform-done for an unknown conversation"), std::string::npos)
+      << net.anomalies().back();
+  // A later task reuses nothing of theirs and runs as before.
+  ASSERT_TRUE(net.manager.announce("o3", order(3), net.now));
+  net.tick();
+  net.tick();
+  ASSERT_NE(net.manager.task("o3"), nullptr);
+  EXPECT_EQ(net.manager.task("o3")->sequence, 2u);
+  EXPECT_EQ(net.manager.task("o3")->state, TaskState::awarded);
+  EXPECT_EQ(net.manager.bidding_tasks(), 0u);
+}
+
 // A contractor keeps its last anomaly_limit protocol anomalies and counts them all.
 TEST(ContractNetTest, AContractorKeepsItsLastAnomaliesUpToItsLimit) {
   Net net;
