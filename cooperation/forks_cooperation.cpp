@@ -14,6 +14,10 @@
 namespace interrap::cooperation {
 namespace {
 
+bool ended(domains::OrderState s) {
+  return s == domains::OrderState::done || s == domains::OrderState::failed;
+}
+
 // The network of the dock with the run's message faults (domains/faults.h): a message may be lost, and
 // every message takes the fault's delay on top of the network's latency.
 class FaultyTransport final : public Transport {
@@ -70,6 +74,9 @@ class ContractNetAllocation final : public domains::OrderAllocation {
         if (geometry_.walkable(f)) access_nodes_.push_back(node(f));
       }
     }
+    for (std::size_t i = 1; i < office.order_count(); ++i) {
+      if (office.order(i).released < office.order(i - 1).released) releases_sorted_ = false;
+    }
     transport_.register_agent("dock");
     for (std::size_t a = 0; a < office.agent_count(); ++a) {
       const std::string& id = office.agent_id(a);
@@ -105,13 +112,14 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     std::size_t free = 0;
     for (std::size_t a = 0; a < contractors_.size(); ++a)
       free += bidding_free(a) ? 1 : 0;
-    std::size_t bidding = 0;
-    for (std::size_t i = 0; i < announced_.size(); ++i) {
-      if (!announced_[i]) continue;
-      const TaskRecord* t = manager_.task(office_.order(i).id);
-      if (t != nullptr && (t->state == TaskState::announced || t->state == TaskState::waiting)) ++bidding;
-    }
-    for (std::size_t i = 0; i < announced_.size() && bidding < free; ++i) {
+    std::size_t bidding = manager_.bidding_tasks();
+    // Only the orders not yet announced are looked at, so a step costs the same after 10 orders as
+    // after 100,000.
+    while (first_unannounced_ < announced_.size() &&
+           (announced_[first_unannounced_] || ended(office_.order(first_unannounced_).state)))
+      ++first_unannounced_;
+    for (std::size_t i = first_unannounced_; i < announced_.size() && bidding < free; ++i) {
+      if (releases_sorted_ && office_.order(i).released > now) break;  // and so are all after it
       if (announced_[i] || !office_.ready(i)) continue;
       const domains::OrderRecord& r = office_.order(i);
       const kb::Term content =
@@ -139,11 +147,8 @@ class ContractNetAllocation final : public domains::OrderAllocation {
 
   std::vector<std::pair<std::string, double>> counters() const override {
     const TransportCounters t = transport_.counters();
-    std::uint64_t awards = 0, reallocated = 0;
-    for (const TaskRecord& task : manager_.tasks()) {
-      awards += task.awards.size();
-      if (task.state == TaskState::done && task.awards.size() > 1) ++reallocated;
-    }
+    const std::uint64_t awards = manager_.counters().awards;
+    const std::uint64_t reallocated = manager_.counters().done_reawarded;
     // Deadlocks still open at the end, and those that ended without freeing their forklifts, are
     // unresolved.
     const auto open = static_cast<std::uint64_t>(episodes_.size());
@@ -704,7 +709,9 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   planner::DockGeometry geometry_;
   std::vector<std::unique_ptr<ContractNetContractor>> contractors_;
   std::vector<bool> announced_;
-  std::vector<Delivery> others_;  // this step's messages that are not the contract net's
+  std::size_t first_unannounced_ = 0;  // every order before it is announced or has ended
+  bool releases_sorted_ = true;        // the orders are released in the order they are listed
+  std::vector<Delivery> others_;       // this step's messages that are not the contract net's
   std::vector<domains::Cell> last_cell_;
   std::vector<double> still_since_;
   std::vector<Episode> episodes_;  // deadlocks open

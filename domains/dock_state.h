@@ -44,7 +44,11 @@ class DockState {
   void truck_leaves(std::string_view truck);
   bool truck_gone(std::string_view truck) const;
 
+  /// Every grasp and put since the last clear_transfers(), oldest first.
   const std::vector<Transfer>& transfers() const { return transfers_; }
+  /// Drops the transfers seen so far; the simulation does so once it has accounted for them, so the
+  /// log does not grow with the work done.
+  void clear_transfers() { transfers_.clear(); }
 
  private:
   struct Place {

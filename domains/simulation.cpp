@@ -562,6 +562,8 @@ struct Simulation::Impl final : OrderOffice {
         }
       }
     }
+    dock->clear_transfers();
+    transfers_seen = 0;
   }
 
   void trucks_leave() {
