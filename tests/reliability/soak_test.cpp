@@ -1,8 +1,10 @@
 // The soak run (issue 8; docs/reliability.md, "Soak run"): 10,000 simulated seconds of crowded.yaml in
 // each world with faults on (a forklift crashes at 200 s, 10% of the messages are lost; KHEPERA also a
-// dead and a noisy IR sensor), with a stream of orders that keeps the fleet busy to the end. Checks
-// the invariants of fault_invariants_test and that memory stays flat: the heap in use (mallinfo2) and
-// the resident set (VmRSS) at the end against after a warm-up of kWarmUpSeconds.
+// dead and a noisy IR sensor), with a stream of orders that keeps the fleet busy until 7,000 s; then it
+// idles. Checks the invariants of fault_invariants_test and that memory stays flat: the heap in use
+// (mallinfo2) and the resident set (VmRSS) at the end against after a warm-up of kWarmUpSeconds, the
+// heap while idle, and that nothing is interned while idle. It reports what is left of growth with
+// work: per order in the second half of the stream.
 //
 // Not in the default run: ctest label `soak` (ctest -L soak; the default invocations use -LE soak).
 #include <gtest/gtest.h>
@@ -32,11 +34,13 @@ constexpr double kSoakSeconds = 10000.0;
 /// Memory is first measured here: the fleet has planned, compiled and run patterns, the contract net
 /// has had its first rounds, every buffer has reached its working size.
 constexpr double kWarmUpSeconds = 1000.0;
-/// An order every this many seconds until kLastOrderSeconds (see soak_scenario).
-constexpr double kOrderInterval = 20.0;
+/// An order every this many seconds until kLastOrderSeconds (see soak_scenario): as many as the fleet
+/// with its faults gets through, so that orders do not pile up. (At one every 20 s, they did: most of
+/// the 350 were still waiting at the end, and the fleet never idled.)
+constexpr double kOrderInterval = 60.0;
 /// No order is released after this: every order has ended (done, or failed after its contracts) by
-/// kIdleSeconds, and from there to the end the fleet idles with its faults on, so what memory does
-/// then shows growth with time apart from growth with work.
+/// kIdleSeconds but those whose goods never come back, and from there to the end the fleet idles with
+/// its faults on, so what memory does then shows growth with time apart from growth with work.
 constexpr double kLastOrderSeconds = 7000.0;
 constexpr double kIdleSeconds = 9000.0;
 /// The largest growth of the heap in use from the warm-up to the end that counts as flat.
@@ -121,7 +125,7 @@ struct SoakResult {
   domains::RunSummary summary;
   domains::StepSnapshot last;
   Memory warm, mid, idle, end;
-  kb::InternedCounts interned_warm, interned_end;
+  kb::InternedCounts interned_warm, interned_mid, interned_idle, interned_end;
   double wall_seconds = 0;
   std::size_t patterns_warm = 0, patterns_end = 0;  // pattern slots in the agents' own libraries, summed
   bool mid_taken = false, idle_taken = false;
@@ -183,10 +187,12 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
     if (!r.mid_taken && snapshot.time >= kMidSeconds) {
       r.mid_taken = true;
       r.mid = memory_now();
+      r.interned_mid = kb::interned_counts();
     }
     if (!r.idle_taken && snapshot.time >= kIdleSeconds) {
       r.idle_taken = true;
       r.idle = memory_now();
+      r.interned_idle = kb::interned_counts();
     }
     if (snapshot.time + 1e-9 >= kSoakSeconds - 1.0) r.last = snapshot;
   };
@@ -226,8 +232,12 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
   const double rss_growth = r.end.rss - r.warm.rss;
   const double idle_growth = r.end.heap - r.idle.heap;
   std::size_t later_orders = 0;  // released after the warm-up
-  for (const auto& o : scenario.orders)
+  std::size_t second_half = 0;   // released from kMidSeconds
+  for (const auto& o : scenario.orders) {
     later_orders += o.release >= kWarmUpSeconds ? 1 : 0;
+    second_half += o.release >= kMidSeconds ? 1 : 0;
+  }
+  const double per_second_half_order = 1.0 / static_cast<double>(std::max<std::size_t>(second_half, 1));
   std::printf(
       "%s: %.0f s simulated in %.1f s wall; %zu of %zu orders done; heap in use %.1f MiB after %.0f s, "
       "%.1f MiB after %.0f s, %.1f MiB after %.0f s (idle from there), %.1f MiB at the end (%+.2f MiB; "
@@ -244,13 +254,35 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
   std::printf("%s: pattern slots in the agents' libraries: %zu after the warm-up, %zu at the end\n",
               label.c_str(), r.patterns_warm, r.patterns_end);
   // Terms are interned for the process's life (kb/term.h): new names and terms grow those tables.
-  std::printf("%s: interned texts %zu -> %zu, compound terms %zu -> %zu\n", label.c_str(),
+  std::printf("%s: interned texts %zu -> %zu, compound terms %zu -> %zu (%.1f -> %.1f KiB)\n", label.c_str(),
               r.interned_warm.texts, r.interned_end.texts, r.interned_warm.compounds,
-              r.interned_end.compounds);
+              r.interned_end.compounds, static_cast<double>(r.interned_warm.bytes) / 1024.0,
+              static_cast<double>(r.interned_end.bytes) / 1024.0);
+  // The second half of the order stream, when the buffers have long reached their working size: the
+  // growth per order then is the growth with work that is left.
+  std::printf(
+      "%s: from %.0f s to %.0f s, per order released: heap %+.2f KiB, %.1f compound terms and %.1f texts "
+      "interned (%.2f KiB)\n",
+      label.c_str(), kMidSeconds, kIdleSeconds, (r.idle.heap - r.mid.heap) / 1024.0 * per_second_half_order,
+      static_cast<double>(r.interned_idle.compounds - r.interned_mid.compounds) * per_second_half_order,
+      static_cast<double>(r.interned_idle.texts - r.interned_mid.texts) * per_second_half_order,
+      static_cast<double>(r.interned_idle.bytes - r.interned_mid.bytes) / 1024.0 * per_second_half_order);
   std::printf("%s: new compound terms by functor: %s\n", label.c_str(), r.grown.c_str());
   EXPECT_LT(r.patterns_end, r.patterns_warm + r.patterns_warm / 4) << label << ": the libraries grew";
   EXPECT_LT(heap_growth, kMaxHeapGrowthBytes) << label << ": the heap grew after the warm-up";
   EXPECT_LT(idle_growth, kMaxIdleHeapGrowthBytes) << label << ": the heap grew while the fleet idled";
+  // Idle, nothing new is made: no term, no name.
+  EXPECT_EQ(r.interned_end.compounds, r.interned_idle.compounds)
+      << label
+      << ": compound terms interned while the fleet idled: " << grown_functors(r.interned_idle.compounds);
+  EXPECT_EQ(r.interned_end.texts, r.interned_idle.texts) << label << ": texts interned while the fleet idled";
+  // Every order has ended before the fleet idles, but those still waiting for their goods at the end.
+  for (const auto& o : summary.orders) {
+    if (o.finished >= kIdleSeconds && o.finished < summary.sim_seconds - 1.0) {
+      ADD_FAILURE() << label << ": " << o.id << " ended at " << o.finished
+                    << " s, while the fleet should idle";
+    }
+  }
   EXPECT_LT(rss_growth, kMaxRssGrowthBytes) << label << ": the resident set grew after the warm-up";
 }
 
