@@ -1,15 +1,29 @@
 #include "kb/term.h"
 
+#include <dirent.h>
+
 #include <algorithm>
 #include <array>
 #include <atomic>
 #include <bit>
 #include <cassert>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
+
+#if defined(__SANITIZE_ADDRESS__)
+#define INTERRAP_KB_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define INTERRAP_KB_ASAN 1
+#endif
+#endif
 
 namespace interrap::kb {
 namespace {
@@ -48,6 +62,10 @@ class StableArray {
   const T& operator[](std::size_t index) const {
     return chunks_[index >> kChunkBits].load(std::memory_order_acquire)[index & (kChunkSize - 1)];
   }
+  // Caller holds the writer lock, and no reader holds `index` (a collection freed it).
+  T& slot(std::size_t index) {
+    return chunks_[index >> kChunkBits].load(std::memory_order_relaxed)[index & (kChunkSize - 1)];
+  }
 
  private:
   std::array<std::atomic<T*>, kMaxChunks> chunks_{};
@@ -80,6 +98,14 @@ class IdIndex {
     ++used_;
   }
   std::size_t bytes() const { return slots_.size() * sizeof(Slot); }
+  // Empties the index, keeping its size (the ids freed are made again soon) or growing it for `n`.
+  void reset(std::size_t n) {
+    std::size_t size = std::max<std::size_t>(1024, slots_.size());
+    while (size < n * 2)
+      size *= 2;
+    slots_.assign(size, Slot{});
+    used_ = 0;
+  }
 
  private:
   struct Slot {
@@ -116,6 +142,7 @@ class BlockStore {
  public:
   T* allocate(std::size_t n) {
     if (blocks_.empty() || used_ + n > block_size_) {
+      if (!blocks_.empty()) block_sizes_.push_back(block_size_);
       block_size_ = std::max(kBlock, n);
       blocks_.push_back(std::make_unique<T[]>(block_size_));
       used_ = 0;
@@ -126,11 +153,20 @@ class BlockStore {
     return p;
   }
   std::size_t handed_out() const { return handed_out_; }
+  // Adds the [begin, end) byte ranges of the blocks to `out`.
+  void ranges(std::vector<std::pair<std::uintptr_t, std::uintptr_t>>& out) const {
+    for (std::size_t i = 0; i < blocks_.size(); ++i) {
+      const auto begin = reinterpret_cast<std::uintptr_t>(blocks_[i].get());
+      const std::size_t n = i + 1 == blocks_.size() ? block_size_ : block_sizes_[i];
+      out.emplace_back(begin, begin + n * sizeof(T));
+    }
+  }
 
  private:
   std::vector<std::unique_ptr<T[]>> blocks_;
   std::size_t used_ = 0;
   std::size_t block_size_ = 0;
+  std::vector<std::size_t> block_sizes_;  // of every block but the last
   std::size_t handed_out_ = 0;
 };
 
@@ -169,29 +205,46 @@ class TextTable {
 
 struct CompoundEntry {
   Symbol functor;
-  std::uint32_t arity = 0;
+  std::uint32_t arity = 0;  // 0: a free slot (a compound term has at least one argument)
   const Term* arguments = nullptr;
   bool ground = true;
+  std::uint64_t serial = 0;  // how many compound terms were made before this one
 };
 
-// Hash-consed compound terms: equal functor and arguments give the same id.
+// Hash-consed compound terms: equal functor and arguments give the same id. collect() frees the
+// ones nothing refers to (collect_compounds in kb/term.h); their ids and argument storage are reused.
 class CompoundTable {
  public:
   // kArgumentBlock: arguments are stored contiguously in blocks this large.
   static constexpr std::size_t kArgumentBlock = 16384;
+  // Arities up to this have their freed argument storage reused; larger ones are rare and keep it.
+  static constexpr std::size_t kReusedArity = 16;
 
   std::uint32_t intern(Symbol functor, std::span<const Term> arguments) {
     const std::size_t h = hash(functor, arguments);
     std::lock_guard lock(mutex_);
     if (const std::uint32_t id = find_locked(h, functor, arguments); id != kAbsent) return id;
-    Term* stored = arguments_.allocate(arguments.size());
+    Term* stored = nullptr;
+    if (arguments.size() <= kReusedArity && !free_arguments_[arguments.size()].empty()) {
+      stored = free_arguments_[arguments.size()].back();
+      free_arguments_[arguments.size()].pop_back();
+    } else {
+      stored = arguments_.allocate(arguments.size());
+    }
     bool ground = true;
     for (std::size_t i = 0; i < arguments.size(); ++i) {
       stored[i] = arguments[i];
       if (!arguments[i].is_ground()) ground = false;
     }
-    const std::uint32_t id =
-        entries_.push(CompoundEntry{functor, static_cast<std::uint32_t>(arguments.size()), stored, ground});
+    const CompoundEntry entry{functor, static_cast<std::uint32_t>(arguments.size()), stored, ground, made_++};
+    std::uint32_t id;
+    if (!free_ids_.empty()) {
+      id = free_ids_.back();
+      free_ids_.pop_back();
+      entries_.slot(id) = entry;
+    } else {
+      id = entries_.push(entry);
+    }
     index_.insert(h, id);
     return id;
   }
@@ -203,13 +256,39 @@ class CompoundTable {
     return find_locked(h, functor, arguments);
   }
   const CompoundEntry& entry(std::uint32_t id) const { return entries_[id]; }
+  // Compound terms alive (made and not collected).
   std::size_t size() {
     std::lock_guard lock(mutex_);
-    return entries_.size();
+    return entries_.size() - free_ids_.size();
+  }
+  std::uint64_t made() {
+    std::lock_guard lock(mutex_);
+    return made_;
   }
   std::size_t bytes() {
     std::lock_guard lock(mutex_);
     return arguments_.handed_out() * sizeof(Term) + entries_.size() * sizeof(CompoundEntry) + index_.bytes();
+  }
+  // The live compound terms made as the `from`th or later, in the order made.
+  std::vector<std::uint32_t> made_since(std::uint64_t from) {
+    std::lock_guard lock(mutex_);
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> found;
+    for (std::size_t id = 0; id < entries_.size(); ++id) {
+      const CompoundEntry& e = entries_[id];
+      if (e.arity > 0 && e.serial >= from) found.emplace_back(e.serial, static_cast<std::uint32_t>(id));
+    }
+    std::sort(found.begin(), found.end());
+    std::vector<std::uint32_t> out;
+    for (const auto& f : found)
+      out.push_back(f.second);
+    return out;
+  }
+
+  CollectionStats collect();
+  // True when at least max(min_growth, half the live ones at the last collection) were made since.
+  bool grown_since_last(std::size_t min_growth) {
+    std::lock_guard lock(mutex_);
+    return made_ - made_at_last_ >= std::max<std::uint64_t>(min_growth, last_live_ / 2);
   }
 
  private:
@@ -224,11 +303,18 @@ class CompoundTable {
              std::equal(arguments.begin(), arguments.end(), e.arguments);
     });
   }
+  void scan(std::uintptr_t begin, std::uintptr_t end, std::vector<std::uint8_t>& marked,
+            std::vector<std::uint32_t>& stack) const;
 
   std::mutex mutex_;
   IdIndex index_;
   BlockStore<Term, kArgumentBlock> arguments_;
   StableArray<CompoundEntry> entries_;
+  std::uint64_t made_ = 0;
+  std::vector<std::uint32_t> free_ids_;  // highest first: back() is the lowest
+  std::array<std::vector<Term*>, kReusedArity + 1> free_arguments_;
+  std::uint64_t made_at_last_ = 0;  // made_ at the last collection
+  std::size_t last_live_ = 0;       // alive after it
 };
 
 TextTable& texts() {
@@ -239,6 +325,46 @@ TextTable& texts() {
 CompoundTable& compounds() {
   static CompoundTable* table = new CompoundTable;
   return *table;
+}
+
+// Threads of this process, from /proc/self/task; 0 when it cannot be read.
+std::size_t thread_count() {
+  DIR* dir = opendir("/proc/self/task");
+  if (dir == nullptr) return 0;
+  std::size_t n = 0;
+  while (const dirent* e = readdir(dir)) {
+    if (e->d_name[0] != '.') ++n;
+  }
+  closedir(dir);
+  return n;
+}
+
+struct Region {
+  std::uintptr_t begin = 0, end = 0;
+};
+
+// The private, readable and writable mappings of the process: heap, stacks, anonymous memory, the
+// data and bss of the program and its libraries. Every Term the process holds is in one of them.
+std::vector<Region> writable_regions() {
+  std::vector<Region> out;
+  std::ifstream maps("/proc/self/maps");
+  for (std::string line; std::getline(maps, line);) {
+    unsigned long begin = 0, end = 0;
+    char perms[5] = {};
+    if (std::sscanf(line.c_str(), "%lx-%lx %4s", &begin, &end, perms) != 3) continue;
+    if (perms[0] != 'r' || perms[1] != 'w' || perms[3] != 'p') continue;
+    if (line.find("[vvar]") != std::string::npos || line.find("[vsyscall]") != std::string::npos) continue;
+    out.push_back(Region{begin, end});
+  }
+  return out;
+}
+
+[[noreturn]] void freed_term_used() {
+  std::fputs(
+      "interrap: internal error: a compound term freed by kb::collect_compounds was used; something "
+      "held it where the collector does not look (kb/term.h)\n",
+      stderr);
+  std::abort();
 }
 
 int kind_rank(Term::Kind k) {
@@ -260,17 +386,115 @@ int kind_rank(Term::Kind k) {
   return 6;
 }
 
+void CompoundTable::scan(std::uintptr_t begin, std::uintptr_t end, std::vector<std::uint8_t>& marked,
+                         std::vector<std::uint32_t>& stack) const {
+  const std::size_t n = marked.size();
+  constexpr auto kCompound = static_cast<std::uint8_t>(Term::Kind::compound);
+  // A Term is 16 bytes, 8-aligned: the id in the first 8, the kind in the ninth.
+  for (std::uintptr_t p = (begin + 7) & ~std::uintptr_t{7}; p + 16 <= end; p += 8) {
+    std::uint64_t bits;
+    std::memcpy(&bits, reinterpret_cast<const void*>(p), sizeof bits);
+    if (bits >= n || marked[bits]) continue;
+    std::uint8_t kind;
+    std::memcpy(&kind, reinterpret_cast<const void*>(p + 8), 1);
+    if (kind != kCompound || entries_[bits].arity == 0) continue;
+    marked[bits] = 1;
+    stack.push_back(static_cast<std::uint32_t>(bits));
+    while (!stack.empty()) {
+      const CompoundEntry& e = entries_[stack.back()];
+      stack.pop_back();
+      for (std::uint32_t i = 0; i < e.arity; ++i) {
+        const Term& a = e.arguments[i];
+        if (a.kind() != Term::Kind::compound || marked[a.bits()]) continue;
+        marked[a.bits()] = 1;
+        stack.push_back(static_cast<std::uint32_t>(a.bits()));
+      }
+    }
+  }
+}
+
+CollectionStats CompoundTable::collect() {
+  CollectionStats stats;
+#ifdef INTERRAP_KB_ASAN
+  stats.skipped = "not under AddressSanitizer, whose shadow memory is too large to scan";
+  return stats;
+#else
+  if (thread_count() != 1) {
+    stats.skipped = "the process has more than one thread";
+    std::lock_guard lock(mutex_);
+    made_at_last_ = made_;  // asked again after as many more are made, not at once
+    return stats;
+  }
+  // Callee-saved registers to the stack, which is scanned: a Term the caller keeps in a register is
+  // seen too.
+  __builtin_unwind_init();
+  const auto started = std::chrono::steady_clock::now();
+  std::lock_guard lock(mutex_);
+  const std::size_t n = entries_.size();
+  stats.live_before = n - free_ids_.size();
+  // Everything the scan needs is allocated before it: an allocation could unmap a region in the list.
+  std::vector<std::uint8_t> marked(n, 0);
+  std::vector<std::uint32_t> stack;
+  stack.reserve(n);
+  std::vector<std::pair<std::uintptr_t, std::uintptr_t>> excluded;  // the arguments: reached by marking
+  arguments_.ranges(excluded);
+  std::sort(excluded.begin(), excluded.end());
+  const std::vector<Region> regions = writable_regions();
+  for (const Region& r : regions) {
+    std::uintptr_t from = r.begin;
+    for (const auto& [b, e] : excluded) {
+      if (e <= from || b >= r.end) continue;
+      if (b > from) scan(from, b, marked, stack);
+      from = std::max(from, e);
+    }
+    if (from < r.end) scan(from, r.end, marked, stack);
+    stats.scanned_bytes += r.end - r.begin;
+  }
+  for (std::size_t id = 0; id < n; ++id) {
+    CompoundEntry& e = entries_.slot(id);
+    if (e.arity == 0 || marked[id]) continue;
+    if (e.arity <= kReusedArity) free_arguments_[e.arity].push_back(const_cast<Term*>(e.arguments));
+    e = CompoundEntry{};
+    free_ids_.push_back(static_cast<std::uint32_t>(id));
+    ++stats.freed;
+  }
+  // Lowest ids are reused first.
+  std::sort(free_ids_.begin(), free_ids_.end(), std::greater<>());
+  index_.reset(n - free_ids_.size());
+  for (std::size_t id = 0; id < n; ++id) {
+    const CompoundEntry& e = entries_[id];
+    if (e.arity > 0) index_.insert(hash(e.functor, {e.arguments, e.arity}), static_cast<std::uint32_t>(id));
+  }
+  stats.ran = true;
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  last_live_ = n - free_ids_.size();
+  made_at_last_ = made_;
+  return stats;
+#endif
+}
+
 }  // namespace
 
 InternedCounts interned_counts() {
-  return InternedCounts{texts().size(), compounds().size(), texts().bytes() + compounds().bytes()};
+  return InternedCounts{texts().size(), compounds().size(), texts().bytes() + compounds().bytes(),
+                        compounds().made()};
 }
 
 std::vector<Term> interned_compounds(std::size_t from) {
   std::vector<Term> out;
-  for (std::size_t id = from, n = compounds().size(); id < n; ++id)
-    out.push_back(Term::compound_with_id(static_cast<std::uint32_t>(id)));
+  for (std::uint32_t id : compounds().made_since(from))
+    out.push_back(Term::compound_with_id(id));
   return out;
+}
+
+CollectionStats collect_compounds() {
+  return compounds().collect();
+}
+
+CollectionStats collect_compounds_if_grown(std::size_t min_growth) {
+  CompoundTable& t = compounds();
+  if (!t.grown_since_last(min_growth)) return {};
+  return t.collect();
 }
 
 Symbol Symbol::intern(std::string_view name) {
@@ -306,7 +530,9 @@ Term Term::compound(std::string_view functor, std::initializer_list<Term> argume
 }
 
 bool Term::compound_is_ground() const {
-  return compounds().entry(static_cast<std::uint32_t>(bits_)).ground;
+  const CompoundEntry& e = compounds().entry(static_cast<std::uint32_t>(bits_));
+  if (e.arity == 0) freed_term_used();
+  return e.ground;
 }
 
 double Term::as_real() const {
@@ -318,7 +544,11 @@ std::string_view Term::as_string() const {
 }
 
 Symbol Term::functor() const {
-  if (kind_ == Kind::compound) return compounds().entry(static_cast<std::uint32_t>(bits_)).functor;
+  if (kind_ == Kind::compound) {
+    const CompoundEntry& e = compounds().entry(static_cast<std::uint32_t>(bits_));
+    if (e.arity == 0) freed_term_used();
+    return e.functor;
+  }
   if (kind_ == Kind::symbol) return as_symbol();
   return Symbol();
 }
@@ -326,6 +556,7 @@ Symbol Term::functor() const {
 std::span<const Term> Term::arguments() const {
   if (kind_ != Kind::compound) return {};
   const CompoundEntry& e = compounds().entry(static_cast<std::uint32_t>(bits_));
+  if (e.arity == 0) freed_term_used();
   return {e.arguments, e.arity};
 }
 

@@ -113,19 +113,44 @@ struct TermHash {
   }
 };
 
-/// How many texts (symbol names and strings) and compound terms are interned. Interned terms live as
-/// long as the process: a long run that keeps making new names or terms grows these tables.
+/// How many texts (symbol names and strings) and compound terms are interned. Texts live as long as
+/// the process; compound terms until collect_compounds finds nothing refers to them.
 struct InternedCounts {
   std::size_t texts = 0;
-  std::size_t compounds = 0;
+  std::size_t compounds = 0;  ///< alive: made and not collected
   /// What they take: characters, arguments, entries and index slots (not the unused rest of the
   /// blocks they are allocated in, which makes the heap grow in steps).
   std::size_t bytes = 0;
+  std::uint64_t made = 0;  ///< compound terms made so far, collected ones included
 };
 InternedCounts interned_counts();
-/// The compound terms interned after the first `from` (in interning order), to see what a run that
-/// keeps growing the table makes: `interned_compounds(interned_counts().compounds)` later.
+/// The live compound terms made after the first `from` (in the order made), to see what a run that
+/// keeps growing the table makes: `interned_compounds(interned_counts().made)` later.
 std::vector<Term> interned_compounds(std::size_t from);
+
+/// What collect_compounds did.
+struct CollectionStats {
+  bool ran = false;
+  std::string skipped;  ///< why it did not run, when it was asked to and did not
+  std::size_t live_before = 0;
+  std::size_t freed = 0;
+  std::size_t scanned_bytes = 0;
+  double seconds = 0.0;
+};
+/// Frees the compound terms nothing refers to, for their ids and storage to be reused, so that a
+/// process that runs for weeks and keeps making new terms (messages that name orders, plans, joint
+/// plans) stays bounded. The collector is conservative, in the manner of Boehm's: it scans every
+/// private writable mapping of the process (heap, stacks, data; registers are spilled to the stack
+/// first) for anything laid out like a compound Term, marks what those refer to, and frees the rest.
+/// A value that only looks like a term keeps garbage alive, never the reverse. Texts (symbol names,
+/// strings) are not collected.
+/// It runs only when the process has a single thread (it cannot see other threads' registers), and
+/// not under AddressSanitizer; otherwise it returns with `skipped` saying why. A term must be held as
+/// a Term (not as its bits() in an integer) to count as held; using a freed term aborts with a message.
+CollectionStats collect_compounds();
+/// collect_compounds when at least max(min_growth, half of those alive after the last collection)
+/// compound terms were made since, so that collecting costs a constant share of making terms.
+CollectionStats collect_compounds_if_grown(std::size_t min_growth = 2048);
 
 /// Hash of a sequence of terms (a fact's arguments). Inline: every fact-base probe starts with it.
 /// One multiply per term and one final mix, which brings the high bits (of reals, say) down to the

@@ -13,6 +13,7 @@ endfunction()
 
 interrap_add_test(kb_test SOURCES kb/term_test.cpp kb/fact_base_test.cpp kb/query_test.cpp kb/parser_test.cpp
   kb/blackboard_test.cpp LIBS interrap::kb)
+interrap_add_test(kb_collect_test SOURCES kb/collect_test.cpp LIBS interrap::kb)
 interrap_add_test(cli_test SOURCES cli/cli_test.cpp LIBS interrap::kb)
 add_dependencies(cli_test interrap)
 
@@ -81,6 +82,7 @@ interrap_add_test(cli_browser_test SOURCES cli/browser_test.cpp LIBS interrap::k
 add_dependencies(cli_browser_test interrap)
 target_compile_definitions(cli_browser_test PRIVATE INTERRAP_TEST_ARTEFACTS="${CMAKE_CURRENT_BINARY_DIR}/artefacts")
 interrap_add_test(fault_invariants_test SOURCES reliability/fault_invariants_test.cpp LIBS interrap::cooperation interrap::planner interrap::domains)
+interrap_add_test(collect_run_test SOURCES reliability/collect_run_test.cpp LIBS interrap::cooperation interrap::planner interrap::domains)
 # The soak run: 10,000 simulated seconds per world, memory flat (docs/reliability.md). Label `soak`, not
 # in the default run: `ctest -L soak` runs it, the suite's invocations exclude it with -LE soak.
 add_executable(soak_test reliability/soak_test.cpp)
