@@ -346,6 +346,9 @@ struct Simulation::Impl final : OrderOffice {
   std::vector<std::unique_ptr<Agent>> agents;
   std::vector<OrderRecord> orders;
   std::size_t transfers_seen = 0;
+  std::size_t first_open_order = 0;  // every order before it has ended
+  std::uint64_t term_collections = 0, terms_freed = 0, term_collections_skipped = 0;
+  double term_collection_seconds = 0.0;
   std::map<std::pair<std::string, std::string>, int> reserved;  // (place, goods) -> boxes promised
   std::uint64_t steps = 0;
   std::uint64_t cycles = 0;
@@ -597,10 +600,25 @@ struct Simulation::Impl final : OrderOffice {
     if (allocation && !allocation_failing) allocation->order_failed(i, time());
   }
 
-  bool all_orders_ended() const {
-    return std::all_of(orders.begin(), orders.end(), [](const OrderRecord& r) {
-      return r.state == OrderState::done || r.state == OrderState::failed;
-    });
+  // Orders end for good, so the first one still open only moves forward: a step costs the same after
+  // 10 orders as after 100,000.
+  bool all_orders_ended() {
+    while (first_open_order < orders.size() && (orders[first_open_order].state == OrderState::done ||
+                                                orders[first_open_order].state == OrderState::failed))
+      ++first_open_order;
+    return first_open_order == orders.size();
+  }
+
+  void collect_terms() {
+    if (options.collect_terms_after == 0) return;
+    const kb::CollectionStats c = kb::collect_compounds_if_grown(options.collect_terms_after);
+    if (c.ran) {
+      ++term_collections;
+      terms_freed += c.freed;
+      term_collection_seconds += c.seconds;
+    } else if (!c.skipped.empty()) {
+      ++term_collections_skipped;
+    }
   }
 
   bool step() {
@@ -623,6 +641,7 @@ struct Simulation::Impl final : OrderOffice {
     advance_world();
     ++steps;
     inject_faults();
+    collect_terms();
     if (options.observer) {
       StepSnapshot s = snapshot();
       collect_events(s);
@@ -763,6 +782,10 @@ struct Simulation::Impl final : OrderOffice {
           RobotCollisionRecord{agents[i]->id, c.caused, c.caused_static, c.suffered, c.max_pushing_seconds});
     }
     s.uncaused_collisions = grid ? 0 : khepera->uncaused_collisions();
+    s.term_collections = term_collections;
+    s.terms_freed = terms_freed;
+    s.term_collections_skipped = term_collections_skipped;
+    s.term_collection_seconds = term_collection_seconds;
     std::vector<std::pair<std::string, double>> all;
     double reactive = 0;
     for (const auto& a : agents)

@@ -175,6 +175,11 @@ struct RunOptions {
   OrderAllocationFactory allocation;
   /// Called after every world step with the dock's state; not called when empty.
   std::function<void(const StepSnapshot&)> observer;
+  /// After a step, the compound terms nothing holds any more are freed (kb::collect_compounds_if_grown)
+  /// once this many were made since the last collection (or half of those alive, if that is more), so
+  /// a run of weeks stays bounded; 0: never. Skipped, and counted as such, in a process with more than
+  /// one thread (interrap tune's jobs) and under AddressSanitizer.
+  std::size_t collect_terms_after = 2048;
 };
 
 enum class OrderState : std::uint8_t { waiting, assigned, done, failed };
@@ -229,6 +234,12 @@ struct RunSummary {
   std::uint64_t uncaused_collisions = 0;
   /// The upper layers' counters (AgentLayers::counters), summed over the agents, in first-seen order.
   std::vector<std::pair<std::string, double>> counters;
+  /// Collections of compound terms (RunOptions::collect_terms_after): run, terms they freed, and
+  /// collections that were due but could not run.
+  std::uint64_t term_collections = 0;
+  std::uint64_t terms_freed = 0;
+  std::uint64_t term_collections_skipped = 0;
+  double term_collection_seconds = 0.0;  ///< wall time the collections took
 
   double cycles_per_second() const {
     return wall_seconds > 0 ? static_cast<double>(bbc_cycles) / wall_seconds : 0.0;

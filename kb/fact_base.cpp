@@ -163,7 +163,9 @@ void Relation::remove_from_group(std::uint32_t id) {
 }
 
 void Relation::rebuild_first_index() {
-  first_keys_.clear();
+  // Freed, not cleared: the old keys would stay in the capacity, where the term collector
+  // (kb::collect_compounds) would take them for terms still held.
+  std::vector<KeySlot>().swap(first_keys_);
   first_used_ = 0;
   spills_.clear();
   free_spills_.clear();
@@ -294,7 +296,7 @@ bool Relation::erase(std::span<const Term> arguments) {
   free_rows_.push_back(id);
   // kEmptyGroupSlack: a few empty groups are kept for first arguments that come back; many more
   // than live rows means the first arguments drifted away (timestamps, ids), so the index is rebuilt.
-  constexpr std::size_t kEmptyGroupSlack = 1024;
+  constexpr std::size_t kEmptyGroupSlack = 64;
   if (empty_groups_ > live_.size() + kEmptyGroupSlack) rebuild_first_index();
   return true;
 }

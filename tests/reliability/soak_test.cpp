@@ -202,7 +202,7 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
   }
   r.end = memory_now();
   r.interned_end = kb::interned_counts();
-  r.grown = grown_functors(r.interned_warm.compounds);
+  r.grown = grown_functors(r.interned_warm.made);
   r.patterns_end = library_patterns(agents);
   r.summary = simulation.summary();
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -253,28 +253,37 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
   // libraries hold the plans that run at once, a few more slots at a busier moment at most.
   std::printf("%s: pattern slots in the agents' libraries: %zu after the warm-up, %zu at the end\n",
               label.c_str(), r.patterns_warm, r.patterns_end);
-  // Terms are interned for the process's life (kb/term.h): new names and terms grow those tables.
-  std::printf("%s: interned texts %zu -> %zu, compound terms %zu -> %zu (%.1f -> %.1f KiB)\n", label.c_str(),
-              r.interned_warm.texts, r.interned_end.texts, r.interned_warm.compounds,
-              r.interned_end.compounds, static_cast<double>(r.interned_warm.bytes) / 1024.0,
-              static_cast<double>(r.interned_end.bytes) / 1024.0);
+  // Texts live as long as the process; compound terms until a collection finds nothing holds them.
+  std::printf(
+      "%s: interned texts %zu -> %zu; compound terms alive %zu -> %zu -> %zu (after %.0f s, %.0f s, at the "
+      "end), %llu made after the warm-up; the tables take %.1f -> %.1f -> %.1f KiB; %llu collections freed "
+      "%llu terms in %.1f ms\n",
+      label.c_str(), r.interned_warm.texts, r.interned_end.texts, r.interned_warm.compounds,
+      r.interned_mid.compounds, r.interned_end.compounds, kWarmUpSeconds, kMidSeconds,
+      static_cast<unsigned long long>(r.interned_end.made - r.interned_warm.made),
+      static_cast<double>(r.interned_warm.bytes) / 1024.0, static_cast<double>(r.interned_mid.bytes) / 1024.0,
+      static_cast<double>(r.interned_end.bytes) / 1024.0,
+      static_cast<unsigned long long>(summary.term_collections),
+      static_cast<unsigned long long>(summary.terms_freed), summary.term_collection_seconds * 1000.0);
   // The second half of the order stream, when the buffers have long reached their working size: the
   // growth per order then is the growth with work that is left.
   std::printf(
-      "%s: from %.0f s to %.0f s, per order released: heap %+.2f KiB, %.1f compound terms and %.1f texts "
-      "interned (%.2f KiB)\n",
+      "%s: from %.0f s to %.0f s, per order released: heap %+.2f KiB, %.1f compound terms made and %+.1f "
+      "alive, %.1f texts made, the interned tables %+.2f KiB\n",
       label.c_str(), kMidSeconds, kIdleSeconds, (r.idle.heap - r.mid.heap) / 1024.0 * per_second_half_order,
-      static_cast<double>(r.interned_idle.compounds - r.interned_mid.compounds) * per_second_half_order,
+      static_cast<double>(r.interned_idle.made - r.interned_mid.made) * per_second_half_order,
+      (static_cast<double>(r.interned_idle.compounds) - static_cast<double>(r.interned_mid.compounds)) *
+          per_second_half_order,
       static_cast<double>(r.interned_idle.texts - r.interned_mid.texts) * per_second_half_order,
-      static_cast<double>(r.interned_idle.bytes - r.interned_mid.bytes) / 1024.0 * per_second_half_order);
+      (static_cast<double>(r.interned_idle.bytes) - static_cast<double>(r.interned_mid.bytes)) / 1024.0 *
+          per_second_half_order);
   std::printf("%s: new compound terms by functor: %s\n", label.c_str(), r.grown.c_str());
   EXPECT_LT(r.patterns_end, r.patterns_warm + r.patterns_warm / 4) << label << ": the libraries grew";
   EXPECT_LT(heap_growth, kMaxHeapGrowthBytes) << label << ": the heap grew after the warm-up";
   EXPECT_LT(idle_growth, kMaxIdleHeapGrowthBytes) << label << ": the heap grew while the fleet idled";
   // Idle, nothing new is made: no term, no name.
-  EXPECT_EQ(r.interned_end.compounds, r.interned_idle.compounds)
-      << label
-      << ": compound terms interned while the fleet idled: " << grown_functors(r.interned_idle.compounds);
+  EXPECT_EQ(r.interned_end.made, r.interned_idle.made)
+      << label << ": compound terms interned while the fleet idled: " << grown_functors(r.interned_idle.made);
   EXPECT_EQ(r.interned_end.texts, r.interned_idle.texts) << label << ": texts interned while the fleet idled";
   // Every order has ended before the fleet idles, but those still waiting for their goods at the end.
   for (const auto& o : summary.orders) {
