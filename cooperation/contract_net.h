@@ -26,9 +26,9 @@
 // docs/cooperation.md has the state machines as tables. Every task ends in exactly one of done or
 // failed (with a reason); history() records the way there.
 //
-// A bid is a bare number, not proposal(Id, Cost): the conversation already names the task, and kb
-// interns every compound term for the life of the process, which for a fleet of 1,000 would be 1,000
-// new terms per order (and a third of the allocation time, measured in bench/coop).
+// A bid is a bare number, not proposal(Id, Cost): the conversation already names the task, and for a
+// fleet of 1,000 each order would make 1,000 new compound terms to intern (a third of the allocation
+// time, measured in bench/coop).
 
 #include <cstdint>
 #include <deque>

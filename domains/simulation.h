@@ -235,7 +235,9 @@ struct RunSummary {
   /// The upper layers' counters (AgentLayers::counters), summed over the agents, in first-seen order.
   std::vector<std::pair<std::string, double>> counters;
   /// Collections of compound terms (RunOptions::collect_terms_after): run, terms they freed, and
-  /// collections that were due but could not run.
+  /// collections that were due but could not run. They depend on what the process did before the run
+  /// (its terms are process-wide), so they are not in to_json(), which two runs of a scenario must
+  /// write the same.
   std::uint64_t term_collections = 0;
   std::uint64_t terms_freed = 0;
   std::uint64_t term_collections_skipped = 0;

@@ -354,6 +354,9 @@ std::vector<Region> writable_regions() {
     if (std::sscanf(line.c_str(), "%lx-%lx %4s", &begin, &end, perms) != 3) continue;
     if (perms[0] != 'r' || perms[1] != 'w' || perms[3] != 'p') continue;
     if (line.find("[vvar]") != std::string::npos || line.find("[vsyscall]") != std::string::npos) continue;
+    // A device's memory is not the process's data, and reading it may have effects.
+    if (const auto path = line.find(" /dev/"); path != std::string::npos && line.find(" /dev/zero") != path)
+      continue;
     out.push_back(Region{begin, end});
   }
   return out;

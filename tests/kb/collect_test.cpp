@@ -92,6 +92,7 @@ TEST(CollectTest, FreedIdsAreReusedSoTheTableStaysTheSameSize) {
 }
 
 TEST(CollectTest, ItDoesNotRunWhileAnotherThreadRuns) {
+  SKIP_WHEN_NOT_RUN(collect_compounds());
   std::mutex m;
   std::condition_variable cv;
   bool done = false;
