@@ -12,16 +12,6 @@ namespace {
 
 using detail::Percept;
 
-bool operator<(const Percept& a, const Percept& b) {
-  if (a.predicate.id() != b.predicate.id()) return a.predicate.id() < b.predicate.id();
-  if (a.arity != b.arity) return a.arity < b.arity;
-  for (std::size_t i = 0; i < a.arity; ++i) {
-    if (a.arguments[i].bits() != b.arguments[i].bits()) return a.arguments[i].bits() < b.arguments[i].bits();
-    if (a.arguments[i].kind() != b.arguments[i].kind()) return a.arguments[i].kind() < b.arguments[i].kind();
-  }
-  return false;
-}
-
 struct Symbols {
   kb::Symbol my_pos = kb::Symbol::intern("my_pos");
   kb::Symbol heading = kb::Symbol::intern("heading");
@@ -156,6 +146,28 @@ reactor::ActionStatus GridInterface::execute(kb::Symbol name, std::span<const kb
   return reactor::ActionStatus::failure;
 }
 
+// The kinds of percept, in the order a perception lists them (the high bits of Percept::key).
+enum class PerceptKind : std::uint64_t {
+  my_pos,
+  heading,
+  neighbour,
+  free,
+  object_in_front,
+  collision_imminent,
+  facing,
+  distance_to_nearest,
+  agent_at,
+  goods_at,
+  carrying,
+  centred,
+};
+
+static_assert(kMaxCells <= (std::int64_t{1} << 28), "a field index must fit in the 28 bits of a percept key");
+
+constexpr std::uint64_t percept_key(PerceptKind kind, std::uint64_t where = 0, std::uint64_t what = 0) {
+  return static_cast<std::uint64_t>(kind) << 60 | (where & 0x0fffffffULL) << 32 | (what & 0xffffffffULL);
+}
+
 void GridInterface::perceive(kb::FactBase& wm) {
   const Symbols& s = symbols();
   const GridWorld::Agent& me = world_.agents_[agent_];
@@ -163,31 +175,44 @@ void GridInterface::perceive(kb::FactBase& wm) {
   GridWorld::PerceptionScratch& scratch = world_.scratch_;
   std::vector<Percept>& now = scratch.now;
   now.clear();
-  auto add = [&](kb::Symbol p, std::initializer_list<kb::Term> args) {
-    Percept& f = now.emplace_back();
+  auto add_to = [](std::vector<Percept>& out, kb::Symbol p, std::uint64_t key,
+                   std::initializer_list<kb::Term> args) {
+    Percept& f = out.emplace_back();
     f.predicate = p;
+    f.key = key;
     for (const kb::Term& a : args)
       f.arguments[f.arity++] = a;
   };
-  add(s.my_pos, {kb::Term::integer(me.cell.x), kb::Term::integer(me.cell.y)});
-  add(s.heading, {s.directions[static_cast<std::size_t>(me.heading)]});
+  auto add = [&](kb::Symbol p, std::uint64_t key, std::initializer_list<kb::Term> args) {
+    add_to(now, p, key, args);
+  };
+  // Made in key order, so that the perception needs no sorting: kind by kind, directions in order,
+  // fields row by row (the order of the fields in range is the order of their absolute positions,
+  // wherever the forklift stands), goods of a place by their symbol.
+  using K = PerceptKind;
+  add(s.my_pos, percept_key(K::my_pos), {kb::Term::integer(me.cell.x), kb::Term::integer(me.cell.y)});
+  add(s.heading, percept_key(K::heading), {s.directions[static_cast<std::size_t>(me.heading)]});
   for (int d = 0; d < 4; ++d) {
     const Cell n = step(me.cell, static_cast<Heading>(d));
     if (!sc.inside(n)) continue;
-    add(s.neighbour,
+    add(s.neighbour, percept_key(K::neighbour, static_cast<std::uint64_t>(d)),
         {s.directions[static_cast<std::size_t>(d)], kb::Term::integer(n.x), kb::Term::integer(n.y)});
-    if (world_.walkable(n) && world_.agent_on(n) < 0)
-      add(s.free, {s.directions[static_cast<std::size_t>(d)]});
+  }
+  for (int d = 0; d < 4; ++d) {
+    const Cell n = step(me.cell, static_cast<Heading>(d));
+    if (sc.inside(n) && world_.walkable(n) && world_.agent_on(n) < 0)
+      add(s.free, percept_key(K::free, static_cast<std::uint64_t>(d)),
+          {s.directions[static_cast<std::size_t>(d)]});
   }
   const Cell ahead = step(me.cell, me.heading);
   const int other = world_.agent_on(ahead);
   if (other >= 0) {
-    add(s.object_in_front, {});
-    add(s.collision_imminent, {});
+    add(s.object_in_front, percept_key(K::object_in_front), {});
+    add(s.collision_imminent, percept_key(K::collision_imminent), {});
   }
   if (sc.inside(ahead)) {
     const kb::Term& place = world_.place_terms_[static_cast<std::size_t>(ahead.y * sc.width + ahead.x)];
-    if (!place.is_none() && !place.as_symbol().name().empty()) add(s.facing, {place});
+    if (!place.is_none() && !place.as_symbol().name().empty()) add(s.facing, percept_key(K::facing), {place});
   }
   // Distance to the nearest obstacle ahead, in metres, looking as far as the perception range.
   int free_fields = 0;
@@ -195,7 +220,10 @@ void GridInterface::perceive(kb::FactBase& wm) {
        c = step(c, me.heading)) {
     ++free_fields;
   }
-  add(s.distance_to_nearest, {kb::Term::real(free_fields * sc.cell_size)});
+  add(s.distance_to_nearest, percept_key(K::distance_to_nearest),
+      {kb::Term::real(free_fields * sc.cell_size)});
+  std::vector<Percept>& goods_percepts = scratch.goods;
+  goods_percepts.clear();
   const int k = sc.perception_range;
   for (int dy = -k; dy <= k; ++dy) {
     const int y = me.cell.y + dy;
@@ -206,87 +234,68 @@ void GridInterface::perceive(kb::FactBase& wm) {
       const auto field = static_cast<std::size_t>(y * sc.width + c.x);
       const int a = world_.occupant_[field];
       if (a >= 0) {
-        add(s.agent_at,
+        add(s.agent_at, percept_key(K::agent_at, field),
             {world_.agent_ids_[static_cast<std::size_t>(a)], kb::Term::integer(c.x), kb::Term::integer(c.y)});
       }
       const kb::Term& place = world_.place_terms_[field];
       if (place.is_none()) continue;  // goods are only at shelves and trucks
       if (const auto* goods = world_.dock_.goods_at(c); goods != nullptr && !goods->empty()) {
-        // Boxes per type of goods, in the order the types first appear: a place holds few types.
-        std::array<std::pair<std::string_view, int>, 8> counts{};
+        // Boxes per type of goods: a place holds few types, ordered by their symbols.
+        std::array<std::pair<std::string_view, int>, 8> named{};
         std::size_t types = 0;
         for (const auto& g : *goods) {
-          std::size_t k = 0;
-          while (k < types && counts[k].first != g)
-            ++k;
-          if (k == types) {
-            if (types == counts.size()) continue;  // more types than perceived at once
-            counts[types++] = {g, 0};
+          std::size_t i = 0;
+          while (i < types && named[i].first != g)
+            ++i;
+          if (i == types) {
+            if (types == named.size()) continue;  // more types than perceived at once
+            named[types++] = {g, 0};
           }
-          ++counts[k].second;
+          ++named[i].second;
         }
-        for (std::size_t k = 0; k < types; ++k) {
-          const auto& [g, n] = counts[k];
-          add(s.goods_at, {place, world_.symbol(g), kb::Term::integer(n)});
+        std::array<std::pair<kb::Term, int>, 8> counts{};
+        for (std::size_t i = 0; i < types; ++i)
+          counts[i] = {world_.symbol(named[i].first), named[i].second};
+        for (std::size_t m = 1; m < types; ++m) {  // insertion sort: at most eight
+          const auto v = counts[m];
+          std::size_t at = m;
+          for (; at > 0 && counts[at - 1].first.bits() > v.first.bits(); --at)
+            counts[at] = counts[at - 1];
+          counts[at] = v;
+        }
+        for (std::size_t i = 0; i < types; ++i) {
+          const auto& [g, n] = counts[i];
+          add_to(goods_percepts, s.goods_at, percept_key(K::goods_at, field, g.bits()),
+                 {place, g, kb::Term::integer(n)});
         }
       }
     }
   }
-  if (const auto& carried = world_.dock_.carried(agent_)) add(s.carrying, {world_.symbol(*carried)});
-  add(s.centred, {});
+  now.insert(now.end(), goods_percepts.begin(), goods_percepts.end());
+  if (const auto& carried = world_.dock_.carried(agent_))
+    add(s.carrying, percept_key(K::carrying), {world_.symbol(*carried)});
+  add(s.centred, percept_key(K::centred), {});
 
-  // Sorted through indices: moving the percepts themselves would cost more than comparing them. No two
-  // percepts are equal, so the order is the same whatever the sort.
-  std::vector<std::uint32_t>& order = scratch.order;
-  order.resize(now.size());
-  for (std::size_t i = 0; i < now.size(); ++i)
-    order[i] = static_cast<std::uint32_t>(i);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return now[a] < now[b]; });
-
-  // Write the difference with the last perception. A fact that went and one that came with the same
-  // predicate and first argument (my_pos, neighbour(north, ...), distance_to_nearest) are one
-  // replace_fact, done in place; the rest are retracts and asserts.
+  // Write the difference with the last perception, both in key order: a key that went is a retract,
+  // one that came an assert, and a key in both with other arguments a replace_fact, done in place (my
+  // position, a neighbour, the distance, who stands on a field, how many boxes of a kind).
   const std::vector<Percept>& previous = perceived_;
-  auto& gone = scratch.gone;
-  auto& came = scratch.came;
-  gone.clear();
-  came.clear();
   std::size_t i = 0, j = 0;
   while (i < previous.size() || j < now.size()) {
-    if (j == now.size() || (i < previous.size() && previous[i] < now[order[j]])) {
-      gone.push_back(&previous[i++]);
-    } else if (i == previous.size() || now[order[j]] < previous[i]) {
-      came.push_back(&now[order[j++]]);
-    } else {
+    if (j == now.size() || (i < previous.size() && previous[i].key < now[j].key)) {
+      wm.retract_fact(previous[i].predicate, previous[i].args());
       ++i;
+    } else if (i == previous.size() || now[j].key < previous[i].key) {
+      wm.assert_fact(now[j].predicate, now[j].args());
       ++j;
-    }
-  }
-  auto same_key = [](const Percept* a, const Percept* b) {
-    return a->predicate == b->predicate && a->arity == b->arity &&
-           (a->arity == 0 || a->arguments[0] == b->arguments[0]);
-  };
-  for (const Percept* g : gone) {
-    const Percept* c = nullptr;
-    for (std::size_t m = 0; m < came.size(); ++m) {
-      if (came[m] != nullptr && same_key(came[m], g)) {
-        c = came[m];
-        came[m] = nullptr;
-        break;
-      }
-    }
-    if (c != nullptr) {
-      wm.replace_fact(g->predicate, g->args(), c->args());
     } else {
-      wm.retract_fact(g->predicate, g->args());
+      const Percept& was = previous[i++];
+      const Percept& is = now[j++];
+      if (!std::equal(was.args().begin(), was.args().end(), is.args().begin()))
+        wm.replace_fact(is.predicate, was.args(), is.args());
     }
   }
-  for (const Percept* c : came) {
-    if (c != nullptr) wm.assert_fact(c->predicate, c->args());
-  }
-  perceived_.resize(now.size());
-  for (std::size_t n = 0; n < now.size(); ++n)
-    perceived_[n] = now[order[n]];
+  perceived_.swap(now);
 }
 
 std::vector<kb::Term> GridInterface::receive() {

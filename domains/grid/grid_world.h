@@ -35,6 +35,10 @@ struct Percept {
   static constexpr std::size_t kMaxArity = 3;
   kb::Symbol predicate;
   std::uint8_t arity = 0;
+  /// Where it stands in a perception, which perceive() makes in this order: the kind of percept, then
+  /// its direction or field (and goods). Two percepts of one perception never share a key; a percept
+  /// with the key of one of the last perception is its new value.
+  std::uint64_t key = 0;
   std::array<kb::Term, kMaxArity> arguments;
   std::span<const kb::Term> args() const { return {arguments.data(), arity}; }
 };
@@ -68,7 +72,7 @@ class GridInterface final : public reactor::WorldInterface {
  private:
   GridWorld& world_;
   std::size_t agent_;
-  std::vector<detail::Percept> perceived_;  // what the last perceive wrote, sorted
+  std::vector<detail::Percept> perceived_;  // what the last perceive wrote, by key
 };
 
 class GridWorld {
@@ -133,8 +137,7 @@ class GridWorld {
   // world is not thread-safe anyway), and one buffer stays in the cache where a thousand would not.
   struct PerceptionScratch {
     std::vector<detail::Percept> now;
-    std::vector<std::uint32_t> order;  // indices into `now`, sorted
-    std::vector<const detail::Percept*> gone, came;
+    std::vector<detail::Percept> goods;  // goods_at percepts, made with agent_at, placed after them
   };
   PerceptionScratch scratch_;
   std::unordered_map<std::string, kb::Term, NameHash, std::equal_to<>> symbols_;
