@@ -52,6 +52,10 @@ constexpr double kMidSeconds = 5500.0;
 /// The most the heap may grow while the fleet idles (kIdleSeconds to the end): none, but for malloc's
 /// bookkeeping.
 constexpr double kMaxIdleHeapGrowthBytes = 64.0 * 1024;
+/// The most it may grow from kMidSeconds to the end, while the fleet does the second half of the
+/// orders: by then every buffer has reached its size, and what is made and dropped with each order
+/// (compound terms, task records) is collected or forgotten, so this is growth with work.
+constexpr double kMaxSecondHalfHeapGrowthBytes = 128.0 * 1024;
 /// Invariant bounds, as in fault_invariants_test.
 constexpr double kMaxGridPushingSeconds = 6.0;
 constexpr double kMaxKheperaPushingSeconds = 15.0;
@@ -127,7 +131,8 @@ struct SoakResult {
   Memory warm, mid, idle, end;
   kb::InternedCounts interned_warm, interned_mid, interned_idle, interned_end;
   double wall_seconds = 0;
-  std::size_t patterns_warm = 0, patterns_end = 0;  // pattern slots in the agents' own libraries, summed
+  std::size_t patterns_warm = 0, patterns_mid = 0,
+              patterns_end = 0;  // pattern slots in the agents' own libraries, summed
   bool mid_taken = false, idle_taken = false;
   std::string grown;  // the functors of the compound terms interned after the warm-up, most first
 };
@@ -188,6 +193,7 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
       r.mid_taken = true;
       r.mid = memory_now();
       r.interned_mid = kb::interned_counts();
+      r.patterns_mid = library_patterns(agents);
     }
     if (!r.idle_taken && snapshot.time >= kIdleSeconds) {
       r.idle_taken = true;
@@ -251,8 +257,9 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
       rss_growth / 1048576.0);
   // The patterns of ended plans are retired and their slots reused (PatternLibrary::retire): the
   // libraries hold the plans that run at once, a few more slots at a busier moment at most.
-  std::printf("%s: pattern slots in the agents' libraries: %zu after the warm-up, %zu at the end\n",
-              label.c_str(), r.patterns_warm, r.patterns_end);
+  std::printf(
+      "%s: pattern slots in the agents' libraries: %zu after the warm-up, %zu after %.0f s, %zu at the end\n",
+      label.c_str(), r.patterns_warm, r.patterns_mid, kMidSeconds, r.patterns_end);
   // Texts live as long as the process; compound terms until a collection finds nothing holds them.
   std::printf(
       "%s: interned texts %zu -> %zu; compound terms alive %zu -> %zu -> %zu (after %.0f s, %.0f s, at the "
@@ -278,9 +285,12 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
       (static_cast<double>(r.interned_idle.bytes) - static_cast<double>(r.interned_mid.bytes)) / 1024.0 *
           per_second_half_order);
   std::printf("%s: new compound terms by functor: %s\n", label.c_str(), r.grown.c_str());
-  EXPECT_LT(r.patterns_end, r.patterns_warm + r.patterns_warm / 4) << label << ": the libraries grew";
+  // The slots grow to what the busiest moment needs (several plans of an agent at once), then stay.
+  EXPECT_LT(r.patterns_end, r.patterns_mid + r.patterns_mid / 8) << label << ": the libraries grew";
   EXPECT_LT(heap_growth, kMaxHeapGrowthBytes) << label << ": the heap grew after the warm-up";
   EXPECT_LT(idle_growth, kMaxIdleHeapGrowthBytes) << label << ": the heap grew while the fleet idled";
+  EXPECT_LT(r.end.heap - r.mid.heap, kMaxSecondHalfHeapGrowthBytes)
+      << label << ": the heap grew with the orders of the second half";
   // Idle, nothing new is made: no term, no name.
   EXPECT_EQ(r.interned_end.made, r.interned_idle.made)
       << label << ": compound terms interned while the fleet idled: " << grown_functors(r.interned_idle.made);
