@@ -187,8 +187,8 @@ void GridInterface::perceive(kb::FactBase& wm) {
     add_to(now, p, key, args);
   };
   // Made in key order, so that the perception needs no sorting: kind by kind, directions in order,
-  // fields row by row (the order of the fields in range is the order of their absolute positions,
-  // wherever the forklift stands), goods of a place by their symbol.
+  // forklifts in range by forklift, places row by row (the order of the fields in range is the order
+  // of their absolute positions, wherever the forklift stands), goods of a place by their symbol.
   using K = PerceptKind;
   add(s.my_pos, percept_key(K::my_pos), {kb::Term::integer(me.cell.x), kb::Term::integer(me.cell.y)});
   add(s.heading, percept_key(K::heading), {s.directions[static_cast<std::size_t>(me.heading)]});
@@ -224,6 +224,8 @@ void GridInterface::perceive(kb::FactBase& wm) {
       {kb::Term::real(free_fields * sc.cell_size)});
   std::vector<Percept>& goods_percepts = scratch.goods;
   goods_percepts.clear();
+  std::vector<Percept>& agents_seen = scratch.agents;
+  agents_seen.clear();
   const int k = sc.perception_range;
   for (int dy = -k; dy <= k; ++dy) {
     const int y = me.cell.y + dy;
@@ -234,7 +236,8 @@ void GridInterface::perceive(kb::FactBase& wm) {
       const auto field = static_cast<std::size_t>(y * sc.width + c.x);
       const int a = world_.occupant_[field];
       if (a >= 0) {
-        add(s.agent_at, percept_key(K::agent_at, field),
+        add_to(
+            agents_seen, s.agent_at, percept_key(K::agent_at, static_cast<std::uint64_t>(a)),
             {world_.agent_ids_[static_cast<std::size_t>(a)], kb::Term::integer(c.x), kb::Term::integer(c.y)});
       }
       const kb::Term& place = world_.place_terms_[field];
@@ -271,6 +274,13 @@ void GridInterface::perceive(kb::FactBase& wm) {
       }
     }
   }
+  // The forklifts in range by forklift, so that one that moved is the same key with a new field (a
+  // replace in place, its first argument unchanged); there are few, so an insertion sort.
+  for (std::size_t m = 1; m < agents_seen.size(); ++m) {
+    for (std::size_t at = m; at > 0 && agents_seen[at - 1].key > agents_seen[at].key; --at)
+      std::swap(agents_seen[at - 1], agents_seen[at]);
+  }
+  now.insert(now.end(), agents_seen.begin(), agents_seen.end());
   now.insert(now.end(), goods_percepts.begin(), goods_percepts.end());
   if (const auto& carried = world_.dock_.carried(agent_))
     add(s.carrying, percept_key(K::carrying), {world_.symbol(*carried)});
@@ -278,7 +288,7 @@ void GridInterface::perceive(kb::FactBase& wm) {
 
   // Write the difference with the last perception, both in key order: a key that went is a retract,
   // one that came an assert, and a key in both with other arguments a replace_fact, done in place (my
-  // position, a neighbour, the distance, who stands on a field, how many boxes of a kind).
+  // position, a neighbour, the distance, where another forklift is, how many boxes of a kind).
   const std::vector<Percept>& previous = perceived_;
   std::size_t i = 0, j = 0;
   while (i < previous.size() || j < now.size()) {

@@ -137,7 +137,8 @@ class GridWorld {
   // world is not thread-safe anyway), and one buffer stays in the cache where a thousand would not.
   struct PerceptionScratch {
     std::vector<detail::Percept> now;
-    std::vector<detail::Percept> goods;  // goods_at percepts, made with agent_at, placed after them
+    std::vector<detail::Percept> agents;  // agent_at percepts, made field by field, sorted by forklift
+    std::vector<detail::Percept> goods;   // goods_at percepts, made with agent_at, placed after them
   };
   PerceptionScratch scratch_;
   std::unordered_map<std::string, kb::Term, NameHash, std::equal_to<>> symbols_;
