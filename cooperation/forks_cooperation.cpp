@@ -14,10 +14,6 @@
 namespace interrap::cooperation {
 namespace {
 
-bool ended(domains::OrderState s) {
-  return s == domains::OrderState::done || s == domains::OrderState::failed;
-}
-
 // The network of the dock with the run's message faults (domains/faults.h): a message may be lost, and
 // every message takes the fault's delay on top of the network's latency.
 class FaultyTransport final : public Transport {
@@ -116,7 +112,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     // Only the orders not yet announced are looked at, so a step costs the same after 10 orders as
     // after 100,000.
     while (first_unannounced_ < announced_.size() &&
-           (announced_[first_unannounced_] || ended(office_.order(first_unannounced_).state)))
+           (announced_[first_unannounced_] || domains::ended(office_.order(first_unannounced_).state)))
       ++first_unannounced_;
     for (std::size_t i = first_unannounced_; i < announced_.size() && bidding < free; ++i) {
       if (releases_sorted_ && office_.order(i).released > now) break;  // and so are all after it

@@ -275,7 +275,7 @@ struct Simulation::Impl final : OrderOffice {
     return true;
   }
   void fail(std::size_t i, std::string reason) override {
-    if (orders[i].state == OrderState::done || orders[i].state == OrderState::failed) return;
+    if (ended(orders[i].state)) return;
     allocation_failing = true;
     fail_order(i, std::move(reason));
     allocation_failing = false;
@@ -345,7 +345,6 @@ struct Simulation::Impl final : OrderOffice {
   std::vector<std::unique_ptr<khepera::KheperaInterface>> khepera_interfaces;
   std::vector<std::unique_ptr<Agent>> agents;
   std::vector<OrderRecord> orders;
-  std::size_t transfers_seen = 0;
   std::size_t first_open_order = 0;  // every order before it has ended
   std::uint64_t term_collections = 0, terms_freed = 0, term_collections_skipped = 0;
   double term_collection_seconds = 0.0;
@@ -543,8 +542,8 @@ struct Simulation::Impl final : OrderOffice {
   // Orders end when their box arrives (a put transfer of the assigned forklift at the destination).
   void account_transfers() {
     const auto& transfers = dock->transfers();
-    for (; transfers_seen < transfers.size(); ++transfers_seen) {
-      const Transfer& t = transfers[transfers_seen];
+    for (std::size_t k = 0; k < transfers.size(); ++k) {
+      const Transfer& t = transfers[k];
       for (auto& a : agents) {
         if (a->id != t.forklift || a->order < 0) continue;
         OrderRecord& r = orders[static_cast<std::size_t>(a->order)];
@@ -566,7 +565,6 @@ struct Simulation::Impl final : OrderOffice {
       }
     }
     dock->clear_transfers();
-    transfers_seen = 0;
   }
 
   void trucks_leave() {
@@ -577,7 +575,7 @@ struct Simulation::Impl final : OrderOffice {
       for (std::size_t i = 0; i < orders.size(); ++i) {
         OrderRecord& r = orders[i];
         const Order& o = scenario_.orders[i];
-        if (o.truck != t.id || r.state == OrderState::done || r.state == OrderState::failed) continue;
+        if (o.truck != t.id || ended(r.state)) continue;
         fail_order(i, "truck " + t.id + " left before the order was done");
       }
     }
@@ -603,8 +601,7 @@ struct Simulation::Impl final : OrderOffice {
   // Orders end for good, so the first one still open only moves forward: a step costs the same after
   // 10 orders as after 100,000.
   bool all_orders_ended() {
-    while (first_open_order < orders.size() && (orders[first_open_order].state == OrderState::done ||
-                                                orders[first_open_order].state == OrderState::failed))
+    while (first_open_order < orders.size() && ended(orders[first_open_order].state))
       ++first_open_order;
     return first_open_order == orders.size();
   }
@@ -745,7 +742,7 @@ struct Simulation::Impl final : OrderOffice {
     over = true;
     for (std::size_t i = 0; i < orders.size(); ++i) {
       const OrderState s = orders[i].state;
-      if (s == OrderState::done || s == OrderState::failed) continue;
+      if (ended(s)) continue;
       fail_order(i, interrupted ? "the run was interrupted" : "the run ended before the order was done");
     }
     wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

@@ -184,6 +184,10 @@ struct RunOptions {
 
 enum class OrderState : std::uint8_t { waiting, assigned, done, failed };
 std::string_view to_string(OrderState s);
+/// Done or failed: an order in one of these states stays there.
+constexpr bool ended(OrderState s) {
+  return s == OrderState::done || s == OrderState::failed;
+}
 
 /// What became of one order.
 struct OrderRecord {
