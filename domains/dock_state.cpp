@@ -47,6 +47,11 @@ int DockState::capacity_at(Cell cell) const {
   return p == nullptr ? 0 : p->capacity;
 }
 
+std::uint32_t DockState::revision_at(Cell cell) const {
+  const Place* p = place(cell);
+  return p == nullptr ? 0 : p->revision;
+}
+
 bool DockState::grasp(std::size_t forklift, Cell cell, std::string_view goods, double time) {
   Place* p = place(cell);
   if (p == nullptr || p->gone || carried_[forklift] || p->goods.empty()) return false;
@@ -55,6 +60,7 @@ bool DockState::grasp(std::size_t forklift, Cell cell, std::string_view goods, d
   if (it == p->goods.end()) return false;
   carried_[forklift] = *it;
   p->goods.erase(it);
+  ++p->revision;
   transfers_.push_back(Transfer{time, scenario_.forklifts[forklift].id, *carried_[forklift], p->id, true});
   return true;
 }
@@ -64,6 +70,7 @@ bool DockState::put(std::size_t forklift, Cell cell, double time) {
   if (p == nullptr || p->gone || !carried_[forklift] || static_cast<int>(p->goods.size()) >= p->capacity)
     return false;
   p->goods.push_back(*carried_[forklift]);
+  ++p->revision;
   transfers_.push_back(Transfer{time, scenario_.forklifts[forklift].id, *carried_[forklift], p->id, false});
   carried_[forklift].reset();
   return true;

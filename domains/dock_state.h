@@ -31,6 +31,10 @@ class DockState {
   /// The shelf or truck id at `cell`, or empty.
   std::string_view place_at(Cell cell) const;
   int capacity_at(Cell cell) const;
+  /// A count of the changes to the goods at `cell` (every grasp and put there); 0 where there is no
+  /// shelf or truck. A perception that keeps what it made of a place's goods remakes it only when this
+  /// changed.
+  std::uint32_t revision_at(Cell cell) const;
   /// The box a forklift carries, if any.
   const std::optional<std::string>& carried(std::size_t forklift) const { return carried_[forklift]; }
 
@@ -57,6 +61,7 @@ class DockState {
     int capacity = 0;
     bool truck = false;
     bool gone = false;
+    std::uint32_t revision = 0;  // grasps and puts here
   };
   Place* place(Cell cell);
   const Place* place(Cell cell) const;

@@ -46,28 +46,6 @@ std::optional<Heading> parse_heading(std::string_view text) {
   return std::nullopt;
 }
 
-Cell step(Cell c, Heading h) {
-  switch (h) {
-    case Heading::north:
-      return {c.x, c.y + 1};
-    case Heading::east:
-      return {c.x + 1, c.y};
-    case Heading::south:
-      return {c.x, c.y - 1};
-    case Heading::west:
-      return {c.x - 1, c.y};
-  }
-  return c;
-}
-
-// The enumerators run clockwise, so a right turn is the next one and a left turn the previous one.
-Heading turned_right(Heading h) {
-  return static_cast<Heading>((static_cast<int>(h) + 1) % 4);
-}
-Heading turned_left(Heading h) {
-  return static_cast<Heading>((static_cast<int>(h) + 3) % 4);
-}
-
 // Linear, not a binary search: tests and tools build scenarios by hand with walls in any order.
 bool Scenario::is_wall(Cell c) const {
   return std::find(walls.begin(), walls.end(), c) != walls.end();

@@ -26,10 +26,27 @@ struct Cell {
 enum class Heading : std::uint8_t { north, east, south, west };
 std::string_view to_string(Heading h);
 std::optional<Heading> parse_heading(std::string_view text);
-/// The cell one step from `c` in direction `h`.
-Cell step(Cell c, Heading h);
-Heading turned_left(Heading h);
-Heading turned_right(Heading h);
+/// The cell one step from `c` in direction `h`. Inline: perception asks it for every neighbour.
+constexpr Cell step(Cell c, Heading h) {
+  switch (h) {
+    case Heading::north:
+      return {c.x, c.y + 1};
+    case Heading::east:
+      return {c.x + 1, c.y};
+    case Heading::south:
+      return {c.x, c.y - 1};
+    case Heading::west:
+      return {c.x - 1, c.y};
+  }
+  return c;
+}
+// The enumerators run clockwise, so a right turn is the next one and a left turn the previous one.
+constexpr Heading turned_right(Heading h) {
+  return static_cast<Heading>((static_cast<int>(h) + 1) % 4);
+}
+constexpr Heading turned_left(Heading h) {
+  return static_cast<Heading>((static_cast<int>(h) + 3) % 4);
+}
 
 /// A shelf: one cell holding up to `capacity` boxes, each of a named type of goods.
 struct Shelf {

@@ -340,6 +340,30 @@ Relation& FactBase::find_or_create_relation(PredicateKey key) {
   return *relations_.back();
 }
 
+void FactBase::prefetch() const {
+  // The journal is written from its start after begin_cycle(): a few lines of changes and arguments.
+  for (std::size_t line = 0; line < 2 && line * 64 < journal_.changes_.capacity() * sizeof(Change); ++line)
+    __builtin_prefetch(reinterpret_cast<const char*>(journal_.changes_.data()) + line * 64, 1);
+  for (std::size_t line = 0; line < 6 && line * 4 < journal_.arguments_capacity_; ++line)
+    __builtin_prefetch(journal_.arguments_.get() + line * 4, 1);
+  for (std::size_t line = 0; line * 4 < relation_slots_.size(); ++line)
+    __builtin_prefetch(relation_slots_.data() + line * 4);
+  // A relation's hot members fill its first three lines (fact_base.h); its tables are a further
+  // miss each, which the writes take when they come.
+  for (const auto& r : relations_) {
+    const char* at = reinterpret_cast<const char*>(r.get());
+    __builtin_prefetch(at, 1);
+    __builtin_prefetch(at + 64, 1);
+    __builtin_prefetch(at + 128, 1);
+  }
+  for (const auto& r : relations_) {
+    if (r->table_.size() <= 16) __builtin_prefetch(r->table_.data(), 1);
+    if (r->table_.size() <= 16) __builtin_prefetch(r->table_.data() + 8, 1);
+    if (r->cells_.size() <= 16) __builtin_prefetch(r->cells_.data(), 1);
+    __builtin_prefetch(r->row_info_.data(), 1);
+  }
+}
+
 const Relation* FactBase::relation(PredicateKey key) const {
   return find_relation(key.packed());
 }

@@ -202,6 +202,12 @@ class FactBase {
   /// as a compound term (kb/term.h), so code that runs every cycle reads `relation(key)` instead.
   std::vector<Term> facts() const;
 
+  /// A hint, no change: asks the processor for the memory a round of writes reads first (the
+  /// relation index, every relation's header, the start of the journal), so that the misses of a base
+  /// that went cold (one agent's model among a thousand) overlap with what the caller does before it
+  /// writes, such as computing a perception.
+  void prefetch() const;
+
   const Journal& journal() const { return journal_; }
   /// Starts a new cycle of the journal.
   void begin_cycle() { journal_.clear(); }

@@ -60,13 +60,47 @@ GridWorld::GridWorld(const Scenario& scenario, DockState& dock)
     interfaces_.push_back(std::make_unique<GridInterface>(*this, i));
     agent_ids_.push_back(kb::Term::symbol(f.id));
   }
-  place_terms_.resize(floor_.size());
+  place_of_field_.assign(floor_.size(), -1);
   for (int y = 0; y < scenario.height; ++y) {
     for (int x = 0; x < scenario.width; ++x) {
-      if (dock_.goods_at(Cell{x, y}) != nullptr)
-        place_terms_[static_cast<std::size_t>(y * scenario.width + x)] = symbol(dock_.place_at(Cell{x, y}));
+      const Cell c{x, y};
+      if (dock_.goods_at(c) == nullptr) continue;
+      place_of_field_[static_cast<std::size_t>(y * scenario.width + x)] =
+          static_cast<std::int32_t>(place_views_.size());
+      PlaceView& view = place_views_.emplace_back();
+      view.name = symbol(dock_.place_at(c));
+      view.cell = c;
     }
   }
+}
+
+const GridWorld::PlaceView& GridWorld::place_view(std::size_t place) {
+  PlaceView& view = place_views_[place];
+  const std::uint32_t revision = dock_.revision_at(view.cell);
+  if (view.counted && view.revision == revision) return view;
+  view.counted = true;
+  view.revision = revision;
+  // Boxes per type of goods, types in the order their first box lies (oldest first), then ordered
+  // by their symbols; types beyond kMaxTypes are not perceived.
+  std::array<std::pair<std::string_view, int>, PlaceView::kMaxTypes> named{};
+  std::size_t types = 0;
+  for (const auto& g : *dock_.goods_at(view.cell)) {
+    std::size_t i = 0;
+    while (i < types && named[i].first != g)
+      ++i;
+    if (i == types) {
+      if (types == named.size()) continue;
+      named[types++] = {g, 0};
+    }
+    ++named[i].second;
+  }
+  view.counts = {};
+  for (std::size_t i = 0; i < types; ++i)
+    view.counts[i] = {symbol(named[i].first), named[i].second};
+  std::sort(view.counts.begin(), view.counts.begin() + static_cast<std::ptrdiff_t>(types),
+            [](const auto& a, const auto& b) { return a.first.bits() < b.first.bits(); });
+  view.types = static_cast<std::uint8_t>(types);
+  return view;
 }
 
 void GridWorld::step() {
@@ -79,21 +113,12 @@ void GridWorld::step() {
   time_ += kStepSeconds;
 }
 
-bool GridWorld::walkable(Cell c) const {
-  return scenario_.inside(c) && floor_[static_cast<std::size_t>(c.y * scenario_.width + c.x)] != 0;
-}
-
 kb::Term GridWorld::symbol(std::string_view name) {
   auto it = symbols_.find(name);
   if (it != symbols_.end()) return it->second;
   const kb::Term t = kb::Term::symbol(name);
   symbols_.emplace(std::string(name), t);
   return t;
-}
-
-int GridWorld::agent_on(Cell c) const {
-  if (!scenario_.inside(c)) return -1;
-  return occupant_[static_cast<std::size_t>(c.y * scenario_.width + c.x)];
 }
 
 std::span<const reactor::PrimitiveSignature> GridInterface::primitives() const {
@@ -169,50 +194,57 @@ constexpr std::uint64_t percept_key(PerceptKind kind, std::uint64_t where = 0, s
 }
 
 void GridInterface::perceive(kb::FactBase& wm) {
+  // This forklift's last perception and world model are cold when a thousand perceive in turn: ask
+  // for them now, so that their misses overlap with the making of the new perception.
+  static_assert(sizeof(Percept) == 64, "a percept is one cache line long");
+  for (std::size_t i = 0; i < perceived_.size(); ++i)
+    __builtin_prefetch(perceived_.data() + i);
+  if (!perceived_.empty())
+    __builtin_prefetch(reinterpret_cast<const char*>(perceived_.data() + perceived_.size()) - 1);
+  wm.prefetch();
   const Symbols& s = symbols();
   const GridWorld::Agent& me = world_.agents_[agent_];
   const Scenario& sc = world_.scenario_;
   GridWorld::PerceptionScratch& scratch = world_.scratch_;
   std::vector<Percept>& now = scratch.now;
   now.clear();
-  auto add_to = [](std::vector<Percept>& out, kb::Symbol p, std::uint64_t key,
-                   std::initializer_list<kb::Term> args) {
-    Percept& f = out.emplace_back();
-    f.predicate = p;
-    f.key = key;
-    for (const kb::Term& a : args)
-      f.arguments[f.arity++] = a;
+  // A percept written whole, arguments and all: no loop over an initializer list per term.
+  auto add_to = [](std::vector<Percept>& out, kb::Symbol p, std::uint64_t key, std::uint8_t arity,
+                   const kb::Term& a = {}, const kb::Term& b = {}, const kb::Term& c = {}) {
+    out.push_back(Percept{p, arity, key, {a, b, c}});
   };
-  auto add = [&](kb::Symbol p, std::uint64_t key, std::initializer_list<kb::Term> args) {
-    add_to(now, p, key, args);
-  };
+  auto add = [&](kb::Symbol p, std::uint64_t key, std::uint8_t arity, const kb::Term& a = {},
+                 const kb::Term& b = {}, const kb::Term& c = {}) { add_to(now, p, key, arity, a, b, c); };
   // Made in key order, so that the perception needs no sorting: kind by kind, directions in order,
   // forklifts in range by forklift, places row by row (the order of the fields in range is the order
   // of their absolute positions, wherever the forklift stands), goods of a place by their symbol.
   using K = PerceptKind;
-  add(s.my_pos, percept_key(K::my_pos), {kb::Term::integer(me.cell.x), kb::Term::integer(me.cell.y)});
-  add(s.heading, percept_key(K::heading), {s.directions[static_cast<std::size_t>(me.heading)]});
+  add(s.my_pos, percept_key(K::my_pos), 2, kb::Term::integer(me.cell.x), kb::Term::integer(me.cell.y));
+  add(s.heading, percept_key(K::heading), 1, s.directions[static_cast<std::size_t>(me.heading)]);
   for (int d = 0; d < 4; ++d) {
     const Cell n = step(me.cell, static_cast<Heading>(d));
     if (!sc.inside(n)) continue;
-    add(s.neighbour, percept_key(K::neighbour, static_cast<std::uint64_t>(d)),
-        {s.directions[static_cast<std::size_t>(d)], kb::Term::integer(n.x), kb::Term::integer(n.y)});
+    add(s.neighbour, percept_key(K::neighbour, static_cast<std::uint64_t>(d)), 3,
+        s.directions[static_cast<std::size_t>(d)], kb::Term::integer(n.x), kb::Term::integer(n.y));
   }
   for (int d = 0; d < 4; ++d) {
     const Cell n = step(me.cell, static_cast<Heading>(d));
-    if (sc.inside(n) && world_.walkable(n) && world_.agent_on(n) < 0)
-      add(s.free, percept_key(K::free, static_cast<std::uint64_t>(d)),
-          {s.directions[static_cast<std::size_t>(d)]});
+    if (world_.walkable(n) && world_.agent_on(n) < 0)
+      add(s.free, percept_key(K::free, static_cast<std::uint64_t>(d)), 1,
+          s.directions[static_cast<std::size_t>(d)]);
   }
   const Cell ahead = step(me.cell, me.heading);
   const int other = world_.agent_on(ahead);
   if (other >= 0) {
-    add(s.object_in_front, percept_key(K::object_in_front), {});
-    add(s.collision_imminent, percept_key(K::collision_imminent), {});
+    add(s.object_in_front, percept_key(K::object_in_front), 0);
+    add(s.collision_imminent, percept_key(K::collision_imminent), 0);
   }
   if (sc.inside(ahead)) {
-    const kb::Term& place = world_.place_terms_[static_cast<std::size_t>(ahead.y * sc.width + ahead.x)];
-    if (!place.is_none() && !place.as_symbol().name().empty()) add(s.facing, percept_key(K::facing), {place});
+    const std::int32_t place = world_.place_of_field_[static_cast<std::size_t>(ahead.y * sc.width + ahead.x)];
+    if (place >= 0) {
+      const kb::Term& name = world_.place_views_[static_cast<std::size_t>(place)].name;
+      if (!name.as_symbol().name().empty()) add(s.facing, percept_key(K::facing), 1, name);
+    }
   }
   // Distance to the nearest obstacle ahead, in metres, looking as far as the perception range.
   int free_fields = 0;
@@ -220,57 +252,37 @@ void GridInterface::perceive(kb::FactBase& wm) {
        c = step(c, me.heading)) {
     ++free_fields;
   }
-  add(s.distance_to_nearest, percept_key(K::distance_to_nearest),
-      {kb::Term::real(free_fields * sc.cell_size)});
+  add(s.distance_to_nearest, percept_key(K::distance_to_nearest), 1,
+      kb::Term::real(free_fields * sc.cell_size));
   std::vector<Percept>& goods_percepts = scratch.goods;
   goods_percepts.clear();
   std::vector<Percept>& agents_seen = scratch.agents;
   agents_seen.clear();
+  // The fields within the range, row by row, clipped to the dock: other forklifts anywhere, goods
+  // only where a shelf or truck stands (never on floor).
   const int k = sc.perception_range;
-  for (int dy = -k; dy <= k; ++dy) {
-    const int y = me.cell.y + dy;
-    if (y < 0 || y >= sc.height) continue;
-    for (int dx = -k; dx <= k; ++dx) {
-      const Cell c{me.cell.x + dx, y};
-      if (c.x < 0 || c.x >= sc.width || (dx == 0 && dy == 0)) continue;
-      const auto field = static_cast<std::size_t>(y * sc.width + c.x);
-      const int a = world_.occupant_[field];
-      if (a >= 0) {
-        add_to(
-            agents_seen, s.agent_at, percept_key(K::agent_at, static_cast<std::uint64_t>(a)),
-            {world_.agent_ids_[static_cast<std::size_t>(a)], kb::Term::integer(c.x), kb::Term::integer(c.y)});
+  const int x0 = std::max(0, me.cell.x - k), x1 = std::min(sc.width - 1, me.cell.x + k);
+  const int y0 = std::max(0, me.cell.y - k), y1 = std::min(sc.height - 1, me.cell.y + k);
+  const auto own = static_cast<std::size_t>(me.cell.y * sc.width + me.cell.x);
+  const int* occupant = world_.occupant_.data();
+  const std::uint8_t* floor = world_.floor_.data();
+  for (int y = y0; y <= y1; ++y) {
+    const auto row = static_cast<std::size_t>(y * sc.width);
+    for (int x = x0; x <= x1; ++x) {
+      const std::size_t field = row + static_cast<std::size_t>(x);
+      if (field == own) continue;
+      if (const int a = occupant[field]; a >= 0) {
+        add_to(agents_seen, s.agent_at, percept_key(K::agent_at, static_cast<std::uint64_t>(a)), 3,
+               world_.agent_ids_[static_cast<std::size_t>(a)], kb::Term::integer(x), kb::Term::integer(y));
       }
-      const kb::Term& place = world_.place_terms_[field];
-      if (place.is_none()) continue;  // goods are only at shelves and trucks
-      if (const auto* goods = world_.dock_.goods_at(c); goods != nullptr && !goods->empty()) {
-        // Boxes per type of goods: a place holds few types, ordered by their symbols.
-        std::array<std::pair<std::string_view, int>, 8> named{};
-        std::size_t types = 0;
-        for (const auto& g : *goods) {
-          std::size_t i = 0;
-          while (i < types && named[i].first != g)
-            ++i;
-          if (i == types) {
-            if (types == named.size()) continue;  // more types than perceived at once
-            named[types++] = {g, 0};
-          }
-          ++named[i].second;
-        }
-        std::array<std::pair<kb::Term, int>, 8> counts{};
-        for (std::size_t i = 0; i < types; ++i)
-          counts[i] = {world_.symbol(named[i].first), named[i].second};
-        for (std::size_t m = 1; m < types; ++m) {  // insertion sort: at most eight
-          const auto v = counts[m];
-          std::size_t at = m;
-          for (; at > 0 && counts[at - 1].first.bits() > v.first.bits(); --at)
-            counts[at] = counts[at - 1];
-          counts[at] = v;
-        }
-        for (std::size_t i = 0; i < types; ++i) {
-          const auto& [g, n] = counts[i];
-          add_to(goods_percepts, s.goods_at, percept_key(K::goods_at, field, g.bits()),
-                 {place, g, kb::Term::integer(n)});
-        }
+      if (floor[field] != 0) continue;
+      const std::int32_t place = world_.place_of_field_[field];
+      if (place < 0) continue;  // a wall
+      const GridWorld::PlaceView& view = world_.place_view(static_cast<std::size_t>(place));
+      for (std::size_t i = 0; i < view.types; ++i) {
+        const auto& [g, n] = view.counts[i];
+        add_to(goods_percepts, s.goods_at, percept_key(K::goods_at, field, g.bits()), 3, view.name, g,
+               kb::Term::integer(n));
       }
     }
   }
@@ -283,8 +295,8 @@ void GridInterface::perceive(kb::FactBase& wm) {
   now.insert(now.end(), agents_seen.begin(), agents_seen.end());
   now.insert(now.end(), goods_percepts.begin(), goods_percepts.end());
   if (const auto& carried = world_.dock_.carried(agent_))
-    add(s.carrying, percept_key(K::carrying), {world_.symbol(*carried)});
-  add(s.centred, percept_key(K::centred), {});
+    add(s.carrying, percept_key(K::carrying), 1, world_.symbol(*carried));
+  add(s.centred, percept_key(K::centred), 0);
 
   // Write the difference with the last perception, both in key order: a key that went is a retract,
   // one that came an assert, and a key in both with other arguments a replace_fact, done in place (my

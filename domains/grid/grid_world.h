@@ -98,9 +98,13 @@ class GridWorld {
   /// The collisions of the last step that ended (step()), in the order the forklifts moved.
   const std::vector<CollisionEvent>& step_collisions() const { return ended_step_collisions_; }
   /// True when the field is floor: inside the dock, not a wall, shelf or truck.
-  bool walkable(Cell c) const;
+  bool walkable(Cell c) const {
+    return scenario_.inside(c) && floor_[static_cast<std::size_t>(c.y * scenario_.width + c.x)] != 0;
+  }
   /// The agent on a field, or -1.
-  int agent_on(Cell c) const;
+  int agent_on(Cell c) const {
+    return scenario_.inside(c) ? occupant_[static_cast<std::size_t>(c.y * scenario_.width + c.x)] : -1;
+  }
 
   /// Delivers a message to an agent's inbox (orders from the dock's dispatcher, other agents).
   void deliver(std::size_t agent, const kb::Term& message) { agents_[agent].inbox.push_back(message); }
@@ -130,9 +134,22 @@ class GridWorld {
   };
   kb::Term symbol(std::string_view name);
   std::vector<kb::Term> agent_ids_;
-  // Field index -> the shelf or truck there, or none: places never move, so the perception need not
-  // look their names up every step.
-  std::vector<kb::Term> place_terms_;
+  // A shelf or truck as the perception sees it: its name, and its boxes counted per type of goods
+  // (at most kMaxTypes, ordered by their symbols), counted again only when the dock's revision of the
+  // place changed, so that a step neither walks box lists nor looks names up.
+  struct PlaceView {
+    static constexpr std::size_t kMaxTypes = 8;  // types of goods perceived at one place at once
+    kb::Term name;
+    Cell cell;
+    bool counted = false;
+    std::uint32_t revision = 0;
+    std::uint8_t types = 0;
+    std::array<std::pair<kb::Term, int>, kMaxTypes> counts{};
+  };
+  const PlaceView& place_view(std::size_t place);
+  // Field index -> index into place_views_, or -1: places never move.
+  std::vector<std::int32_t> place_of_field_;
+  std::vector<PlaceView> place_views_;
   // Scratch of GridInterface::perceive, shared by the agents: they perceive one after the other (the
   // world is not thread-safe anyway), and one buffer stays in the cache where a thousand would not.
   struct PerceptionScratch {
