@@ -31,8 +31,22 @@ namespace {
 // Facts are short: a copy in place, no call to memmove for a few terms.
 __attribute__((always_inline)) inline void copy_terms(std::span<const Term> from, Term* to) {
   static_assert(std::is_trivially_copyable_v<Term> && sizeof(Term) == 16);
-  for (std::size_t i = 0; i < from.size(); ++i)
-    __builtin_memcpy(to + i, from.data() + i, sizeof(Term));
+  switch (from.size()) {  // the usual arities unrolled
+    case 3:
+      __builtin_memcpy(to + 2, from.data() + 2, sizeof(Term));
+      [[fallthrough]];
+    case 2:
+      __builtin_memcpy(to + 1, from.data() + 1, sizeof(Term));
+      [[fallthrough]];
+    case 1:
+      __builtin_memcpy(to, from.data(), sizeof(Term));
+      [[fallthrough]];
+    case 0:
+      return;
+    default:
+      for (std::size_t i = 0; i < from.size(); ++i)
+        __builtin_memcpy(to + i, from.data() + i, sizeof(Term));
+  }
 }
 }  // namespace
 
@@ -216,7 +230,7 @@ bool Relation::insert(std::span<const Term> arguments) {
   if (!free_rows_.empty()) {
     id = free_rows_.back();
     free_rows_.pop_back();
-    std::copy(arguments.begin(), arguments.end(), cells_.begin() + std::size_t{id} * arity());
+    copy_terms(arguments, cells_.data() + std::size_t{id} * arity());
   } else {
     id = static_cast<std::uint32_t>(row_info_.size());
     cells_.insert(cells_.end(), arguments.begin(), arguments.end());
@@ -232,11 +246,6 @@ bool Relation::insert(std::span<const Term> arguments) {
 int Relation::replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments) {
   const std::size_t new_hash = hash_terms(new_arguments);
   const std::size_t old_hash = hash_terms(old_arguments);
-  if (!table_.empty()) {
-    // Both probes start on lines of a table that is often cold (one relation of many): ask for the
-    // second before the first is walked, so that the two misses overlap.
-    __builtin_prefetch(&table_[probe_start(old_hash)]);
-  }
   if (find_slot(new_arguments, new_hash) >= 0) return -1;
   const std::int64_t slot = find_slot(old_arguments, old_hash);
   if (slot < 0) return 0;
@@ -244,7 +253,7 @@ int Relation::replace(std::span<const Term> old_arguments, std::span<const Term>
   vacate(static_cast<std::size_t>(slot));
   const bool same_first = arity() == 0 || old_arguments[0] == new_arguments[0];
   if (!same_first) remove_from_group(id);
-  std::copy(new_arguments.begin(), new_arguments.end(), cells_.begin() + std::size_t{id} * arity());
+  copy_terms(new_arguments, cells_.data() + std::size_t{id} * arity());
   link_into_table(id, new_hash);
   if (!same_first) add_to_group(key_slot_for(new_arguments[0]), id);
   return 1;
@@ -341,27 +350,15 @@ Relation& FactBase::find_or_create_relation(PredicateKey key) {
 }
 
 void FactBase::prefetch() const {
-  // The journal is written from its start after begin_cycle(): a few lines of changes and arguments.
-  for (std::size_t line = 0; line < 2 && line * 64 < journal_.changes_.capacity() * sizeof(Change); ++line)
-    __builtin_prefetch(reinterpret_cast<const char*>(journal_.changes_.data()) + line * 64, 1);
-  for (std::size_t line = 0; line < 6 && line * 4 < journal_.arguments_capacity_; ++line)
-    __builtin_prefetch(journal_.arguments_.get() + line * 4, 1);
-  for (std::size_t line = 0; line * 4 < relation_slots_.size(); ++line)
-    __builtin_prefetch(relation_slots_.data() + line * 4);
-  // A relation's hot members fill its first three lines (fact_base.h); its tables are a further
-  // miss each, which the writes take when they come.
-  for (const auto& r : relations_) {
-    const char* at = reinterpret_cast<const char*>(r.get());
-    __builtin_prefetch(at, 1);
-    __builtin_prefetch(at + 64, 1);
-    __builtin_prefetch(at + 128, 1);
-  }
-  for (const auto& r : relations_) {
-    if (r->table_.size() <= 16) __builtin_prefetch(r->table_.data(), 1);
-    if (r->table_.size() <= 16) __builtin_prefetch(r->table_.data() + 8, 1);
-    if (r->cells_.size() <= 16) __builtin_prefetch(r->cells_.data(), 1);
-    __builtin_prefetch(r->row_info_.data(), 1);
-  }
+  // After begin_cycle() the journal is written from its start: a few lines of changes and arguments.
+  const auto* changes = reinterpret_cast<const char*>(journal_.changes_.data());
+  for (std::size_t at = 0; at < 256 && at < journal_.changes_.capacity() * sizeof(Change); at += 64)
+    __builtin_prefetch(changes + at, 1);
+  const auto* arguments = reinterpret_cast<const char*>(journal_.arguments_.get());
+  for (std::size_t at = 0; at < 512 && at < journal_.arguments_capacity_ * sizeof(Term); at += 64)
+    __builtin_prefetch(arguments + at, 1);
+  for (const auto& r : relations_)
+    __builtin_prefetch(r.get(), 1);
 }
 
 const Relation* FactBase::relation(PredicateKey key) const {
@@ -390,9 +387,8 @@ bool FactBase::assert_fact(const Term& atom) {
 
 bool FactBase::retract_fact(Symbol predicate, std::span<const Term> arguments) {
   const PredicateKey key{predicate, static_cast<std::uint32_t>(arguments.size())};
-  Relation* found = last_written_ < relations_.size() && relations_[last_written_]->key() == key
-                        ? relations_[last_written_].get()
-                        : find_relation(key.packed());
+  Relation* found = recent_relation(key);
+  if (found == nullptr) found = find_relation(key.packed());
   if (found == nullptr) return false;
   last_written_ = found->index_;
   Relation& r = *found;

@@ -146,20 +146,22 @@ class alignas(64) Relation {
   void rebuild_first_index();
 
   // What every change reads comes first, in as few cache lines as it fits: an agent's world model is
-  // one of many (a thousand forklifts), so its relations are rarely in the cache when it changes.
+  // one of many (a thousand forklifts), so its relations are rarely in the cache when it changes. A
+  // replace that keeps the first argument reads the first line only (key, index, epoch, the fact table
+  // and where the cells start); one that changes it reads the first-argument index on the second.
   PredicateKey key_;
+  std::uint32_t index_ = 0;  // in FactBase::relations_
   std::uint64_t changed_epoch_ = 0;
   std::vector<Slot> table_;  // keyed by whole facts
-  std::vector<KeySlot> first_keys_;
-  std::vector<std::uint32_t> live_;
-  std::vector<RowInfo> row_info_;
   std::vector<Term> cells_;  // row id * arity -> arguments
+  std::vector<KeySlot> first_keys_;
+  std::vector<RowInfo> row_info_;
+  std::vector<std::uint32_t> live_;
   std::vector<std::uint32_t> free_rows_;
   std::vector<std::vector<std::uint32_t>> spills_;
   std::vector<std::uint32_t> free_spills_;
   std::size_t first_used_ = 0;
   std::size_t empty_groups_ = 0;
-  std::uint32_t index_ = 0;  // in FactBase::relations_
 };
 
 /// A set of ground facts (atoms) with a change journal.
@@ -202,10 +204,10 @@ class FactBase {
   /// as a compound term (kb/term.h), so code that runs every cycle reads `relation(key)` instead.
   std::vector<Term> facts() const;
 
-  /// A hint, no change: asks the processor for the memory a round of writes reads first (the
-  /// relation index, every relation's header, the start of the journal), so that the misses of a base
-  /// that went cold (one agent's model among a thousand) overlap with what the caller does before it
-  /// writes, such as computing a perception.
+  /// A hint, no change: asks the processor for the memory a round of writes touches first (the start
+  /// of the journal, the first line of every relation), so that the misses of a base that went cold
+  /// (one agent's model among a thousand) overlap with what the caller does before it writes, such as
+  /// computing a perception.
   void prefetch() const;
 
   const Journal& journal() const { return journal_; }
@@ -213,10 +215,15 @@ class FactBase {
   void begin_cycle() { journal_.clear(); }
 
  private:
-  // The relation of a predicate, created when new; the last one written is checked first, inline.
-  Relation& relation_for(PredicateKey key) {
+  // The relation of a predicate, created when new; the last one written is checked first, inline:
+  // perception writes one predicate's facts in a row.
+  Relation* recent_relation(PredicateKey key) {
     if (last_written_ < relations_.size() && relations_[last_written_]->key() == key)
-      return *relations_[last_written_];
+      return relations_[last_written_].get();
+    return nullptr;
+  }
+  Relation& relation_for(PredicateKey key) {
+    if (Relation* r = recent_relation(key)) return *r;
     return find_or_create_relation(key);
   }
   Relation& find_or_create_relation(PredicateKey key);
