@@ -94,40 +94,71 @@ std::int64_t Relation::find_key(const Term& first) const {
   }
 }
 
-std::uint32_t Relation::key_slot_for(const Term& first) {
-  if ((first_used_ + 1) * 2 > first_keys_.size()) {
-    // Grow the key table; the rows learn their keys' new slots.
-    std::vector<KeySlot> keys = std::move(first_keys_);
-    const std::size_t capacity = std::max<std::size_t>(16, keys.size() * 2);
-    first_keys_.assign(capacity, KeySlot{});
-    const std::size_t mask = capacity - 1;
-    for (const KeySlot& k : keys) {
-      if (k.key.is_none()) continue;
-      std::size_t i = TermHash{}(k.key) & mask;
-      while (!first_keys_[i].key.is_none())
-        i = (i + 1) & mask;
-      first_keys_[i] = k;
-      if (k.size == 1) {
-        row_info_[k.row].key_slot = static_cast<std::uint32_t>(i);
-      } else if (k.size >= 2) {
-        for (std::uint32_t id : spills_[k.row])
-          row_info_[id].key_slot = static_cast<std::uint32_t>(i);
-      }
-    }
+void Relation::place_keys(std::size_t capacity) {
+  // The rows learn their keys' new slots. The old table is freed, not kept as capacity: its stale
+  // keys would look to the term collector (kb::collect_compounds) like terms still held.
+  std::vector<KeySlot> keys = std::move(first_keys_);
+  first_keys_.assign(capacity, KeySlot{});
+  const std::size_t mask = capacity - 1;
+  for (const KeySlot& k : keys) {
+    if (k.key.is_none()) continue;
+    std::size_t i = TermHash{}(k.key) & mask;
+    while (!first_keys_[i].key.is_none())
+      i = (i + 1) & mask;
+    first_keys_[i] = k;
+    relink_group(k, static_cast<std::uint32_t>(i));
   }
+}
+
+void Relation::relink_group(const KeySlot& k, std::uint32_t slot) {
+  if (k.size == 1) {
+    row_info_[k.row].key_slot = slot;
+  } else if (k.size >= 2) {
+    for (std::uint32_t id : spills_[k.row])
+      row_info_[id].key_slot = slot;
+  }
+}
+
+std::uint32_t Relation::key_slot_for(const Term& first) {
+  if ((first_used_ + 1) * 2 > first_keys_.size())
+    place_keys(std::max<std::size_t>(kMinKeySlots, first_keys_.size() * 2));
   const std::size_t mask = first_keys_.size() - 1;
   std::size_t i = TermHash{}(first)&mask;
   for (;; i = (i + 1) & mask) {
-    KeySlot& k = first_keys_[i];
+    const KeySlot& k = first_keys_[i];
     if (k.key.is_none()) break;
-    if (k.key == first) {
-      if (k.size == 0) --empty_groups_;
-      return static_cast<std::uint32_t>(i);
-    }
+    if (k.key == first) return static_cast<std::uint32_t>(i);
   }
-  first_keys_[i].key = first;
+  first_keys_[i].key = first;  // its first row follows at once (add_to_group)
   ++first_used_;
   return static_cast<std::uint32_t>(i);
+}
+
+void Relation::vacate_key(std::size_t slot) {
+  // Backward-shift deletion, as in vacate(): the chain closes over the hole, so lookups never pass
+  // keys that went, and the table holds only the first arguments of present facts.
+  const std::size_t mask = first_keys_.size() - 1;
+  std::size_t hole = slot;
+  for (std::size_t j = (hole + 1) & mask;; j = (j + 1) & mask) {
+    const KeySlot k = first_keys_[j];
+    if (k.key.is_none()) break;
+    const std::size_t home = TermHash{}(k.key) & mask;
+    if (((j - home) & mask) >= ((j - hole) & mask)) {
+      first_keys_[hole] = k;
+      relink_group(k, static_cast<std::uint32_t>(hole));
+      hole = j;
+    }
+  }
+  first_keys_[hole] = KeySlot{};
+  --first_used_;
+  // Shrunk when at most one slot in eight is used (grown at one in two), so that a relation that
+  // once had many first arguments does not keep a table for them.
+  if (first_keys_.size() > kMinKeySlots && first_used_ * 8 < first_keys_.size()) {
+    std::size_t capacity = kMinKeySlots;
+    while (capacity < (first_used_ + 1) * 4)
+      capacity *= 2;
+    place_keys(capacity);
+  }
 }
 
 void Relation::add_to_group(std::uint32_t slot, std::uint32_t id) {
@@ -157,8 +188,7 @@ void Relation::add_to_group(std::uint32_t slot, std::uint32_t id) {
 void Relation::remove_from_group(std::uint32_t id) {
   KeySlot& k = first_keys_[row_info_[id].key_slot];
   if (k.size == 1) {
-    k.size = 0;
-    ++empty_groups_;
+    vacate_key(row_info_[id].key_slot);
     return;
   }
   // The last row takes the place of the removed one, as it always did in this index.
@@ -174,18 +204,6 @@ void Relation::remove_from_group(std::uint32_t id) {
     free_spills_.push_back(k.row);
     k.row = remaining;
   }
-}
-
-void Relation::rebuild_first_index() {
-  // Freed, not cleared: the old keys would stay in the capacity, where the term collector
-  // (kb::collect_compounds) would take them for terms still held.
-  std::vector<KeySlot>().swap(first_keys_);
-  first_used_ = 0;
-  spills_.clear();
-  free_spills_.clear();
-  empty_groups_ = 0;
-  for (std::uint32_t id : live_)
-    add_to_group(key_slot_for(row(id)[0]), id);
 }
 
 __attribute__((always_inline)) inline std::int64_t Relation::find_slot(std::span<const Term> arguments,
@@ -208,8 +226,8 @@ std::int64_t Relation::find(std::span<const Term> arguments) const {
 }
 
 void Relation::grow_table() {
-  // Keep the load under one half.
-  std::size_t capacity = 16;
+  // Keep the load under one half; a relation of one to four facts has a table of one cache line.
+  std::size_t capacity = 8;
   while (capacity < live_.size() * 4)
     capacity *= 2;
   table_.assign(capacity, Slot{});
@@ -303,10 +321,6 @@ bool Relation::erase(std::span<const Term> arguments) {
   live_.pop_back();
   row_info_[id].live_position = kEmpty;
   free_rows_.push_back(id);
-  // kEmptyGroupSlack: a few empty groups are kept for first arguments that come back; many more
-  // than live rows means the first arguments drifted away (timestamps, ids), so the index is rebuilt.
-  constexpr std::size_t kEmptyGroupSlack = 64;
-  if (empty_groups_ > live_.size() + kEmptyGroupSlack) rebuild_first_index();
   return true;
 }
 

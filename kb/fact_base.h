@@ -88,6 +88,10 @@ class alignas(64) Relation {
   std::int64_t find(std::span<const Term> arguments) const;
   bool contains(std::span<const Term> arguments) const { return find(arguments) >= 0; }
 
+  /// The slots of the first-argument index: a power of two, at least twice the distinct first
+  /// arguments present, and at most eight times (or four slots), whatever came and went before.
+  std::size_t first_argument_slots() const { return first_keys_.size(); }
+
   /// The journal epoch of the last change to this relation.
   std::uint64_t changed_epoch() const { return changed_epoch_; }
 
@@ -130,20 +134,24 @@ class alignas(64) Relation {
   // The first-argument index: an open-addressing map from a first argument to its rows. Most first
   // arguments of perceived facts have one row (my_pos(r1, ...), neighbour(north, ...)), so a key slot
   // holds one row itself and spills into a vector only from two rows on: the index then costs one
-  // cache line per change and allocates nothing per first argument. Keys whose rows all went stay
-  // mapped (a first argument that left usually comes back, as a perceived position does) until they
-  // outnumber the live rows, when the index is rebuilt. Rows keep the order they were added in,
-  // whatever their storage.
+  // cache line per change and allocates nothing per first argument. A key leaves with its last row
+  // (backward-shift deletion), so the table maps only present first arguments: it stays small for a
+  // relation whose first argument drifts (a perceived position, another forklift's id) and holds no
+  // stale term. Rows keep the order they were added in, whatever their storage.
   struct KeySlot {
     Term key;                // Kind::none marks a free slot
     std::uint32_t size = 0;  // rows with this first argument
     std::uint32_t row = 0;   // the row when size == 1; an index into spills_ when size >= 2
   };
+  static constexpr std::size_t kMinKeySlots = 4;
   std::int64_t find_key(const Term& first) const;
+  // The slot of a first argument, made (with no rows yet) when absent; the caller adds a row at once.
   std::uint32_t key_slot_for(const Term& first);
+  void place_keys(std::size_t capacity);
+  void relink_group(const KeySlot& k, std::uint32_t slot);
+  void vacate_key(std::size_t slot);
   void add_to_group(std::uint32_t slot, std::uint32_t id);
   void remove_from_group(std::uint32_t id);
-  void rebuild_first_index();
 
   // What every change reads comes first, in as few cache lines as it fits: an agent's world model is
   // one of many (a thousand forklifts), so its relations are rarely in the cache when it changes. A
@@ -160,8 +168,7 @@ class alignas(64) Relation {
   std::vector<std::uint32_t> free_rows_;
   std::vector<std::vector<std::uint32_t>> spills_;
   std::vector<std::uint32_t> free_spills_;
-  std::size_t first_used_ = 0;
-  std::size_t empty_groups_ = 0;
+  std::size_t first_used_ = 0;  // keys in first_keys_
 };
 
 /// A set of ground facts (atoms) with a change journal.

@@ -426,6 +426,67 @@ TEST(FactBaseTest, DriftingFirstArguments) {
   EXPECT_TRUE(r.rows_with_first(num(0)).empty());
 }
 
+// The first-argument index through replaces that move rows between first arguments, while the number
+// of distinct first arguments swells to hundreds and drains to a few, over and over: every first
+// argument finds exactly its rows, and the index's table follows the present first arguments (grown at
+// one slot in two, shrunk at one in eight), so it never keeps room for those that went.
+TEST(ReplaceFactTest, TheFirstArgumentIndexFollowsTheFirstArgumentsPresent) {
+  FactBase facts;
+  const Symbol seen = Symbol::intern("seen");
+  std::mt19937 random(11);
+  std::vector<std::pair<int, int>> model;  // (first, second) of every present fact; seconds distinct
+  auto check = [&](int round) {
+    const Relation& r = *facts.relation(key("seen", 2));
+    ASSERT_EQ(r.size(), model.size());
+    std::set<int> firsts;
+    for (const auto& [f, g] : model)
+      firsts.insert(f);
+    for (int f : firsts) {
+      std::vector<int> expected, actual;
+      for (const auto& [f2, g] : model)
+        if (f2 == f) expected.push_back(g);
+      for (std::uint32_t id : r.rows_with_first(num(f))) {
+        ASSERT_EQ(r.row(id)[0], num(f));
+        actual.push_back(static_cast<int>(r.row(id)[1].as_integer()));
+      }
+      std::sort(expected.begin(), expected.end());
+      std::sort(actual.begin(), actual.end());
+      ASSERT_EQ(actual, expected) << "round " << round << ", first argument " << f;
+    }
+    EXPECT_TRUE(r.rows_with_first(num(-1)).empty());
+    const std::size_t slots = r.first_argument_slots();
+    EXPECT_GE(slots, 2 * firsts.size()) << "round " << round;
+    EXPECT_LE(slots, std::max<std::size_t>(4, 8 * firsts.size())) << "round " << round;
+  };
+  int next_second = 0;
+  for (int round = 0; round < 12; ++round) {
+    const int spread = round % 2 == 0 ? 400 : 3;  // swell to many first arguments, then drain to few
+    std::uniform_int_distribution<int> first(0, spread - 1);
+    for (int step = 0; step < 3000; ++step) {
+      if (model.size() < 60 || step % 7 == 0) {
+        const int f = first(random), g = next_second++;
+        ASSERT_TRUE(facts.assert_fact(seen, std::vector<Term>{num(f), num(g)}));
+        model.emplace_back(f, g);
+        continue;
+      }
+      std::uniform_int_distribution<std::size_t> pick(0, model.size() - 1);
+      const std::size_t i = pick(random);
+      if (step % 5 == 0) {
+        ASSERT_TRUE(facts.retract_fact(seen, std::vector<Term>{num(model[i].first), num(model[i].second)}));
+        model[i] = model.back();
+        model.pop_back();
+        continue;
+      }
+      const int f = first(random);  // the same first argument: a replace by itself, which changes nothing
+      ASSERT_EQ(facts.replace_fact(seen, std::vector<Term>{num(model[i].first), num(model[i].second)},
+                                   std::vector<Term>{num(f), num(model[i].second)}),
+                f != model[i].first);
+      model[i].first = f;
+    }
+    check(round);
+  }
+}
+
 // Journal ----------------------------------------------------------------------------------------
 
 std::string describe(const Journal& journal, const Change& c) {
