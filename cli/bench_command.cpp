@@ -19,6 +19,7 @@
 
 #include "cli/bench_programs.h"
 #include "cli/bench_report.h"
+#include "cli/checks.h"
 #include "cli/commands.h"
 #include "cli/version.h"
 
@@ -189,7 +190,7 @@ void add_bench_command(CLI::App& app, int& exit_code) {
   bench->add_option("--out", options->out, "Directory for bench_report.md and bench_report.json")
       ->capture_default_str();
   bench->add_option("--min-time", options->min_time, "Seconds per benchmark (--benchmark_min_time)")
-      ->check(CLI::PositiveNumber)
+      ->check(number_above_zero())
       ->capture_default_str();
   bench->add_option("--filter", options->filter,
                     "Run only benchmarks matching this regex (--benchmark_filter)");

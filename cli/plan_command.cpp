@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli/checks.h"
 #include "cli/commands.h"
 #include "planner/hddl_parser.h"
 #include "planner/htn_planner.h"
@@ -95,7 +96,7 @@ void add_plan_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(0.001, 1e7))
       ->capture_default_str();
   plan->add_option("--node-limit", options->node_limit, "Limit of search nodes")
-      ->check(CLI::PositiveNumber)
+      ->check(whole_number_at_least(1))
       ->capture_default_str();
   plan->add_flag("--verify", options->verify,
                  "Check the plan with the independent verifier before printing it");

@@ -1,6 +1,6 @@
 // interrap run [SCENARIO] [--world grid|khepera] [--agents reactive|local] [--steps N] [--seed S]
 //              [--trace FILE] [--max-trace-bytes N] [--summary-json FILE] [--svg FILE] [--html FILE]
-//              [--record-every K]
+//              [--record-every K] [--collect-terms-after N]
 
 #include <unistd.h>
 
@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "cli/checks.h"
 #include "cli/commands.h"
 #include "cli/progress.h"
 #include "cli/render.h"
@@ -52,6 +53,7 @@ struct RunCommandOptions {
   std::string svg;   // --svg: the dock at the end, with every robot's path
   std::string html;  // --html: the replay page
   std::optional<std::uint64_t> record_every;
+  std::size_t collect_terms_after = domains::RunOptions{}.collect_terms_after;  // 0: never
 };
 
 // The summary as a table of two aligned columns (it reads as markdown too), then the failed orders.
@@ -85,6 +87,15 @@ void print_summary(const domains::RunSummary& s, std::ostream& out) {
   rows.emplace_back("sim time", text);
   std::snprintf(text, sizeof text, "%.3f s", s.wall_seconds);
   rows.emplace_back("wall time", text);
+  if (s.term_collections > 0 || s.term_collections_skipped > 0) {
+    std::snprintf(text, sizeof text, "%llu collections freed %llu compound terms in %.1f ms",
+                  static_cast<unsigned long long>(s.term_collections),
+                  static_cast<unsigned long long>(s.terms_freed), s.term_collection_seconds * 1e3);
+    std::string collector = text;
+    if (s.term_collections_skipped > 0)
+      collector += ", " + std::to_string(s.term_collections_skipped) + " skipped";
+    rows.emplace_back("term collector", collector);
+  }
   std::snprintf(text, sizeof text, "%llu (%.0f per second)", static_cast<unsigned long long>(s.bbc_cycles),
                 s.cycles_per_second());
   rows.emplace_back("BBC cycles", text);
@@ -248,6 +259,7 @@ int run(const RunCommandOptions& options) {
     };
   }
   run_options.world = world;
+  run_options.collect_terms_after = options.collect_terms_after;
   run_options.steps = options.steps;
   run_options.trace = trace.get();
   run_options.stop = &stop_requested;
@@ -344,7 +356,7 @@ void add_run_command(CLI::App& app, int& exit_code) {
   run_app->add_option("--params", options->params,
                       "Select patterns with dynamic priorities set from this file (interrap tune -o)");
   run_app->add_option("--steps", options->steps, "Stop after this many world steps")
-      ->check(CLI::PositiveNumber);
+      ->check(whole_number_at_least(1));
   run_app->add_option("--seed", options->seed, "Seed for the world's noise (overrides the scenario's)");
   run_app->add_option("--trace", options->trace, "Write the BBC trace, one JSON line per agent cycle");
   run_app
@@ -360,7 +372,13 @@ void add_run_command(CLI::App& app, int& exit_code) {
   run_app
       ->add_option("--record-every", options->record_every,
                    "Keep every K-th step for --svg and --html (default: every 0.5 s of simulated time)")
-      ->check(CLI::PositiveNumber);
+      ->check(whole_number_at_least(1));
+  run_app
+      ->add_option("--collect-terms-after", options->collect_terms_after,
+                   "Collect the compound terms nothing holds after a step once this many were made "
+                   "since the last collection (0: never)")
+      ->check(whole_number_at_least(0))
+      ->capture_default_str();
   run_app->callback([options, &exit_code] { exit_code = run(*options); });
 }
 

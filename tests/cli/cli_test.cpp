@@ -209,6 +209,35 @@ TEST(Cli, RunTruncatesTheTraceAtMaxTraceBytesWithANoticeAndAWarning) {
   EXPECT_NE(r.err.find("--max-trace-bytes: Value 100 not in range 1024"), std::string::npos) << r.err;
 }
 
+// --collect-terms-after: how often the term collector runs does not change the run; 0 turns it off, and
+// the summary says what it did. A bad count is a usage error that names the option and the value.
+TEST(Cli, CollectTermsAfterChangesNothingButTheCollectorsRow) {
+  const std::string often = temp_path("often.jsonl"), never = temp_path("never.jsonl");
+  CliRun r = run_cli("run " + kTiny + " --collect-terms-after 50 --trace " + often);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| term collector  | "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" collections freed "), std::string::npos) << r.out;
+  r = run_cli("run " + kTiny + " --collect-terms-after 0 --trace " + never);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.find("term collector"), std::string::npos) << r.out;
+  EXPECT_EQ(read_file(often), read_file(never));
+  for (const char* bad : {"-3", "many", "1.5", ""}) {
+    r = run_cli("run " + kTiny + " --quiet --collect-terms-after '" + bad + "'");
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(
+        r.err.find(std::string("interrap: error: --collect-terms-after: expected a whole number from 0 to "
+                               "18446744073709551615, got '") +
+                   bad + "'"),
+        std::string::npos)
+        << r.err;
+  }
+  r = run_cli("run " + kTiny + " --steps 0");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--steps: expected a whole number from 1 to 18446744073709551615, got '0'"),
+            std::string::npos)
+      << r.err;
+}
+
 TEST(Cli, RunSelectsWithTheParametersTuneWrote) {
   const std::string params = temp_path("params.yaml");
   CliRun t = run_cli("tune " + kTiny + " --budget 2 --seeds 1..1 --holdout 2..2 --quiet -o " + params);
