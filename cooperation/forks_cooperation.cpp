@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -57,6 +58,8 @@ class ContractNetAllocation final : public domains::OrderAllocation {
         manager_("dock", transport_, options.manager),
         geometry_(office.scenario()),
         announced_(office.order_count(), false) {
+    for (std::size_t i = 0; i < office.order_count(); ++i)
+      order_index_.emplace(office.order(i).id, i);
     // The fields from which a shelf or truck is served.
     std::vector<domains::Cell> places;
     for (const domains::Shelf& s : office.scenario().shelves)
@@ -160,11 +163,10 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   }
 
  private:
-  std::size_t index_of(std::string_view id) const {
-    for (std::size_t i = 0; i < office_.order_count(); ++i) {
-      if (office_.order(i).id == id) return i;
-    }
-    return office_.order_count();
+  // The order a task is about (a task's id is its order's), or order_count().
+  std::size_t index_of(const std::string& task) const {
+    const auto it = order_index_.find(task);
+    return it == order_index_.end() ? office_.order_count() : it->second;
   }
 
   // A forklift bids only when it has no order and no other bid or contract open.
@@ -219,8 +221,13 @@ class ContractNetAllocation final : public domains::OrderAllocation {
 
   void awarded(std::size_t agent, const Contract& contract, double now) {
     const std::size_t i = index_of(contract.task_id);
-    if (i >= announced_.size() || !office_.assign(i, agent))
-      contractors_[agent]->report_failure(contract.task_id, "the order could not be given to me", now);
+    if (i < announced_.size() && office_.assign(i, agent)) return;
+    // Ready when announced, the order may not be now: other orders took its box or the room for it.
+    const std::string wait = i < announced_.size() ? office_.waiting_for(i) : std::string();
+    contractors_[agent]->report_failure(contract.task_id,
+                                        wait.empty() ? "the order could not be given to me"
+                                                     : "the order cannot move now: it waits for " + wait,
+                                        now);
   }
 
   void taken_back(std::size_t agent, const Contract& contract) {
@@ -705,6 +712,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   planner::DockGeometry geometry_;
   std::vector<std::unique_ptr<ContractNetContractor>> contractors_;
   std::vector<bool> announced_;
+  std::unordered_map<std::string, std::size_t> order_index_;  // order id -> order
   std::size_t first_unannounced_ = 0;  // every order before it is announced or has ended
   bool releases_sorted_ = true;        // the orders are released in the order they are listed
   std::vector<Delivery> others_;       // this step's messages that are not the contract net's

@@ -472,30 +472,58 @@ struct Simulation::Impl final : OrderOffice {
     return dock->capacity_at(c) - static_cast<int>(g == nullptr ? 0 : g->size()) - promised;
   }
 
+  // Why find_route(i) finds nothing: what the order waits for.
+  std::string what_it_waits_for(std::size_t index) const {
+    const Order& o = scenario_.orders[index];
+    const std::string truck = "truck " + o.truck;
+    if (dock->truck_gone(o.truck)) return truck + ", which had left";
+    if (o.kind == Order::Kind::load) {
+      if (room(o.truck) <= 0) return "room on " + truck + " (every place on it full or promised)";
+      return "a box of " + o.goods + " on a shelf (none there, or every one promised to other orders)";
+    }
+    if (available(o.truck, o.goods) <= 0)
+      return "a box of " + o.goods + " on " + truck + " (none there, or every one promised)";
+    return std::string("room on ") + (o.shelf ? "shelf " + *o.shelf : std::string("a shelf")) +
+           " (full or promised to other orders)";
+  }
+
   // Chooses where the box of an order comes from and goes to; false when that is not possible now.
   bool route(std::size_t index) {
-    const Order& o = scenario_.orders[index];
+    const std::pair<const std::string*, const std::string*> places = find_route(index);
+    if (places.first == nullptr) return false;
     OrderRecord& r = orders[index];
+    r.from = *places.first;
+    r.to = *places.second;
+    return true;
+  }
+
+  // The places route() would choose (source, destination), or nulls when the box cannot move now.
+  std::pair<const std::string*, const std::string*> find_route(std::size_t index) const {
+    const Order& o = scenario_.orders[index];
     if (o.kind == Order::Kind::load) {
-      if (dock->truck_gone(o.truck) || room(o.truck) <= 0) return false;
+      if (dock->truck_gone(o.truck) || room(o.truck) <= 0) return {};
       for (const Shelf& s : scenario_.shelves) {
-        if (available(s.id, o.goods) > 0) {
-          r.from = s.id;
-          r.to = o.truck;
-          return true;
-        }
+        if (available(s.id, o.goods) > 0) return {&s.id, &o.truck};
       }
-      return false;
+      return {};
     }
-    if (dock->truck_gone(o.truck) || available(o.truck, o.goods) <= 0) return false;
+    if (dock->truck_gone(o.truck) || available(o.truck, o.goods) <= 0) return {};
     for (const Shelf& s : scenario_.shelves) {
-      if ((!o.shelf || *o.shelf == s.id) && room(s.id) > 0) {
-        r.from = o.truck;
-        r.to = s.id;
-        return true;
-      }
+      if ((!o.shelf || *o.shelf == s.id) && room(s.id) > 0) return {&o.truck, &s.id};
     }
-    return false;
+    return {};
+  }
+
+  std::string waiting_for(std::size_t i) const override {
+    const OrderRecord& r = orders[i];
+    if (r.state != OrderState::waiting) return {};
+    if (r.released > time()) {
+      char at[48];
+      std::snprintf(at, sizeof at, "its release, at %g s", r.released);
+      return at;
+    }
+    if (find_route(i).first != nullptr) return {};
+    return what_it_waits_for(i);
   }
 
   void dispatch() {
@@ -743,7 +771,10 @@ struct Simulation::Impl final : OrderOffice {
     for (std::size_t i = 0; i < orders.size(); ++i) {
       const OrderState s = orders[i].state;
       if (ended(s)) continue;
-      fail_order(i, interrupted ? "the run was interrupted" : "the run ended before the order was done");
+      std::string reason =
+          interrupted ? "the run was interrupted" : "the run ended before the order was done";
+      if (const std::string wait = waiting_for(i); !wait.empty()) reason += ": it waited for " + wait;
+      fail_order(i, std::move(reason));
     }
     wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   }

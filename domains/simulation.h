@@ -109,6 +109,10 @@ class OrderOffice {
   /// True for an order released and neither assigned nor ended whose box can move now; its `from` and
   /// `to` are then chosen.
   virtual bool ready(std::size_t i) = 0;
+  /// What a waiting order that is not ready waits for, in words ("a box of pears on a shelf (none
+  /// there, or every one promised to other orders)", "truck t2, which had left", "its release, at 300
+  /// s"); empty when it is ready or not waiting. Failure reasons quote it.
+  virtual std::string waiting_for(std::size_t i) const = 0;
   /// Gives a ready order to a forklift without one: it receives msg(order(Id, Goods, From, To)).
   /// False when the order is not ready or the forklift is busy.
   virtual bool assign(std::size_t order, std::size_t agent) = 0;

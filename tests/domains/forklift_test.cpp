@@ -2,6 +2,7 @@
 // worlds, and the determinism of a run.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -85,6 +86,38 @@ TEST(Forklift, DefaultDockRunsToItsTimeLimitAndAccountsForEveryOrder) {
       EXPECT_FALSE(o.reason.empty()) << o.id;
     }
   }
+}
+
+// An order still waiting when the run ends says what it waited for: tiny.yaml's dock has two boxes of
+// apples and one of pears, so a third load of apples and a second unload of pears can never move, and
+// an order released after the time limit never came.
+TEST(Forklift, AnOrderThatWaitsToTheEndSaysWhatItWaitedFor) {
+  Scenario s = load("tiny.yaml");
+  auto order = [&](std::string id, Order::Kind kind, std::string goods, double release) {
+    Order o;
+    o.id = std::move(id);
+    o.kind = kind;
+    o.truck = "t1";
+    o.goods = std::move(goods);
+    o.release = release;
+    s.orders.push_back(o);
+  };
+  order("o3", Order::Kind::load, "apples", 0);
+  order("o4", Order::Kind::load, "apples", 0);
+  order("o5", Order::Kind::unload, "pears", 5);
+  order("o6", Order::Kind::load, "apples", 1000);
+  const RunResult r = run(s, WorldKind::grid);
+  std::map<std::string, std::string> reasons;
+  for (const auto& o : r.summary.orders)
+    reasons[o.id] = o.state == OrderState::done ? "done" : o.reason;
+  const std::string ended = "the run ended before the order was done: it waited for ";
+  EXPECT_EQ(reasons["o1"], "done");
+  EXPECT_EQ(reasons["o2"], "done");
+  EXPECT_EQ(reasons["o3"], "done");
+  EXPECT_EQ(reasons["o4"],
+            ended + "a box of apples on a shelf (none there, or every one promised to other orders)");
+  EXPECT_EQ(reasons["o5"], ended + "a box of pears on truck t1 (none there, or every one promised)");
+  EXPECT_EQ(reasons["o6"], ended + "its release, at 1000 s");
 }
 
 // The yield move of a joint plan (plan.pob's make_way) gives up after its third failed attempt and
