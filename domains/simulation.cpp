@@ -472,21 +472,6 @@ struct Simulation::Impl final : OrderOffice {
     return dock->capacity_at(c) - static_cast<int>(g == nullptr ? 0 : g->size()) - promised;
   }
 
-  // Why find_route(i) finds nothing: what the order waits for.
-  std::string what_it_waits_for(std::size_t index) const {
-    const Order& o = scenario_.orders[index];
-    const std::string truck = "truck " + o.truck;
-    if (dock->truck_gone(o.truck)) return truck + ", which had left";
-    if (o.kind == Order::Kind::load) {
-      if (room(o.truck) <= 0) return "room on " + truck + " (every place on it full or promised)";
-      return "a box of " + o.goods + " on a shelf (none there, or every one promised to other orders)";
-    }
-    if (available(o.truck, o.goods) <= 0)
-      return "a box of " + o.goods + " on " + truck + " (none there, or every one promised)";
-    return std::string("room on ") + (o.shelf ? "shelf " + *o.shelf : std::string("a shelf")) +
-           " (full or promised to other orders)";
-  }
-
   // Chooses where the box of an order comes from and goes to; false when that is not possible now.
   bool route(std::size_t index) {
     const std::pair<const std::string*, const std::string*> places = find_route(index);
@@ -497,21 +482,38 @@ struct Simulation::Impl final : OrderOffice {
     return true;
   }
 
-  // The places route() would choose (source, destination), or nulls when the box cannot move now.
-  std::pair<const std::string*, const std::string*> find_route(std::size_t index) const {
+  // The places route() would choose (source, destination), or nulls when the box cannot move now;
+  // then `why`, when given, says what the order waits for. The words are made only when asked for:
+  // ready() calls this for every waiting order every step.
+  std::pair<const std::string*, const std::string*> find_route(std::size_t index,
+                                                               std::string* why = nullptr) const {
     const Order& o = scenario_.orders[index];
+    auto waits_for = [why](auto&& words) {
+      if (why != nullptr) *why = words();
+      return std::pair<const std::string*, const std::string*>{};
+    };
+    const auto truck = [&o] { return "truck " + o.truck; };
+    if (dock->truck_gone(o.truck)) return waits_for([&] { return truck() + ", which had left"; });
     if (o.kind == Order::Kind::load) {
-      if (dock->truck_gone(o.truck) || room(o.truck) <= 0) return {};
+      if (room(o.truck) <= 0)
+        return waits_for([&] { return "room on " + truck() + " (every place on it full or promised)"; });
       for (const Shelf& s : scenario_.shelves) {
         if (available(s.id, o.goods) > 0) return {&s.id, &o.truck};
       }
-      return {};
+      return waits_for([&] {
+        return "a box of " + o.goods + " on a shelf (none there, or every one promised to other orders)";
+      });
     }
-    if (dock->truck_gone(o.truck) || available(o.truck, o.goods) <= 0) return {};
+    if (available(o.truck, o.goods) <= 0)
+      return waits_for(
+          [&] { return "a box of " + o.goods + " on " + truck() + " (none there, or every one promised)"; });
     for (const Shelf& s : scenario_.shelves) {
       if ((!o.shelf || *o.shelf == s.id) && room(s.id) > 0) return {&o.truck, &s.id};
     }
-    return {};
+    return waits_for([&] {
+      return std::string("room on ") + (o.shelf ? "shelf " + *o.shelf : std::string("a shelf")) +
+             " (full or promised to other orders)";
+    });
   }
 
   std::string waiting_for(std::size_t i) const override {
@@ -522,8 +524,8 @@ struct Simulation::Impl final : OrderOffice {
       std::snprintf(at, sizeof at, "its release, at %g s", r.released);
       return at;
     }
-    if (find_route(i).first != nullptr) return {};
-    return what_it_waits_for(i);
+    std::string why;
+    return find_route(i, &why).first != nullptr ? std::string() : why;
   }
 
   void dispatch() {
