@@ -67,9 +67,9 @@ endfunction()
 
 add_subdirectory(kb)
 add_subdirectory(reactor)
-add_subdirectory(domains)
 add_subdirectory(planner)
 add_subdirectory(cooperation)
+add_subdirectory(domains)
 add_subdirectory(cli)
 
 include(CMakePackageConfigHelpers)

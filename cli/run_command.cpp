@@ -21,11 +21,11 @@
 #include "cli/commands.h"
 #include "cli/progress.h"
 #include "cli/render.h"
-#include "cooperation/forks_cooperation.h"
 #include "domains/bounded_trace.h"
+#include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
-#include "planner/forks_agent.h"
 #include "reactor/pattern_library.h"
 
 namespace interrap::cli {
@@ -219,9 +219,9 @@ int run(const RunCommandOptions& options) {
     std::cerr << diagnostics.format();
     return kExitUsage;
   }
-  std::optional<planner::ForksPlanLibrary> plans;
+  std::optional<domains::ForksPlanLibrary> plans;
   if (planned) {
-    plans = planner::ForksPlanLibrary::load(diagnostics);
+    plans = domains::ForksPlanLibrary::load(diagnostics);
     if (!plans) {
       std::cerr << diagnostics.format();
       return kExitUsage;
@@ -278,8 +278,8 @@ int run(const RunCommandOptions& options) {
       return s;
     };
   }
-  if (plans) run_options.layers = planner::forks_planning_layers(*plans);
-  if (options.agents == "cooperative") run_options.allocation = cooperation::contract_net_allocation();
+  if (plans) run_options.layers = domains::forks_planning_layers(*plans);
+  if (options.agents == "cooperative") run_options.allocation = domains::contract_net_allocation();
   stop_requested.store(false);
   auto previous = std::signal(SIGINT, on_interrupt);
   domains::Simulation simulation(*scenario, library, run_options);

@@ -32,11 +32,11 @@
 #include <vector>
 
 #include "cli/commands.h"
-#include "cooperation/forks_cooperation.h"
 #include "domains/embedded.h"
+#include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
-#include "planner/forks_agent.h"
 #include "reactor/pattern_library.h"
 #include "reactor/selection.h"
 
@@ -289,7 +289,7 @@ double score(const Evaluation& e, double time_limit) {
 class Evaluator {
  public:
   Evaluator(const domains::Scenario& scenario, const reactor::PatternLibrary& library,
-            const planner::ForksPlanLibrary* plans, domains::WorldKind world, std::string agents,
+            const domains::ForksPlanLibrary* plans, domains::WorldKind world, std::string agents,
             std::vector<domains::Fault> faults, unsigned jobs)
       : scenario_(scenario),
         library_(library),
@@ -338,8 +338,8 @@ class Evaluator {
         s->set_parameter(name, value);
       return s;
     };
-    if (plans_ != nullptr) options.layers = planner::forks_planning_layers(*plans_);
-    if (agents_ == "cooperative") options.allocation = cooperation::contract_net_allocation();
+    if (plans_ != nullptr) options.layers = domains::forks_planning_layers(*plans_);
+    if (agents_ == "cooperative") options.allocation = domains::contract_net_allocation();
     domains::Simulation simulation(scenario_, library_, std::move(options));
     const domains::RunSummary summary = simulation.run();
     SeedResult r;
@@ -356,7 +356,7 @@ class Evaluator {
 
   const domains::Scenario& scenario_;
   const reactor::PatternLibrary& library_;
-  const planner::ForksPlanLibrary* plans_;
+  const domains::ForksPlanLibrary* plans_;
   domains::WorldKind world_;
   std::string agents_;
   std::vector<domains::Fault> faults_;
@@ -466,9 +466,9 @@ int tune(const TuneCommandOptions& options) {
     std::cerr << diagnostics.format();
     return kExitUsage;
   }
-  std::optional<planner::ForksPlanLibrary> plans;
+  std::optional<domains::ForksPlanLibrary> plans;
   if (planned) {
-    plans = planner::ForksPlanLibrary::load(diagnostics);
+    plans = domains::ForksPlanLibrary::load(diagnostics);
     if (!plans) {
       std::cerr << diagnostics.format();
       return kExitUsage;

@@ -1,3 +1,3 @@
 interrap_add_layer(cooperation
-  SOURCES message.cpp transport.cpp contract_net.cpp wait_graph.cpp forks_cooperation.cpp
-  DEPENDS interrap::kb interrap::domains interrap::planner)
+  SOURCES message.cpp transport.cpp contract_net.cpp wait_graph.cpp
+  DEPENDS interrap::kb interrap::planner)

@@ -4,7 +4,7 @@
 // with the time-outs of the paper's outlook (section 6): every phase has a deadline, so a lost message
 // or a crashed contractor costs time, never a task.
 //
-// A ContractNetManager (the announcer: the dock's dispatcher) announces tasks; one ContractNetContractor
+// A ContractNetManager (the announcer) announces tasks; one ContractNetContractor
 // per agent bids on them. Both are driven the same way, over any Transport:
 //
 //   manager.update(now);                     // = receive + handle each message + step(now)

@@ -6,7 +6,7 @@
 // Text form, one line per message, used in traces and read back by parse_message:
 //
 //   (cfp :sender dispatcher :receiver (set f1 f2) :conversation-id "o1/1" :reply-with "o1/1/cfp"
-//        :reply-by 12.5 :content task("o1", order(o1, shelf_3, dock_2)))
+//        :reply-by 12.5 :content task("o1", order(o1, store_3, bay_2)))
 //
 //   message    ::= '(' performative { parameter } ')'
 //   parameter  ::= ':sender' name | ':receiver' '(' 'set' { name } ')'

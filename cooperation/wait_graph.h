@@ -62,7 +62,7 @@ struct YieldCell {
 };
 
 /// kMaxYieldSearch: a yield cell further than this many nodes away (BFS visits) is not looked for. A
-/// dock aisle has tens of cells; 100,000 is far beyond any sensible detour and bounds the time.
+/// narrow passage has tens of cells; 100,000 is far beyond any sensible detour and bounds the time.
 inline constexpr std::size_t kMaxYieldSearch = 100'000;
 
 /// The nearest node (fewest steps; ties by smallest id) for the yielder to step to so that the passer

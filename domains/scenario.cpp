@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <span>
 #include <sstream>
 #include <string>
@@ -37,6 +38,20 @@ std::string_view to_string(Heading h) {
       return "west";
   }
   return "north";
+}
+
+double heading_angle(Heading h) {
+  switch (h) {
+    case Heading::east:
+      return 0.0;
+    case Heading::north:
+      return std::numbers::pi / 2;
+    case Heading::west:
+      return std::numbers::pi;
+    case Heading::south:
+      return -std::numbers::pi / 2;
+  }
+  return 0.0;
 }
 
 std::optional<Heading> parse_heading(std::string_view text) {

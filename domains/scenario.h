@@ -12,19 +12,18 @@
 
 #include "domains/faults.h"
 #include "kb/diagnostic.h"
+#include "planner/floor.h"
 
 namespace interrap::domains {
 
 /// A cell of the dock grid; x grows to the east, y to the north, (0, 0) is the south-west corner.
-struct Cell {
-  int x = 0;
-  int y = 0;
-  friend bool operator==(const Cell&, const Cell&) = default;
-  friend auto operator<=>(const Cell&, const Cell&) = default;
-};
+using Cell = planner::Cell;
 
 enum class Heading : std::uint8_t { north, east, south, west };
 std::string_view to_string(Heading h);
+/// The heading in radians, counter-clockwise from east: east 0, north pi/2, west pi,
+/// south -pi/2.
+double heading_angle(Heading h);
 std::optional<Heading> parse_heading(std::string_view text);
 /// The cell one step from `c` in direction `h`. Inline: perception asks it for every neighbour.
 constexpr Cell step(Cell c, Heading h) {

@@ -136,7 +136,7 @@ class alignas(64) Relation {
   // holds one row itself and spills into a vector only from two rows on: the index then costs one
   // cache line per change and allocates nothing per first argument. A key leaves with its last row
   // (backward-shift deletion), so the table maps only present first arguments: it stays small for a
-  // relation whose first argument drifts (a perceived position, another forklift's id) and holds no
+  // relation whose first argument drifts (a perceived position, another robot's id) and holds no
   // stale term. Rows keep the order they were added in, whatever their storage.
   struct KeySlot {
     Term key;                // Kind::none marks a free slot
@@ -154,7 +154,7 @@ class alignas(64) Relation {
   void remove_from_group(std::uint32_t id);
 
   // What every change reads comes first, in as few cache lines as it fits: an agent's world model is
-  // one of many (a thousand forklifts), so its relations are rarely in the cache when it changes. A
+  // one of many (a thousand robots), so its relations are rarely in the cache when it changes. A
   // replace that keeps the first argument reads the first line only (key, index, epoch, the fact table
   // and where the cells start); one that changes it reads the first-argument index on the second.
   PredicateKey key_;

@@ -2,7 +2,7 @@
 // Evaluation of formulas against fact bases by unification: every solution, as variable bindings.
 //
 // Semantics, chosen where the paper is silent (docs/knowledge-base.md):
-//  - a conjunction binds left to right, so `at(A, X, Y) and shelf(S, X, Y)` is a join on X and Y;
+//  - a conjunction binds left to right, so `at(A, X, Y) and store(S, X, Y)` is a join on X and Y;
 //  - `not F` is negation as failure: it holds when F has no solution under the current bindings, and
 //    binds nothing (variables first met inside F are local to it);
 //  - `L = R` binds L (or R) when it is an unbound variable; otherwise both sides are evaluated and

@@ -31,13 +31,12 @@ namespace interrap::planner {
 
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
-using domains::Cell;
 
 namespace {
 
 constexpr std::array<std::string_view, 5> kPlannerNames{"RRTConnect", "PRMstar", "RRTstar", "BITstar",
                                                         "KPIECE1"};
-/// kSimplifyRounds: rounds of random shortcuts in simplify_path. On the dock's paths of a few dozen
+/// kSimplifyRounds: rounds of random shortcuts in simplify_path. On paths of a few dozen
 /// vertices the third round rarely finds anything the first two missed.
 constexpr int kSimplifyRounds = 5;
 
@@ -78,8 +77,8 @@ fcl::Matrix3d rotation_z(double theta) {
 
 // Path length, whose informed samplers reject by the objective's own heuristics. OMPL's direct informed
 // sampler for path length bounds only the R^2 part of an SE2 state, while BIT*'s lower bound on a
-// solution includes the heading term: on the dock it rejects nearly every sample of BIT*'s first batch,
-// and BIT* samples until the batch is full without looking at the termination condition.
+// solution includes the heading term: on a cluttered floor it rejects nearly every sample of BIT*'s first
+// batch, and BIT* samples until the batch is full without looking at the termination condition.
 class PathLength final : public ob::PathLengthOptimizationObjective {
  public:
   using ob::PathLengthOptimizationObjective::PathLengthOptimizationObjective;
@@ -102,7 +101,7 @@ void seed_ompl(std::uint32_t seed) {
 
 // --- FootprintChecker --------------------------------------------------------------------------------
 
-FootprintChecker::FootprintChecker(ob::SpaceInformation* si, const DockGeometry& geometry,
+FootprintChecker::FootprintChecker(ob::SpaceInformation* si, const FloorGeometry& geometry,
                                    Footprint footprint)
     : ob::StateValidityChecker(si), geometry_(&geometry), footprint_(footprint) {
   assert(footprint_.half_size > 0.0 && "a footprint has a positive size");
@@ -120,7 +119,7 @@ FootprintChecker::FootprintChecker(ob::SpaceInformation* si, const DockGeometry&
   specs_.clearanceComputationType = ob::StateValidityCheckerSpecs::EXACT;
 }
 
-FootprintChecker::FootprintChecker(const ob::SpaceInformationPtr& si, const DockGeometry& geometry,
+FootprintChecker::FootprintChecker(const ob::SpaceInformationPtr& si, const FloorGeometry& geometry,
                                    Footprint footprint)
     : FootprintChecker(si.get(), geometry, footprint) {}
 
@@ -432,7 +431,7 @@ std::optional<std::vector<Pose>> landmarks_of(const og::PathGeometric& path,
 
 // --- Grid routes -------------------------------------------------------------------------------------
 
-bool straight_walkable(const DockGeometry& geometry, Cell a, Cell b) {
+bool straight_walkable(const FloorGeometry& geometry, Cell a, Cell b) {
   if (a.x != b.x && a.y != b.y) return false;
   const int dx = (b.x > a.x) - (b.x < a.x), dy = (b.y > a.y) - (b.y < a.y);
   for (Cell c = a;; c = Cell{c.x + dx, c.y + dy}) {
@@ -441,7 +440,7 @@ bool straight_walkable(const DockGeometry& geometry, Cell a, Cell b) {
   }
 }
 
-std::vector<Cell> grid_landmarks(const DockGeometry& geometry, std::span<const Cell> path) {
+std::vector<Cell> grid_landmarks(const FloorGeometry& geometry, std::span<const Cell> path) {
   if (path.empty()) return {};
   for (std::size_t i = 0; i < path.size(); ++i) {
     if (!geometry.walkable(path[i])) return {};
@@ -457,7 +456,7 @@ std::vector<Cell> grid_landmarks(const DockGeometry& geometry, std::span<const C
   return landmarks;
 }
 
-GridRoute grid_route(const DockGeometry& geometry, Cell from, Cell to) {
+GridRoute grid_route(const FloorGeometry& geometry, Cell from, Cell to) {
   GridRoute route;
   if (!geometry.walkable(from) || !geometry.walkable(to)) return route;
   const int w = geometry.columns(), h = geometry.rows();
@@ -512,25 +511,10 @@ GridRoute grid_route(const DockGeometry& geometry, Cell from, Cell to) {
 
 // --- MotionPlanner -----------------------------------------------------------------------------------
 
-MotionPlanner::MotionPlanner(const domains::Scenario& scenario) : geometry_(scenario) {}
+MotionPlanner::MotionPlanner(const FloorMap& map) : geometry_(map) {}
 
-Pose MotionPlanner::pose_of(Cell cell, domains::Heading heading) const {
+Pose MotionPlanner::pose_of(Cell cell, double theta) const {
   const auto centre = geometry_.centre_of(cell);
-  double theta = 0.0;
-  switch (heading) {
-    case domains::Heading::east:
-      theta = 0.0;
-      break;
-    case domains::Heading::north:
-      theta = std::numbers::pi / 2;
-      break;
-    case domains::Heading::west:
-      theta = std::numbers::pi;
-      break;
-    case domains::Heading::south:
-      theta = -std::numbers::pi / 2;
-      break;
-  }
   return Pose{centre[0], centre[1], theta};
 }
 

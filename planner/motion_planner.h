@@ -2,15 +2,14 @@
 // Motion subplans of the PBC: the `goto`-like tasks of the plan library, solved by OMPL (Sucan, Moll,
 // Kavraki: "The Open Motion Planning Library", IEEE Robotics & Automation Magazine 19(4), 2012) with an
 // FCL-backed validity checker (Pan, Chitta, Manocha: "FCL: A General Purpose Library for Collision and
-// Proximity Queries", ICRA 2012) over the dock's static geometry and the obstacles added to it.
+// Proximity Queries", ICRA 2012) over a floor's static geometry and the obstacles added to it.
 //
 // A plan ends in landmarks: the vertices of the simplified path, with no obstacle on the straight segment
-// between neighbours, which is when section 5's goto_landmark applies. On the FORKS grid the same holds
+// between neighbours, which is when section 5's goto_landmark applies. On a grid floor the same holds
 // for cell centres on one row or column with only walkable cells between them (grid_route).
 //
-// Frames and units are those of the KHEPERA world (domains/khepera/khepera_robot.h): metres, x east,
-// y north, headings in radians counter-clockwise from east. Poses that come back are OMPL's, with
-// headings in [-pi, pi) (west is -pi).
+// Frames and units are those of planner/floor_geometry.h: metres, x east, y north, headings in radians
+// counter-clockwise from east. Poses that come back are OMPL's, with headings in [-pi, pi) (west is -pi).
 //
 // OMPL logs through its own console (ompl::msg); a caller that wants quiet lowers its level.
 
@@ -30,9 +29,7 @@
 #include <string_view>
 #include <vector>
 
-#include "domains/khepera/khepera_robot.h"
-#include "domains/scenario.h"
-#include "planner/dock_geometry.h"
+#include "planner/floor_geometry.h"
 
 namespace ompl::base {
 class DubinsStateSpace;
@@ -41,14 +38,12 @@ class ReedsSheppStateSpace;
 
 namespace interrap::planner {
 
-using domains::khepera::Pose;
-
 /// kFootprintThickness: the z extent in metres of a square footprint's box. Thin, so that FCL's bounding
 /// box of a rotated footprint (from its bounding sphere) stays close to the square's own.
 inline constexpr double kFootprintThickness = 0.01;
-/// kContactClearance: Footprint::forklift is this much (1 mm) smaller than a cell, because FCL's box-box
-/// test counts faces that touch as a collision and a one-cell forklift in a one-cell aisle touches both
-/// shelves.
+/// kContactClearance: Footprint::cell_square is this much (1 mm) smaller than a cell, because FCL's
+/// box-box test counts faces that touch as a collision and a one-cell robot in a one-cell passage touches
+/// both sides.
 inline constexpr double kContactClearance = 0.001;
 /// kSweepStepFraction: where a motion is checked by discrete footprints (squares; curved Dubins and
 /// Reeds-Shepp motions) no point of the footprint moves more than this fraction of the footprint's half
@@ -64,27 +59,28 @@ inline constexpr int kMaxLandmarkSubdivisions = 6;
 struct Footprint {
   enum class Shape : std::uint8_t { circle, square };
   Shape shape = Shape::circle;
-  /// The circle's radius, or half the square's side, in metres.
-  double half_size = domains::khepera::kRobotRadius;
+  /// The circle's radius, or half the square's side, in metres; by default a disc 55 mm across, the
+  /// size of a KHEPERA robot (K-Team's Khepera User Manual).
+  double half_size = 0.0275;
 
-  /// The KHEPERA robot: a disc of kRobotRadius (55 mm across, K-Team's Khepera User Manual).
-  static Footprint khepera() { return Footprint{Shape::circle, domains::khepera::kRobotRadius}; }
-  /// The FORKS forklift: a square one cell across, less kContactClearance.
-  static Footprint forklift(double cell_size) {
+  /// A disc of `radius` metres.
+  static Footprint circle(double radius) { return Footprint{Shape::circle, radius}; }
+  /// A square one cell of `cell_size` metres across, less kContactClearance: a robot that fills its cell.
+  static Footprint cell_square(double cell_size) {
     return Footprint{Shape::square, (cell_size - kContactClearance) / 2};
   }
 };
 
 /// The state validity checker: the footprint at an SE2 state (Dubins and Reeds-Shepp states are SE2
-/// states) against every box of a DockGeometry, through its broad-phase manager. It does not check the
-/// state space's bounds: the dock's boundary boxes already keep the footprint on the floor.
+/// states) against every box of a FloorGeometry, through its broad-phase manager. It does not check the
+/// state space's bounds: the floor's boundary boxes already keep the footprint on the floor.
 ///
 /// The geometry must outlive the checker. Each check moves a scratch FCL object, so a checker serves one
 /// thread at a time (OMPL's planners used here check from one thread).
 class FootprintChecker final : public ompl::base::StateValidityChecker {
  public:
-  FootprintChecker(ompl::base::SpaceInformation* si, const DockGeometry& geometry, Footprint footprint);
-  FootprintChecker(const ompl::base::SpaceInformationPtr& si, const DockGeometry& geometry,
+  FootprintChecker(ompl::base::SpaceInformation* si, const FloorGeometry& geometry, Footprint footprint);
+  FootprintChecker(const ompl::base::SpaceInformationPtr& si, const FloorGeometry& geometry,
                    Footprint footprint);
 
   /// True when the footprint at `state` meets no box.
@@ -102,12 +98,12 @@ class FootprintChecker final : public ompl::base::StateValidityChecker {
   bool segment_free_after(const Pose& from, const Pose& to) const;
 
   const Footprint& footprint() const { return footprint_; }
-  const DockGeometry& geometry() const { return *geometry_; }
+  const FloorGeometry& geometry() const { return *geometry_; }
 
  private:
   bool rectangle_free(const Pose& from, const Pose& to) const;
 
-  const DockGeometry* geometry_;
+  const FloorGeometry* geometry_;
   Footprint footprint_;
   std::shared_ptr<fcl::Boxd> sweep_box_;                 // the rectangle a circle sweeps, resized per check
   mutable std::unique_ptr<fcl::CollisionObjectd> body_;  // the footprint, moved to each checked pose
@@ -160,9 +156,9 @@ struct MotionOptions {
   std::string planner = "RRTConnect";
   MotionSpace space = MotionSpace::se2;
   /// The turning radius in metres of Dubins and Reeds-Shepp; absent: half a cell, the tightest turn
-  /// that keeps a forklift turning at a crossing inside the crossing's cell.
+  /// that keeps a robot turning at a crossing inside the crossing's cell.
   std::optional<double> turning_radius;
-  Footprint footprint = Footprint::khepera();
+  Footprint footprint;
   /// Seconds of planning, through a termination condition. RRTConnect and KPIECE1 stop at their first
   /// solution; RRTstar, PRMstar and BITstar improve it until the time is up.
   double time_limit = 1.0;
@@ -231,39 +227,39 @@ bool simplify_path(ompl::geometric::PathGeometric& path, const ompl::base::Plann
 std::optional<std::vector<Pose>> landmarks_of(const ompl::geometric::PathGeometric& path,
                                               const FootprintChecker& checker);
 
-/// A route on the FORKS grid: the cells a forklift walks through and its landmarks.
+/// A route on a grid floor: the cells a robot walks through and its landmarks.
 struct GridRoute {
-  std::vector<domains::Cell> cells;      ///< start to goal, each a step from the one before; empty: none
-  std::vector<domains::Cell> landmarks;  ///< the first cell, every cell where the route turns, the last
+  std::vector<Cell> cells;      ///< start to goal, each a step from the one before; empty: none
+  std::vector<Cell> landmarks;  ///< the first cell, every cell where the route turns, the last
   explicit operator bool() const { return !cells.empty(); }
 };
 
 /// A* over the walkable cells of `geometry` (added obstacles count), four-connected: a shortest route,
 /// with the fewest turns among the shortest. Empty when either end is not walkable or no route exists.
-GridRoute grid_route(const DockGeometry& geometry, domains::Cell from, domains::Cell to);
+GridRoute grid_route(const FloorGeometry& geometry, Cell from, Cell to);
 /// The landmarks of a cell path (see GridRoute::landmarks). Empty when the path is empty, a cell of it
 /// is not walkable or two consecutive cells are not neighbours.
-std::vector<domains::Cell> grid_landmarks(const DockGeometry& geometry, std::span<const domains::Cell> path);
+std::vector<Cell> grid_landmarks(const FloorGeometry& geometry, std::span<const Cell> path);
 /// True when `a` and `b` share a row or a column and every cell from `a` to `b`, both included, is
 /// walkable.
-bool straight_walkable(const DockGeometry& geometry, domains::Cell a, domains::Cell b);
+bool straight_walkable(const FloorGeometry& geometry, Cell a, Cell b);
 
-/// Plans motion subplans on one dock. Owns the dock's geometry; obstacles added to geometry() count from
+/// Plans motion subplans on one floor. Owns the floor's geometry; obstacles added to geometry() count from
 /// the next plan on. Not thread-safe: one planner per thread.
 class MotionPlanner {
  public:
-  explicit MotionPlanner(const domains::Scenario& scenario);
+  explicit MotionPlanner(const FloorMap& map);
 
   /// Plans from `start` to `goal` (the goal's heading included).
   MotionResult plan(const Pose& start, const Pose& goal, const MotionOptions& options = {});
   /// The route and landmarks on the grid (grid_route on geometry()).
-  GridRoute plan_grid(domains::Cell from, domains::Cell to) const { return grid_route(geometry_, from, to); }
+  GridRoute plan_grid(Cell from, Cell to) const { return grid_route(geometry_, from, to); }
 
-  /// The pose at the centre of a cell, facing `heading`.
-  Pose pose_of(domains::Cell cell, domains::Heading heading = domains::Heading::east) const;
+  /// The pose at the centre of a cell, facing `theta` (radians, counter-clockwise from east).
+  Pose pose_of(Cell cell, double theta = 0.0) const;
 
-  DockGeometry& geometry() { return geometry_; }
-  const DockGeometry& geometry() const { return geometry_; }
+  FloorGeometry& geometry() { return geometry_; }
+  const FloorGeometry& geometry() const { return geometry_; }
 
   /// The OMPL setup plan() uses, without start, goal or planner: the state space over the floor, the
   /// FootprintChecker and the FootprintMotionValidator. For tools that run OMPL themselves (the
@@ -274,7 +270,7 @@ class MotionPlanner {
                                              const ompl::base::SpaceInformationPtr& si);
 
  private:
-  DockGeometry geometry_;
+  FloorGeometry geometry_;
 };
 
 }  // namespace interrap::planner

@@ -12,7 +12,7 @@
 //                     retracts the effects itself.
 //
 // Patterns take the task's parameters as :args and are activated with the node's ground arguments,
-// so the bodies read as the plan does: `activate([drive_0(truck_0, city_loc_2, city_loc_1)])`.
+// so the bodies read as the plan does: `activate([drive_0(vehicle_0, city_loc_2, city_loc_1)])`.
 // docs/hddl.md gives the scheme, the mapping of HDDL names to kb symbols and the binding table format.
 
 #include <cstdint>

@@ -40,7 +40,7 @@ struct PlanningOptions {
   std::uint64_t node_limit = 200'000;  ///< per search: keeps a run deterministic on a slow machine
   std::uint32_t max_attempts = 8;      ///< plans per goal: the first and the replans
   /// Seconds (of the agent's clock) to wait before replanning after the k-th failed attempt: k times
-  /// this. Another forklift in the way often moves on; replanning at once would plan into the same
+  /// this. Another robot in the way often moves on; replanning at once would plan into the same
   /// conflict.
   double replan_delay_seconds = 5.0;
   std::string agent = "agent";  ///< names the agent's plans (`plan_<agent>_<n>`)
@@ -115,7 +115,7 @@ class PlanningComponent {
   /// number of goals brought forward.
   std::size_t replan_within(double wait);
   /// While `held`, the agent is in a conflict its CC works on with joint plans (a deadlock episode):
-  /// its plans fail against the forklifts the joint plans move, so a plan that fails meanwhile does not
+  /// its plans fail against the robots the joint plans move, so a plan that fails meanwhile does not
   /// count as an attempt and no goal is given up. `false` ends the hold; attempts count again.
   void hold_goals(bool held) { held_ = held; }
   bool goals_held() const { return held_; }

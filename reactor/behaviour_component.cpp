@@ -713,7 +713,7 @@ struct BehaviourComponent::Impl {
       world.assert_fact(msg, std::span<const kb::Term>(&message, 1));
       delivered_messages.push_back(message);
     }
-    // Messages from other agents and the dock arrive the same way: msg(Content) for one cycle, and so
+    // Messages from other agents arrive the same way: msg(Content) for one cycle, and so
     // do the messages of the agent's own PBC and CC.
     auto deliver = [&](const kb::Term& m) {
       world.assert_fact(msg, std::span<const kb::Term>(&m, 1));

@@ -115,7 +115,7 @@ class BehaviourComponent {
   std::vector<RuntimeError> take_runtime_errors();
 
   /// Reactor instances that ended in success: situations the BBC resolved on its own (the reactive
-  /// path of section 3), such as a dodge around another forklift.
+  /// path of section 3), such as a dodge around another robot.
   std::uint64_t reactor_successes() const;
 
   /// The number of cycles run.

@@ -52,7 +52,7 @@ interrap_add_test(khepera_test SOURCES domains/khepera_test.cpp LIBS interrap::d
 interrap_add_test(planner_test SOURCES planner/hddl_test.cpp LIBS interrap::planner)
 interrap_add_test(forklift_test SOURCES domains/forklift_test.cpp LIBS interrap::domains)
 interrap_add_test(forks_plan_test SOURCES planner/forks_plan_test.cpp LIBS interrap::planner interrap::domains)
-interrap_add_test(motion_test SOURCES planner/motion_test.cpp LIBS interrap::planner)
+interrap_add_test(motion_test SOURCES planner/motion_test.cpp LIBS interrap::planner interrap::domains)
 
 interrap_add_test(compile_test SOURCES planner/compile_test.cpp LIBS interrap::planner)
 interrap_add_test(plan_execute_test SOURCES planner/plan_execute_test.cpp LIBS interrap::cooperation interrap::planner interrap::domains)

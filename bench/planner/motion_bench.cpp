@@ -36,8 +36,10 @@
 #include <string>
 #include <vector>
 
+#include "domains/forks/dock_floor.h"
+#include "domains/khepera/khepera_robot.h"
 #include "domains/scenario.h"
-#include "planner/dock_geometry.h"
+#include "planner/floor_geometry.h"
 #include "planner/motion_planner.h"
 
 namespace {
@@ -46,6 +48,7 @@ namespace ob = ompl::base;
 namespace og = ompl::geometric;
 using interrap::domains::Cell;
 using interrap::domains::Heading;
+namespace domains = interrap::domains;
 using namespace interrap::planner;
 
 /// kOmplSeed: the seed of OMPL's generator for the whole program, so the log is reproducible (up to the
@@ -100,8 +103,9 @@ std::vector<Query> random_queries(const MotionPlanner& planner, int count, std::
   while (static_cast<int>(queries.size()) < count) {
     const Cell a = floor[cell(random)], b = floor[cell(random)];
     if (a == b) continue;
-    queries.push_back(Query{planner.pose_of(a, static_cast<Heading>(heading(random))),
-                            planner.pose_of(b, static_cast<Heading>(heading(random)))});
+    queries.push_back(
+        Query{planner.pose_of(a, domains::heading_angle(static_cast<Heading>(heading(random)))),
+              planner.pose_of(b, domains::heading_angle(static_cast<Heading>(heading(random))))});
   }
   return queries;
 }
@@ -155,7 +159,7 @@ bool stops_at_first_solution(const std::string& planner) {
 }
 
 int run_experiment() {
-  MotionPlanner planner(dock());
+  MotionPlanner planner(domains::dock_floor_map(dock()));
   const MotionOptions options;
   const std::shared_ptr<og::SimpleSetup> setup = planner.make_setup(options);
   const ob::SpaceInformationPtr& si = setup->getSpaceInformation();
@@ -282,7 +286,7 @@ bool bare_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* dat
   return d.hit;
 }
 
-std::vector<Pose> random_poses(const DockGeometry& geometry, std::uint32_t seed) {
+std::vector<Pose> random_poses(const FloorGeometry& geometry, std::uint32_t seed) {
   std::mt19937 random(seed);
   std::uniform_real_distribution<double> x(0.0, geometry.width()), y(0.0, geometry.height()),
       theta(-3.14159, 3.14159);
@@ -297,7 +301,7 @@ std::vector<Pose> random_poses(const DockGeometry& geometry, std::uint32_t seed)
 // with `scattered`, the checks read 1,024 states allocated one by one instead (OMPL allocates an SE2
 // state in five pieces), which adds the cache misses of reading cold states.
 void validity_check(benchmark::State& state, Footprint footprint, bool scattered) {
-  MotionPlanner planner(dock());
+  MotionPlanner planner(domains::dock_floor_map(dock()));
   MotionOptions options;
   options.footprint = footprint;
   const auto setup = planner.make_setup(options);
@@ -329,7 +333,7 @@ void validity_check(benchmark::State& state, Footprint footprint, bool scattered
 }
 
 void bare_fcl_check(benchmark::State& state, Footprint footprint) {
-  MotionPlanner planner(dock());
+  MotionPlanner planner(domains::dock_floor_map(dock()));
   fcl::BroadPhaseCollisionManagerd& manager = planner.geometry().manager();
   std::shared_ptr<fcl::CollisionGeometryd> shape;
   if (footprint.shape == Footprint::Shape::circle) {
@@ -362,19 +366,19 @@ void bare_fcl_check(benchmark::State& state, Footprint footprint) {
 }
 
 void BM_ValidityCheck(benchmark::State& state) {
-  validity_check(state, Footprint::khepera(), false);
+  validity_check(state, Footprint::circle(domains::khepera::kRobotRadius), false);
 }
 void BM_ValidityCheckScattered(benchmark::State& state) {
-  validity_check(state, Footprint::khepera(), true);
+  validity_check(state, Footprint::circle(domains::khepera::kRobotRadius), true);
 }
 void BM_BareFclCheck(benchmark::State& state) {
-  bare_fcl_check(state, Footprint::khepera());
+  bare_fcl_check(state, Footprint::circle(domains::khepera::kRobotRadius));
 }
 void BM_ValidityCheckForklift(benchmark::State& state) {
-  validity_check(state, Footprint::forklift(dock().cell_size), false);
+  validity_check(state, Footprint::cell_square(dock().cell_size), false);
 }
 void BM_BareFclCheckForklift(benchmark::State& state) {
-  bare_fcl_check(state, Footprint::forklift(dock().cell_size));
+  bare_fcl_check(state, Footprint::cell_square(dock().cell_size));
 }
 BENCHMARK(BM_ValidityCheck);
 BENCHMARK(BM_ValidityCheckScattered);
@@ -384,7 +388,7 @@ BENCHMARK(BM_BareFclCheckForklift);
 
 // The exact sweep of the disc along segments of up to half a metre that start on free floor.
 void BM_SegmentSweep(benchmark::State& state) {
-  MotionPlanner planner(dock());
+  MotionPlanner planner(domains::dock_floor_map(dock()));
   const auto setup = planner.make_setup(MotionOptions{});
   const auto& checker = static_cast<const FootprintChecker&>(*setup->getStateValidityChecker());
   std::vector<std::pair<Pose, Pose>> segments;
@@ -404,7 +408,7 @@ BENCHMARK(BM_SegmentSweep);
 
 // One whole motion subplan as MotionPlanner::plan runs it: setup, planning, simplification, landmarks.
 void BM_Plan(benchmark::State& state, const std::string& planner_name, MotionSpace space) {
-  MotionPlanner planner(dock());
+  MotionPlanner planner(domains::dock_floor_map(dock()));
   const std::vector<Query> queries = random_queries(planner, 100, kQuerySeed);
   MotionOptions options;
   options.planner = planner_name;
@@ -427,7 +431,7 @@ BENCHMARK_CAPTURE(BM_Plan, KPIECE1_SE2, std::string("KPIECE1"), MotionSpace::se2
     ->Unit(benchmark::kMicrosecond);
 
 void BM_GridRoute(benchmark::State& state) {
-  MotionPlanner planner(dock());
+  MotionPlanner planner(domains::dock_floor_map(dock()));
   std::vector<std::pair<Cell, Cell>> pairs;
   for (const Query& q : random_queries(planner, 100, kQuerySeed)) {
     pairs.emplace_back(planner.geometry().cell_at(q.start.x, q.start.y),

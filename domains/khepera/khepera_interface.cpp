@@ -55,20 +55,6 @@ const kb::Term& direction(Heading h) {
   return names().directions[static_cast<std::size_t>(h)];
 }
 
-double heading_angle(Heading h) {
-  switch (h) {
-    case Heading::east:
-      return 0.0;
-    case Heading::north:
-      return kPi / 2;
-    case Heading::west:
-      return kPi;
-    case Heading::south:
-      return -kPi / 2;
-  }
-  return 0.0;
-}
-
 std::optional<double> number(std::span<const kb::Term> arguments, std::size_t i) {
   if (i >= arguments.size() || !arguments[i].is_number()) return std::nullopt;
   const double v = arguments[i].as_number();

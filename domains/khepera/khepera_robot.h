@@ -63,11 +63,7 @@ struct WheelSpeeds {
 };
 
 /// A position on the dock floor and a heading (see the frames above).
-struct Pose {
-  double x = 0.0;
-  double y = 0.0;
-  double theta = 0.0;
-};
+using Pose = planner::Pose;
 
 /// Forward speed (m/s) and turn rate (rad/s) of a differential drive with these wheel speeds:
 /// v = (vl + vr) / 2, omega = (vr - vl) / b.

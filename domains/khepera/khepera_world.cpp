@@ -8,6 +8,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "planner/floor_geometry.h"
+
 namespace interrap::domains::khepera {
 
 namespace {
@@ -32,20 +34,6 @@ std::uint64_t splitmix64(std::uint64_t x) {
   x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
   x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
   return x ^ (x >> 31);
-}
-
-double heading_angle(Heading h) {
-  switch (h) {
-    case Heading::east:
-      return 0.0;
-    case Heading::north:
-      return kPi / 2;
-    case Heading::west:
-      return kPi;
-    case Heading::south:
-      return -kPi / 2;
-  }
-  return 0.0;
 }
 
 Cell neighbour(Cell c, Heading h) {
@@ -82,51 +70,16 @@ std::uintptr_t fcl_tag_of(const fcl::CollisionObjectd* o) {
 
 // What an FCL query leaves out: the asking robot and its box, and optionally everything static.
 struct QueryFilter {
-  const fcl::CollisionObjectd* query = nullptr;
   std::size_t self = 0;
   bool movable_only = false;
 
-  const fcl::CollisionObjectd* other(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b) const {
-    return a == query ? b : a;
-  }
-  bool skip(const fcl::CollisionObjectd* o) const {
-    const std::uintptr_t tag = fcl_tag_of(o);
+  bool operator()(const fcl::CollisionObjectd& o) const {
+    const std::uintptr_t tag = fcl_tag_of(&o);
     const ShapeKind kind = tag_kind(tag);
     if (robot_like(kind) && tag_index(tag) == self) return true;
     return movable_only && !robot_like(kind);
   }
 };
-
-struct DistanceQuery {
-  QueryFilter filter;
-  fcl::DistanceRequestd request;
-  double best = std::numeric_limits<double>::infinity();
-};
-
-bool distance_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data, double& dist) {
-  auto& q = *static_cast<DistanceQuery*>(data);
-  if (q.filter.skip(q.filter.other(a, b))) return false;
-  fcl::DistanceResultd result;
-  fcl::distance(a, b, q.request, result);
-  q.best = std::min(q.best, std::max(0.0, result.min_distance));
-  dist = q.best;
-  return q.best <= 0.0;
-}
-
-struct CollideQuery {
-  QueryFilter filter;
-  fcl::CollisionRequestd request;
-  bool hit = false;
-};
-
-bool collide_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data) {
-  auto& q = *static_cast<CollideQuery*>(data);
-  if (q.filter.skip(q.filter.other(a, b))) return false;
-  fcl::CollisionResultd result;
-  fcl::collide(a, b, q.request, result);
-  if (result.isCollision()) q.hit = true;
-  return q.hit;
-}
 
 }  // namespace
 
@@ -300,38 +253,12 @@ KheperaWorld::KheperaWorld(const Scenario& scenario, WorldOptions options)
     object->setUserData(fcl_tag(kind, index));
     p.statics.push_back(std::move(object));
   };
-  // Wall cells become rectangles: runs along each row, merged with the identical run of the row below.
-  struct Run {
-    int x0, x1, y0;
-  };
-  std::vector<Run> open;  // runs still growing upwards, from the previous row
-  auto is_wall = [&](int x, int y) {
-    return blocked_[static_cast<std::size_t>(y) * w + x] == static_cast<std::uint8_t>(ShapeKind::wall);
-  };
-  for (int y = 0; y <= h; ++y) {
-    std::vector<Run> row;
-    for (int x = 0; y < h && x < w;) {
-      if (!is_wall(x, y)) {
-        ++x;
-        continue;
-      }
-      int end = x;
-      while (end < w && is_wall(end, y))
-        ++end;
-      row.push_back(Run{x, end, y});
-      x = end;
-    }
-    for (const Run& o : open) {
-      auto same =
-          std::find_if(row.begin(), row.end(), [&](const Run& r) { return r.x0 == o.x0 && r.x1 == o.x1; });
-      if (same != row.end()) {
-        same->y0 = o.y0;  // grows on
-      } else {
-        add_box(o.x0 * cs, o.y0 * cs, o.x1 * cs, y * cs, ShapeKind::wall, 0);
-      }
-    }
-    open = std::move(row);
-  }
+  // Wall cells become rectangles (planner::merge_cells).
+  std::vector<std::uint8_t> walls(blocked_.size(), 0);
+  for (std::size_t k = 0; k < blocked_.size(); ++k)
+    walls[k] = blocked_[k] == static_cast<std::uint8_t>(ShapeKind::wall);
+  for (const planner::CellRect& r : planner::merge_cells(walls, w, h))
+    add_box(r.x0 * cs, r.y0 * cs, r.x1 * cs, r.y1 * cs, ShapeKind::wall, 0);
   for (std::size_t i = 0; i < scenario_.shelves.size(); ++i) {
     const Cell c = scenario_.shelves[i].cell;
     add_box(c.x * cs, c.y * cs, (c.x + 1) * cs, (c.y + 1) * cs, ShapeKind::shelf, i);
@@ -596,11 +523,8 @@ std::array<int, kFloorSensorCount> KheperaWorld::floor_readings(std::size_t i) {
 double KheperaWorld::distance_to_nearest(std::size_t i) const {
   ensure_synced();
   Physics& p = *physics_;
-  DistanceQuery q;
-  q.filter.query = p.robot_objects[i].get();
-  q.filter.self = i;
-  p.manager.distance(p.robot_objects[i].get(), &q, distance_callback);
-  return q.best;
+  const QueryFilter skip{.self = i};
+  return planner::nearest_distance(p.manager, *p.robot_objects[i], skip);
 }
 
 bool KheperaWorld::collision_imminent(std::size_t i, double horizon) const {
@@ -609,13 +533,8 @@ bool KheperaWorld::collision_imminent(std::size_t i, double horizon) const {
   const KheperaRobot& r = p.robots[i];
   const Pose start = r.pose();
   const Twist t = twist_of(r.commanded_speeds());
-  CollideQuery q;
-  q.filter.self = i;
-  auto collides = [&](fcl::CollisionObjectd& object) {
-    q.filter.query = &object;
-    p.manager.collide(&object, &q, collide_callback);
-    return q.hit;
-  };
+  const QueryFilter skip{.self = i};
+  auto collides = [&](fcl::CollisionObjectd& object) { return planner::collides(p.manager, object, skip); };
   if (t.forward == 0.0) {
     // Standing or turning on the spot: the footprint stays where it is.
     fcl::CollisionObjectd& sphere = *p.sweep_sphere_object;
@@ -668,12 +587,8 @@ bool KheperaWorld::object_in_front(std::size_t i) const {
   fcl::CollisionObjectd& corridor = *p.corridor_object;
   corridor.setTransform(planar(r.x + ahead * std::cos(r.theta), r.y + ahead * std::sin(r.theta), r.theta));
   corridor.computeAABB();
-  CollideQuery q;
-  q.filter.query = &corridor;
-  q.filter.self = i;
-  q.filter.movable_only = true;
-  p.manager.collide(&corridor, &q, collide_callback);
-  return q.hit;
+  const QueryFilter skip{.self = i, .movable_only = true};
+  return planner::collides(p.manager, corridor, skip);
 }
 
 // --- Gripper -----------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-// Joint plans in the dock (cooperation/forks_cooperation.h): the commitments of a joint plan in both
+// Joint plans in the dock (domains/forks/forks_cooperation.h): the commitments of a joint plan in both
 // agents' social models, and a golden trace of the two-agent aisle deadlock (tests/scenarios/aisle.yaml)
 // resolved by a joint plan, as `interrap run --trace` writes it.
 //
@@ -18,12 +18,12 @@
 #include <string>
 #include <vector>
 
-#include "cooperation/forks_cooperation.h"
+#include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
 #include "kb/blackboard.h"
 #include "kb/printer.h"
-#include "planner/forks_agent.h"
 
 namespace interrap::cooperation {
 namespace {
@@ -67,17 +67,17 @@ TEST(JointPlanCommitments, BothSocialModelsHoldTheCommitmentWhileTheJointPlanRun
   reactor::PatternLibrary library;
   ASSERT_TRUE(domains::load_forklift_library(domains::WorldKind::grid, library, d, /*planned=*/true))
       << d.format();
-  const auto plans = planner::ForksPlanLibrary::load(d);
+  const auto plans = domains::ForksPlanLibrary::load(d);
   ASSERT_TRUE(plans) << d.format();
 
   std::vector<domains::AgentContext*> contexts;
-  const domains::AgentLayersFactory planning = planner::forks_planning_layers(*plans);
+  const domains::AgentLayersFactory planning = domains::forks_planning_layers(*plans);
   domains::RunOptions options;
   options.layers = [&](domains::AgentContext& context) {
     contexts.push_back(&context);
     return planning(context);
   };
-  options.allocation = contract_net_allocation();
+  options.allocation = domains::contract_net_allocation();
   // Per step: the two agents' commitments.
   struct Seen {
     double time = 0.0;
@@ -151,13 +151,13 @@ TEST_P(CrowdedDock, CooperativeAgentsLeaveNoDeadlockUnresolved) {
   ASSERT_TRUE(scenario) << d.format();
   reactor::PatternLibrary library;
   ASSERT_TRUE(domains::load_forklift_library(GetParam().world, library, d, /*planned=*/true)) << d.format();
-  const auto plans = planner::ForksPlanLibrary::load(d);
+  const auto plans = domains::ForksPlanLibrary::load(d);
   ASSERT_TRUE(plans) << d.format();
   domains::RunOptions options;
   options.world = GetParam().world;
   options.seed = GetParam().seed;
-  options.layers = planner::forks_planning_layers(*plans);
-  options.allocation = contract_net_allocation();
+  options.layers = domains::forks_planning_layers(*plans);
+  options.allocation = domains::contract_net_allocation();
   domains::Simulation simulation(*scenario, library, options);
   const domains::RunSummary summary = simulation.run();
   EXPECT_GT(counter(summary, "deadlocks"), 0.0);

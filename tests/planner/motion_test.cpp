@@ -1,4 +1,4 @@
-// Motion subplans (planner/motion_planner.h, planner/dock_geometry.h) on the shipped default dock.
+// Motion subplans (planner/motion_planner.h, planner/floor_geometry.h) on the shipped default dock.
 //
 // Landmark segments are checked here with FCL directly, not with the planner's own sweep: a capsule of
 // the robot's radius (FCL's GJK) against every box of the geometry one by one, without the broad phase;
@@ -16,8 +16,10 @@
 #include <string>
 #include <vector>
 
+#include "domains/forks/dock_floor.h"
+#include "domains/khepera/khepera_robot.h"
 #include "domains/scenario.h"
-#include "planner/dock_geometry.h"
+#include "planner/floor_geometry.h"
 #include "planner/motion_planner.h"
 
 namespace {
@@ -26,6 +28,7 @@ namespace fs = std::filesystem;
 using interrap::domains::Cell;
 using interrap::domains::Heading;
 using interrap::domains::Scenario;
+namespace domains = interrap::domains;
 using namespace interrap::planner;
 
 const fs::path kDefaultDock =
@@ -49,7 +52,7 @@ fcl::Transform3d planar(double x, double y, double theta) {
 }
 
 // True when `shape` at `tf` meets any box of the geometry, each box tested on its own.
-bool meets_any_box(const DockGeometry& geometry, const std::shared_ptr<fcl::CollisionGeometryd>& shape,
+bool meets_any_box(const FloorGeometry& geometry, const std::shared_ptr<fcl::CollisionGeometryd>& shape,
                    const fcl::Transform3d& tf) {
   for (const Obstacle& o : geometry.obstacles()) {
     auto box = std::make_shared<fcl::Boxd>(o.box.max_x - o.box.min_x, o.box.max_y - o.box.min_y, kBoxHeight);
@@ -64,7 +67,7 @@ bool meets_any_box(const DockGeometry& geometry, const std::shared_ptr<fcl::Coll
 
 // The swept check of the tests: a capsule from a to b for a circle, squares a millimetre apart for a
 // square (the heading turning the shorter way round, as SE2 interpolates).
-bool swept_free(const DockGeometry& geometry, const Footprint& footprint, const Pose& a, const Pose& b) {
+bool swept_free(const FloorGeometry& geometry, const Footprint& footprint, const Pose& a, const Pose& b) {
   if (footprint.shape == Footprint::Shape::circle) {
     const double length = std::hypot(b.x - a.x, b.y - a.y);
     if (length < 1e-9) {
@@ -92,7 +95,7 @@ bool swept_free(const DockGeometry& geometry, const Footprint& footprint, const 
   return true;
 }
 
-void expect_landmarks_free(const DockGeometry& geometry, const Footprint& footprint,
+void expect_landmarks_free(const FloorGeometry& geometry, const Footprint& footprint,
                            const std::vector<Pose>& landmarks) {
   for (std::size_t i = 1; i < landmarks.size(); ++i) {
     EXPECT_TRUE(swept_free(geometry, footprint, landmarks[i - 1], landmarks[i]))
@@ -108,21 +111,22 @@ bool same_place(const Pose& a, const Pose& b) {
 class MotionTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() { ompl::msg::setLogLevel(ompl::msg::LOG_WARN); }
-  MotionPlanner planner{default_dock()};
+  MotionPlanner planner{domains::dock_floor_map(default_dock())};
 };
 
 // --- Geometry ----------------------------------------------------------------------------------------
 
 TEST_F(MotionTest, GeometryCoversExactlyTheBlockedCells) {
   const Scenario& dock = default_dock();
-  const DockGeometry& g = planner.geometry();
+  const FloorGeometry& g = planner.geometry();
   EXPECT_DOUBLE_EQ(g.width(), 2.0);
   EXPECT_DOUBLE_EQ(g.height(), 1.2);
   // Walls merge into rectangles and the twelve shelves into four; two bays, four boundary boxes.
   EXPECT_LT(g.static_count(), dock.walls.size());
   int trucks = 0, boundary = 0;
   for (const Obstacle& o : g.obstacles()) {
-    trucks += o.kind == ObstacleKind::truck;
+    trucks +=
+        o.kind == ObstacleKind::fixed && o.label == static_cast<std::uint32_t>(domains::DockObstacle::truck);
     boundary += o.kind == ObstacleKind::boundary;
   }
   EXPECT_EQ(trucks, 2);
@@ -141,7 +145,8 @@ TEST_F(MotionTest, GeometryCoversExactlyTheBlockedCells) {
 TEST_F(MotionTest, FootprintsAtCellCentresAreValidExactlyOnFloorCells) {
   const Scenario& dock = default_dock();
   MotionOptions options;
-  for (const Footprint footprint : {Footprint::khepera(), Footprint::forklift(dock.cell_size)}) {
+  for (const Footprint footprint :
+       {Footprint::circle(domains::khepera::kRobotRadius), Footprint::cell_square(dock.cell_size)}) {
     options.footprint = footprint;
     auto setup = planner.make_setup(options);
     ASSERT_TRUE(setup);
@@ -149,7 +154,7 @@ TEST_F(MotionTest, FootprintsAtCellCentresAreValidExactlyOnFloorCells) {
     for (int y = 0; y < dock.height; ++y) {
       for (int x = 0; x < dock.width; ++x) {
         for (Heading h : {Heading::north, Heading::east}) {
-          const Pose p = planner.pose_of(Cell{x, y}, h);
+          const Pose p = planner.pose_of(Cell{x, y}, domains::heading_angle(h));
           EXPECT_EQ(checker.free(p), planner.geometry().walkable(Cell{x, y}))
               << x << ", " << y << (footprint.shape == Footprint::Shape::circle ? " circle" : " square");
         }
@@ -157,7 +162,7 @@ TEST_F(MotionTest, FootprintsAtCellCentresAreValidExactlyOnFloorCells) {
     }
   }
   // A square turned 45 degrees reaches into the shelves of the narrow aisle; the disc does not.
-  options.footprint = Footprint::forklift(dock.cell_size);
+  options.footprint = Footprint::cell_square(dock.cell_size);
   auto setup = planner.make_setup(options);
   const auto& square = static_cast<const FootprintChecker&>(*setup->getStateValidityChecker());
   const Pose in_aisle = planner.pose_of(Cell{4, 7});
@@ -165,10 +170,11 @@ TEST_F(MotionTest, FootprintsAtCellCentresAreValidExactlyOnFloorCells) {
 }
 
 TEST_F(MotionTest, CheckerAgreesWithBoxByBoxFcl) {
-  const DockGeometry& g = planner.geometry();
+  const FloorGeometry& g = planner.geometry();
   std::mt19937 random(42);
   std::uniform_real_distribution<double> x(0.0, g.width()), y(0.0, g.height()), theta(-3.14, 3.14);
-  for (const Footprint footprint : {Footprint::khepera(), Footprint::forklift(g.cell_size())}) {
+  for (const Footprint footprint :
+       {Footprint::circle(domains::khepera::kRobotRadius), Footprint::cell_square(g.cell_size())}) {
     MotionOptions options;
     options.footprint = footprint;
     auto setup = planner.make_setup(options);
@@ -247,7 +253,8 @@ TEST_F(MotionTest, EveryPlannerFindsPathsWithFreeLandmarks) {
       // loaded machine (CI, the sanitizer build) a short one may end with only an approximate solution.
       options.time_limit = 1.0;
       options.seed = 3;
-      const Pose start = planner.pose_of(q.from, q.from_heading), goal = planner.pose_of(q.to, q.to_heading);
+      const Pose start = planner.pose_of(q.from, domains::heading_angle(q.from_heading)),
+                 goal = planner.pose_of(q.to, domains::heading_angle(q.to_heading));
       const MotionResult r = planner.plan(start, goal, options);
       SCOPED_TRACE(std::string(name) + " from " + std::to_string(q.from.x) + "," + std::to_string(q.from.y) +
                    " to " + std::to_string(q.to.x) + "," + std::to_string(q.to.y));
@@ -286,7 +293,8 @@ TEST_F(MotionTest, RRTConnectSolvesRandomQueriesQuickly) {
     const Cell a = floor[pick(random)], b = floor[pick(random)];
     MotionOptions options;
     options.seed = static_cast<std::uint32_t>(100 + i);
-    const MotionResult r = planner.plan(planner.pose_of(a), planner.pose_of(b, Heading::north), options);
+    const MotionResult r =
+        planner.plan(planner.pose_of(a), planner.pose_of(b, domains::heading_angle(Heading::north)), options);
     ASSERT_TRUE(r) << r.status.name() << " from " << a.x << "," << a.y << " to " << b.x << "," << b.y;
     expect_landmarks_free(planner.geometry(), options.footprint, r.landmarks);
     seconds.push_back(r.planning_seconds);
@@ -312,7 +320,7 @@ TEST_F(MotionTest, BadQueriesFailCleanlyWithAStatus) {
   EXPECT_EQ(r.status, MotionStatus::invalid_goal);
   MotionOptions unknown;
   unknown.planner = "RRT#";
-  r = planner.plan(floor, planner.pose_of(Cell{2, 2}, Heading::north), unknown);
+  r = planner.plan(floor, planner.pose_of(Cell{2, 2}, domains::heading_angle(Heading::north)), unknown);
   EXPECT_EQ(r.status, MotionStatus::unknown_planner);
   EXPECT_EQ(r.status.name(), "unknown planner");
   MotionOptions no_time;
@@ -394,7 +402,7 @@ TEST_F(MotionTest, ReplanningAfterTheAisleIsBlockedAvoidsIt) {
 }
 
 TEST_F(MotionTest, BlockedCellsCountUntilCleared) {
-  DockGeometry& g = planner.geometry();
+  FloorGeometry& g = planner.geometry();
   const std::uint64_t revision = g.revision();
   const ObstacleId first = g.block_cell(Cell{6, 4});
   const ObstacleId second = g.block_cell(Cell{6, 4});
@@ -421,7 +429,8 @@ TEST_F(MotionTest, SeededPlanningIsDeterministic) {
     MotionOptions options;
     options.planner = name;
     options.seed = 1234;
-    const Pose start = planner.pose_of(Cell{2, 1}), goal = planner.pose_of(Cell{13, 10}, Heading::west);
+    const Pose start = planner.pose_of(Cell{2, 1}),
+               goal = planner.pose_of(Cell{13, 10}, domains::heading_angle(Heading::west));
     const MotionResult a = planner.plan(start, goal, options);
     const MotionResult b = planner.plan(start, goal, options);
     ASSERT_TRUE(a && b) << name;
@@ -451,7 +460,8 @@ TEST_F(MotionTest, CurvedSpacesGiveFreeStraightLandmarks) {
       options.space = space;
       options.seed = 21;
       options.time_limit = 2.0;
-      const Pose start = planner.pose_of(q.from, q.from_heading), goal = planner.pose_of(q.to, q.to_heading);
+      const Pose start = planner.pose_of(q.from, domains::heading_angle(q.from_heading)),
+                 goal = planner.pose_of(q.to, domains::heading_angle(q.to_heading));
       const MotionResult r = planner.plan(start, goal, options);
       SCOPED_TRACE(std::string(to_string(space)) + " to " + std::to_string(q.to.x) + "," +
                    std::to_string(q.to.y));
@@ -467,11 +477,12 @@ TEST_F(MotionTest, CurvedSpacesGiveFreeStraightLandmarks) {
 
 TEST_F(MotionTest, ForkliftSquareInTheOpen) {
   MotionOptions options;
-  options.footprint = Footprint::forklift(default_dock().cell_size);
+  options.footprint = Footprint::cell_square(default_dock().cell_size);
   options.seed = 17;
   options.time_limit = 2.0;
   // Across the south corridor and up the staging area east of the pillar, two cells wide.
-  const Pose start = planner.pose_of(Cell{2, 1}), goal = planner.pose_of(Cell{17, 9}, Heading::north);
+  const Pose start = planner.pose_of(Cell{2, 1}),
+             goal = planner.pose_of(Cell{17, 9}, domains::heading_angle(Heading::north));
   const MotionResult r = planner.plan(start, goal, options);
   ASSERT_TRUE(r) << r.status.name();
   expect_landmarks_free(planner.geometry(), options.footprint, r.landmarks);
@@ -481,7 +492,7 @@ TEST_F(MotionTest, ForkliftSquareInTheOpen) {
 
 TEST_F(MotionTest, GridLandmarksAreStraightWalkableRuns) {
   const Scenario& dock = default_dock();
-  const DockGeometry& g = planner.geometry();
+  const FloorGeometry& g = planner.geometry();
   std::vector<Cell> floor;
   for (int y = 0; y < dock.height; ++y) {
     for (int x = 0; x < dock.width; ++x) {
@@ -506,7 +517,8 @@ TEST_F(MotionTest, GridLandmarksAreStraightWalkableRuns) {
       EXPECT_TRUE(p.x == q.x || p.y == q.y);
       EXPECT_TRUE(straight_walkable(g, p, q)) << p.x << "," << p.y << " to " << q.x << "," << q.y;
       // The KHEPERA disc can drive the run between the two cell centres.
-      EXPECT_TRUE(swept_free(g, Footprint::khepera(), planner.pose_of(p), planner.pose_of(q)));
+      EXPECT_TRUE(swept_free(g, Footprint::circle(domains::khepera::kRobotRadius), planner.pose_of(p),
+                             planner.pose_of(q)));
     }
   }
   // Along the south corridor and up the cross aisle: one turn.
@@ -516,7 +528,7 @@ TEST_F(MotionTest, GridLandmarksAreStraightWalkableRuns) {
 }
 
 TEST_F(MotionTest, GridLandmarksOfAGivenPath) {
-  const DockGeometry& g = planner.geometry();
+  const FloorGeometry& g = planner.geometry();
   const std::vector<Cell> path{{1, 1}, {2, 1}, {3, 1}, {3, 2}, {3, 3}, {4, 3}};
   EXPECT_EQ(grid_landmarks(g, path), (std::vector<Cell>{{1, 1}, {3, 1}, {3, 3}, {4, 3}}));
   EXPECT_EQ(grid_landmarks(g, std::vector<Cell>{{5, 5}}), (std::vector<Cell>{{5, 5}}));

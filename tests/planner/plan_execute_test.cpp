@@ -1,6 +1,6 @@
 // Plan and execute: the PBC (planner/planning_component.h) called by a pattern, planning, compiling,
 // handing the plan to the BBC, replanning when it fails and reporting; the FORKS planning layer
-// (planner/forks_agent.h) on the shipped docks in both worlds; the compiled FORKS plan as golden text;
+// (domains/forks/forks_agent.h) on the shipped docks in both worlds; the compiled FORKS plan as golden text;
 // a compiled motion subplan driving a KHEPERA robot to its goal.
 #include <gtest/gtest.h>
 
@@ -11,7 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "cooperation/forks_cooperation.h"
+#include "domains/forks/dock_floor.h"
+#include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_cooperation.h"
 #include "domains/forks_problem.h"
 #include "domains/khepera/khepera_interface.h"
 #include "domains/khepera/khepera_world.h"
@@ -21,7 +23,6 @@
 #include "kb/blackboard.h"
 #include "kb/parser.h"
 #include "kb/printer.h"
-#include "planner/forks_agent.h"
 #include "planner/hddl_parser.h"
 #include "planner/motion_planner.h"
 #include "planner/planning_component.h"
@@ -33,6 +34,9 @@
 namespace interrap::planner {
 namespace {
 
+using domains::forks_landmarks;
+using domains::forks_planning_layers;
+using domains::ForksPlanLibrary;
 using reactor::ActionStatus;
 
 std::string read_file(const std::string& path) {
@@ -349,7 +353,7 @@ domains::Scenario load_scenario(const std::string& name) {
 
 TEST(ForksLandmarks, AreTheTurnsOfAStraightLineRouteAndAvoidForkliftsWhenTheyCan) {
   const domains::Scenario s = load_scenario("default.yaml");
-  DockGeometry geometry(s);
+  FloorGeometry geometry(domains::dock_floor_map(s));
   const auto l = forks_landmarks(geometry, {2, 1}, {18, 8}, {});
   ASSERT_TRUE(l);
   ASSERT_GE(l->size(), 3u);
@@ -392,7 +396,7 @@ domains::RunSummary run_planned(const domains::Scenario& s, domains::WorldKind w
   options.world = world;
   options.trace = trace;
   options.layers = forks_planning_layers(*plans);
-  if (cooperative) options.allocation = cooperation::contract_net_allocation();
+  if (cooperative) options.allocation = domains::contract_net_allocation();
   domains::Simulation simulation(s, library, options);
   return simulation.run();
 }
@@ -516,7 +520,7 @@ TEST(ForksCompilation, TinyOrderCompilesToGoldenPatternsThatCheck) {
   const PlanResult result = solve(library->domain, *problem);
   ASSERT_TRUE(result);
   const domains::Scenario tiny = load_scenario("tiny.yaml");
-  DockGeometry geometry(tiny);
+  FloorGeometry geometry(domains::dock_floor_map(tiny));
   CompileOptions options;
   options.pattern_file = "forks_tiny_o1.pob";
   options.motion = [&](std::span<const kb::Term> args,
@@ -591,7 +595,7 @@ TEST(ForksCompilation, ACompiledMotionSubplanDrivesAKheperaRobotToItsGoal) {
   ASSERT_TRUE(problem) << d.format();
   const PlanResult result = solve(library->domain, *problem);
   ASSERT_TRUE(result);
-  DockGeometry geometry(s);
+  FloorGeometry geometry(domains::dock_floor_map(s));
   std::vector<domains::Cell> landmarks;
   CompileOptions options;
   options.motion = [&](std::span<const kb::Term> args,

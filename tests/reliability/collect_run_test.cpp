@@ -8,12 +8,12 @@
 #include <string>
 #include <vector>
 
-#include "cooperation/forks_cooperation.h"
 #include "domains/faults.h"
+#include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
 #include "kb/term.h"
-#include "planner/forks_agent.h"
 #include "reactor/trace.h"
 
 namespace interrap {
@@ -31,7 +31,7 @@ Outcome run(domains::WorldKind world, std::size_t collect_after) {
   EXPECT_TRUE(scenario) << d.format();
   reactor::PatternLibrary library;
   EXPECT_TRUE(domains::load_forklift_library(world, library, d, /*planned=*/true)) << d.format();
-  const auto plans = planner::ForksPlanLibrary::load(d);
+  const auto plans = domains::ForksPlanLibrary::load(d);
   EXPECT_TRUE(plans) << d.format();
   reactor::MemoryTraceSink sink;
   domains::RunOptions options;
@@ -39,8 +39,8 @@ Outcome run(domains::WorldKind world, std::size_t collect_after) {
   options.seed = 3;
   options.steps = world == domains::WorldKind::grid ? 6000 : 12000;
   options.trace = &sink;
-  options.layers = planner::forks_planning_layers(*plans);
-  options.allocation = cooperation::contract_net_allocation();
+  options.layers = domains::forks_planning_layers(*plans);
+  options.allocation = domains::contract_net_allocation();
   options.collect_terms_after = collect_after;
   for (const char* spec : {"crash:f3@100", "drop:0.1"}) {
     std::string error;

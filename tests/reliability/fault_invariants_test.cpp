@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "cooperation/forks_cooperation.h"
 #include "domains/faults.h"
+#include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
-#include "planner/forks_agent.h"
 #include "tests/reliability/box_count.h"
 
 namespace interrap {
@@ -45,10 +45,10 @@ domains::Scenario crowded() {
   return s ? *s : domains::Scenario{};
 }
 
-const planner::ForksPlanLibrary& plans() {
-  static const planner::ForksPlanLibrary library = [] {
+const domains::ForksPlanLibrary& plans() {
+  static const domains::ForksPlanLibrary library = [] {
     kb::Diagnostics d;
-    auto p = planner::ForksPlanLibrary::load(d);
+    auto p = domains::ForksPlanLibrary::load(d);
     EXPECT_TRUE(p) << d.format();
     return std::move(*p);
   }();
@@ -76,8 +76,8 @@ FaultyRun run(const domains::Scenario& s, domains::WorldKind world, std::uint64_
     EXPECT_TRUE(f) << error;
     if (f) options.faults.push_back(*f);
   }
-  options.layers = planner::forks_planning_layers(plans());
-  options.allocation = cooperation::contract_net_allocation();
+  options.layers = domains::forks_planning_layers(plans());
+  options.allocation = domains::contract_net_allocation();
   FaultyRun r;
   options.observer = [&r](const domains::StepSnapshot& snapshot) {
     r.last = snapshot;

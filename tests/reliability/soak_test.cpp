@@ -19,12 +19,12 @@
 #include <string>
 #include <vector>
 
-#include "cooperation/forks_cooperation.h"
 #include "domains/faults.h"
+#include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
 #include "kb/term.h"
-#include "planner/forks_agent.h"
 #include "tests/reliability/box_count.h"
 
 namespace interrap {
@@ -60,10 +60,10 @@ constexpr double kMaxSecondHalfHeapGrowthBytes = 128.0 * 1024;
 constexpr double kMaxGridPushingSeconds = 6.0;
 constexpr double kMaxKheperaPushingSeconds = 15.0;
 
-const planner::ForksPlanLibrary& plans() {
-  static const planner::ForksPlanLibrary library = [] {
+const domains::ForksPlanLibrary& plans() {
+  static const domains::ForksPlanLibrary library = [] {
     kb::Diagnostics d;
-    auto p = planner::ForksPlanLibrary::load(d);
+    auto p = domains::ForksPlanLibrary::load(d);
     EXPECT_TRUE(p) << d.format();
     return std::move(*p);
   }();
@@ -175,11 +175,11 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
   }
   // The agents' contexts, to count the patterns their PBCs add to their libraries.
   std::vector<domains::AgentContext*> agents;
-  options.layers = [&agents, planning = planner::forks_planning_layers(plans())](domains::AgentContext& c) {
+  options.layers = [&agents, planning = domains::forks_planning_layers(plans())](domains::AgentContext& c) {
     agents.push_back(&c);
     return planning(c);
   };
-  options.allocation = cooperation::contract_net_allocation();
+  options.allocation = domains::contract_net_allocation();
   SoakResult r;
   bool warm = false;
   options.observer = [&r, &warm, &agents](const domains::StepSnapshot& snapshot) {

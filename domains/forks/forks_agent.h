@@ -12,17 +12,18 @@
 #include "domains/scenario.h"
 #include "domains/simulation.h"
 #include "kb/diagnostic.h"
+#include "planner/floor_geometry.h"
 #include "planner/hddl.h"
 #include "planner/motion_planner.h"
 #include "planner/plan_compiler.h"
 #include "planner/planning_component.h"
 
-namespace interrap::planner {
+namespace interrap::domains {
 
 /// The FORKS plan library: the checked domain and the resolved binding table, shared by every agent.
 struct ForksPlanLibrary {
-  Domain domain;
-  BindingTable bindings;
+  planner::Domain domain;
+  planner::BindingTable bindings;
 
   /// Loads the embedded forks.hddl and forks.bindings; nothing, with diagnostics, on any error.
   static std::optional<ForksPlanLibrary> load(kb::Diagnostics& diagnostics);
@@ -32,12 +33,11 @@ struct ForksPlanLibrary {
 /// where the route turns, the last; consecutive landmarks share a row or column with nothing static
 /// between them. Fields in `avoid` (forklifts seen in the way) are kept out of the route when a route
 /// around them exists. Nothing when no route exists.
-std::optional<std::vector<domains::Cell>> forks_landmarks(DockGeometry& geometry, domains::Cell from,
-                                                          domains::Cell to,
-                                                          std::span<const domains::Cell> avoid);
+std::optional<std::vector<Cell>> forks_landmarks(planner::FloorGeometry& geometry, Cell from, Cell to,
+                                                 std::span<const Cell> avoid);
 
 /// Builds the planning layer of each agent of a run. `library` must outlive the run.
-domains::AgentLayersFactory forks_planning_layers(const ForksPlanLibrary& library,
-                                                  PlanningOptions options = {});
+AgentLayersFactory forks_planning_layers(const ForksPlanLibrary& library,
+                                         planner::PlanningOptions options = {});
 
-}  // namespace interrap::planner
+}  // namespace interrap::domains

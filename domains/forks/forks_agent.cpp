@@ -1,4 +1,4 @@
-#include "planner/forks_agent.h"
+#include "domains/forks/forks_agent.h"
 
 #include <algorithm>
 #include <map>
@@ -7,11 +7,30 @@
 #include <utility>
 
 #include "domains/embedded.h"
+#include "domains/forks/dock_floor.h"
 #include "domains/forks_problem.h"
 #include "kb/printer.h"
 #include "planner/hddl_parser.h"
 
-namespace interrap::planner {
+namespace interrap::domains {
+
+using planner::BindingTable;
+using planner::Domain;
+using planner::FloorGeometry;
+using planner::GoalEvent;
+using planner::GoalRecord;
+using planner::GoalState;
+using planner::grid_route;
+using planner::GridRoute;
+using planner::ObstacleId;
+using planner::parse_binding_table;
+using planner::parse_domain;
+using planner::parse_problem;
+using planner::PlanningComponent;
+using planner::PlanningOptions;
+using planner::PlanningStatistics;
+using planner::Problem;
+using planner::resolve_bindings;
 
 std::optional<ForksPlanLibrary> ForksPlanLibrary::load(kb::Diagnostics& diagnostics) {
   const std::string domain_file = "domains/forks/plans/forks.hddl";
@@ -30,7 +49,7 @@ std::optional<ForksPlanLibrary> ForksPlanLibrary::load(kb::Diagnostics& diagnost
   return ForksPlanLibrary{std::move(*domain), std::move(*table)};
 }
 
-std::optional<std::vector<domains::Cell>> forks_landmarks(DockGeometry& geometry, domains::Cell from,
+std::optional<std::vector<domains::Cell>> forks_landmarks(FloorGeometry& geometry, domains::Cell from,
                                                           domains::Cell to,
                                                           std::span<const domains::Cell> avoid) {
   // First around the forklifts in the way, then through them (they may move on).
@@ -62,7 +81,7 @@ class ForksPlanningLayer final : public domains::AgentLayers {
  public:
   ForksPlanningLayer(const ForksPlanLibrary& library, domains::AgentContext& context, PlanningOptions options)
       : context_(context),
-        geometry_(context.scenario),
+        geometry_(dock_floor_map(context.scenario)),
         pbc_(
             library.domain, library.bindings, context.library, context.bbc,
             context.blackboard.planning_view(),
@@ -220,7 +239,7 @@ class ForksPlanningLayer final : public domains::AgentLayers {
   }
 
   domains::AgentContext& context_;
-  DockGeometry geometry_;
+  FloorGeometry geometry_;
   PlanningComponent pbc_;
   const Domain& domain_;
   std::map<std::string, std::string> orders_;  // goal text -> order id
@@ -234,4 +253,4 @@ domains::AgentLayersFactory forks_planning_layers(const ForksPlanLibrary& librar
   };
 }
 
-}  // namespace interrap::planner
+}  // namespace interrap::domains

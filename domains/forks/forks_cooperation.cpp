@@ -1,4 +1,4 @@
-#include "cooperation/forks_cooperation.h"
+#include "domains/forks/forks_cooperation.h"
 
 #include <algorithm>
 #include <cstdlib>
@@ -9,10 +9,15 @@
 #include <vector>
 
 #include "cooperation/wait_graph.h"
-#include "planner/dock_geometry.h"
+#include "domains/forks/dock_floor.h"
+#include "planner/floor_geometry.h"
 #include "planner/motion_planner.h"
 
-namespace interrap::cooperation {
+namespace interrap::domains {
+
+// The toolkit's cooperation layer, which this allocation is built from.
+using namespace cooperation;  // NOLINT(google-build-using-namespace)
+
 namespace {
 
 // The network of the dock with the run's message faults (domains/faults.h): a message may be lost, and
@@ -56,7 +61,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
       : office_(office),
         transport_(options.transport, office),
         manager_("dock", transport_, options.manager),
-        geometry_(office.scenario()),
+        geometry_(dock_floor_map(office.scenario())),
         announced_(office.order_count(), false) {
     for (std::size_t i = 0; i < office.order_count(); ++i)
       order_index_.emplace(office.order(i).id, i);
@@ -709,7 +714,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   domains::OrderOffice& office_;
   FaultyTransport transport_;
   ContractNetManager manager_;
-  planner::DockGeometry geometry_;
+  planner::FloorGeometry geometry_;
   std::vector<std::unique_ptr<ContractNetContractor>> contractors_;
   std::vector<bool> announced_;
   std::unordered_map<std::string, std::size_t> order_index_;  // order id -> order
@@ -733,4 +738,4 @@ domains::OrderAllocationFactory contract_net_allocation(ForksCooperationOptions 
   };
 }
 
-}  // namespace interrap::cooperation
+}  // namespace interrap::domains

@@ -1,0 +1,41 @@
+#pragma once
+// The cooperation component of the FORKS forklifts: the dock announces every order with the contract
+// net (cooperation/contract_net.h) and each forklift's CC bids the cost its planner estimates for it,
+// given its commitments (section 3: "the possibility and the cost of locally solving a specific
+// subproblem"). The winner gets the order as the message order(Id, Goods, From, To); when its PBC gives
+// up, its CC reports failure and the order is announced again (to the others); a forklift that stays
+// silent past the deadline loses the order the same way. `interrap run --agents cooperative` uses it.
+
+#include <memory>
+
+#include "cooperation/contract_net.h"
+#include "cooperation/transport.h"
+#include "domains/simulation.h"
+
+namespace interrap::domains {
+
+struct ForksCooperationOptions {
+  cooperation::InProcessOptions transport{.latency = 0.1,
+                                          .jitter = 0.0,
+                                          .drop_probability = 0.0,
+                                          .reorder_probability = 0.0,
+                                          .reorder_delay = 1.0,
+                                          .seed = 1};
+  // Times fit both worlds: a grid step is 1 s, so a cfp, its answers and the award take three steps.
+  cooperation::ManagerPolicy manager{.bidding_time = 3.0,
+                                     .completion_timeout = 600.0,
+                                     .reannounce_delay = 2.0,
+                                     .max_rounds_without_proposals = 50,
+                                     .max_awards = 3,
+                                     .reannounce_on_failure = true,
+                                     .close_when_all_answered = true,
+                                     .exclude_previous_contractors = true,
+                                     .accept_late_done = true,
+                                     .record_bids = false};
+  cooperation::ContractorPolicy contractor;
+};
+
+/// The contract-net allocation of a run's orders (RunOptions::allocation).
+OrderAllocationFactory contract_net_allocation(ForksCooperationOptions options = {});
+
+}  // namespace interrap::domains
