@@ -127,9 +127,29 @@ void ForksAbstraction::seed(kb::FactBase& world) {
   }
 }
 
-void ForksAbstraction::perceive(kb::FactBase& world, Cell position, bool centred,
-                                const std::optional<std::string>& carried,
-                                std::span<const kb::Term> messages) {
+void ForksAbstraction::perceive(kb::FactBase& world, std::span<const kb::Term> messages) {
+  static const kb::Term centred_fact = kb::Term::symbol("centred");
+  static const kb::PredicateKey my_pos{kb::Symbol::intern("my_pos"), 2};
+  static const kb::PredicateKey carrying_one{kb::Symbol::intern("carrying"), 1};
+  std::optional<Cell> perceived;
+  if (const kb::Relation* r = world.relation(my_pos)) {
+    for (std::uint32_t id : r->rows()) {
+      const auto a = r->row(id);
+      if (a[0].is_integer() && a[1].is_integer())
+        perceived = Cell{static_cast<int>(a[0].as_integer()), static_cast<int>(a[1].as_integer())};
+    }
+  }
+  std::optional<std::string_view> carried_now;
+  if (const kb::Relation* r = world.relation(carrying_one)) {
+    for (std::uint32_t id : r->rows()) {
+      const auto a = r->row(id);
+      if (a[0].is_symbol()) carried_now = a[0].as_symbol().name();
+    }
+  }
+  std::optional<std::string> carried;
+  if (carried_now) carried = carried_ && *carried_ == *carried_now ? *carried_ : std::string(*carried_now);
+  const bool centred = perceived && world.contains(centred_fact);
+  const Cell position = perceived.value_or(Cell{});
   const kb::Symbol at = kb::Symbol::intern("at");
   if (centred && (!at_ || !(*at_ == position))) {
     const kb::Term now = kb::Term::symbol(location_name(position));

@@ -63,10 +63,10 @@ class ForksAbstraction {
 
   /// The static facts and the initial beliefs.
   void seed(kb::FactBase& world);
-  /// Updates the facts from the forklift's field, whether it is centred there, what it carries, and
-  /// the messages about to be delivered (order(Id, Goods, From, To) makes From stocked with Goods).
-  void perceive(kb::FactBase& world, Cell position, bool centred, const std::optional<std::string>& carried,
-                std::span<const kb::Term> messages);
+  /// Updates the facts from what the forklift's own perception wrote into `world` this cycle (its field
+  /// my_pos(X, Y), centred, carrying(G)) and the messages about to be delivered (order(Id, Goods, From,
+  /// To) makes From stocked with Goods). It reads nothing else: the abstraction knows what the WIF told.
+  void perceive(kb::FactBase& world, std::span<const kb::Term> messages);
 
  private:
   const Scenario& scenario_;

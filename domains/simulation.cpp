@@ -222,9 +222,7 @@ struct Simulation::Impl final : OrderOffice {
         a->abstraction->seed(a->blackboard.behaviour_view().world());
         a->blackboard.behaviour_view().world().begin_cycle();
         a->wif->abstraction = [this, i](kb::FactBase& wm, std::span<const kb::Term> inbox) {
-          static const kb::Term centred = kb::Term::symbol("centred");
-          const bool is_centred = grid != nullptr || wm.contains(centred);
-          agents[i]->abstraction->perceive(wm, position(i), is_centred, dock->carried(i), inbox);
+          agents[i]->abstraction->perceive(wm, inbox);
         };
       }
       a->bbc = std::make_unique<reactor::BehaviourComponent>(

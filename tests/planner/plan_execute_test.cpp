@@ -568,8 +568,7 @@ class PlanningKhepera final : public reactor::WorldInterface {
     if (!seeded_) abstraction_.seed(wm);
     seeded_ = true;
     inner_.perceive(wm);
-    abstraction_.perceive(wm, world_.cell_of(0), wm.contains(kb::Term::symbol("centred")),
-                          world_.dock().carried(0), {});
+    abstraction_.perceive(wm, {});
   }
   std::vector<std::pair<kb::Symbol, ActionStatus>> poll_status() override { return inner_.poll_status(); }
   void step() { inner_.step(); }
