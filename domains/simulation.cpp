@@ -63,20 +63,15 @@ bool load_forklift_library(WorldKind world, reactor::PatternLibrary& library, kb
 
 namespace {
 
-// The WIF an agent sees: the world's interface for its forklift, plus the inbox the dispatcher fills.
-class AgentInterface final : public reactor::WorldInterface {
+// The WIF an agent sees: the world's interface for its forklift (perception and action), and the
+// agent's communication: the inbox the network fills and the post office its messages leave by. For a
+// planning forklift the abstraction interface (ForksAbstraction) is layered on the world's perception.
+class AgentInterface final : public reactor::LayeredWorldInterface {
  public:
-  explicit AgentInterface(reactor::WorldInterface& inner) : inner_(inner) {}
-  std::span<const reactor::PrimitiveSignature> primitives() const override { return inner_.primitives(); }
-  reactor::ActionStatus execute(kb::Symbol name, std::span<const kb::Term> arguments) override {
-    return inner_.execute(name, arguments);
-  }
+  explicit AgentInterface(reactor::WorldInterface& inner) : LayeredWorldInterface(inner) {}
   void perceive(kb::FactBase& world) override {
-    inner_.perceive(world);
+    lower().perceive(world);
     if (abstraction) abstraction(world, inbox);
-  }
-  std::vector<std::pair<kb::Symbol, reactor::ActionStatus>> poll_status() override {
-    return inner_.poll_status();
   }
   std::vector<kb::Term> receive() override { return std::exchange(inbox, {}); }
   /// Messages to other agents, `tell(Receiver, Content)`, go through the simulation's post office.
@@ -86,9 +81,6 @@ class AgentInterface final : public reactor::WorldInterface {
   std::function<void(const kb::Term&)> post;
   /// The abstraction interface of a planning forklift, run after perception with the inbox.
   std::function<void(kb::FactBase&, std::span<const kb::Term>)> abstraction;
-
- private:
-  reactor::WorldInterface& inner_;
 };
 
 struct Agent {

@@ -56,8 +56,8 @@ class WorldInterface {
 };
 
 /// An upper WIF layer over a lower one (section 4.1: an abstraction interface on a hardware interface).
-/// By default it passes perception, status and messages through; subclasses implement their own
-/// primitives with calls to `lower()`.
+/// By default it passes primitives, perception, status and messages through; subclasses implement their
+/// own primitives with calls to `lower()`, or add to perception and communication.
 class LayeredWorldInterface : public WorldInterface {
  public:
   explicit LayeredWorldInterface(WorldInterface& lower) : lower_(lower) {}
@@ -65,6 +65,11 @@ class LayeredWorldInterface : public WorldInterface {
   std::vector<std::pair<kb::Symbol, ActionStatus>> poll_status() override { return lower_.poll_status(); }
   std::vector<kb::Term> receive() override { return lower_.receive(); }
   void send(const kb::Term& message) override { lower_.send(message); }
+
+  std::span<const PrimitiveSignature> primitives() const override { return lower_.primitives(); }
+  ActionStatus execute(kb::Symbol name, std::span<const kb::Term> arguments) override {
+    return lower_.execute(name, arguments);
+  }
 
  protected:
   WorldInterface& lower() { return lower_; }

@@ -55,7 +55,7 @@ GridWorld::GridWorld(const Scenario& scenario, DockState& dock)
     floor_[static_cast<std::size_t>(t.bay.y * scenario.width + t.bay.x)] = 0;
   for (std::size_t i = 0; i < scenario.forklifts.size(); ++i) {
     const Forklift& f = scenario.forklifts[i];
-    agents_.push_back(Agent{f.start, f.heading, 0, {}, {}, false});
+    agents_.push_back(Agent{f.start, f.heading, 0, {}, false});
     occupant_[static_cast<std::size_t>(f.start.y * scenario.width + f.start.x)] = static_cast<int>(i);
     interfaces_.push_back(std::make_unique<GridInterface>(*this, i));
     agent_ids_.push_back(kb::Term::symbol(f.id));
@@ -318,14 +318,6 @@ void GridInterface::perceive(kb::FactBase& wm) {
     }
   }
   perceived_.swap(now);
-}
-
-std::vector<kb::Term> GridInterface::receive() {
-  return std::exchange(world_.agents_[agent_].inbox, {});
-}
-
-void GridInterface::send(const kb::Term& message) {
-  (void)message;
 }
 
 }  // namespace interrap::domains::grid

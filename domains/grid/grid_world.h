@@ -66,8 +66,6 @@ class GridInterface final : public reactor::WorldInterface {
   std::span<const reactor::PrimitiveSignature> primitives() const override;
   reactor::ActionStatus execute(kb::Symbol name, std::span<const kb::Term> arguments) override;
   void perceive(kb::FactBase& world) override;
-  std::vector<kb::Term> receive() override;
-  void send(const kb::Term& message) override;
 
  private:
   GridWorld& world_;
@@ -106,8 +104,6 @@ class GridWorld {
     return scenario_.inside(c) ? occupant_[static_cast<std::size_t>(c.y * scenario_.width + c.x)] : -1;
   }
 
-  /// Delivers a message to an agent's inbox (orders from the dock's dispatcher, other agents).
-  void deliver(std::size_t agent, const kb::Term& message) { agents_[agent].inbox.push_back(message); }
   const Scenario& scenario() const { return scenario_; }
   DockState& dock() { return dock_; }
 
@@ -117,7 +113,6 @@ class GridWorld {
     Cell cell;
     Heading heading;
     std::uint64_t blocked = 0;
-    std::vector<kb::Term> inbox;
     RobotCollisions collisions;
     bool pushed = false;  // a blocked move in the present step
   };
