@@ -63,8 +63,11 @@ void print_summary(const domains::RunSummary& s, std::ostream& out) {
   rows.reserve(10);  // also keeps GCC 12 from a false -Warray-bounds on the first emplace_back
   rows.emplace_back("scenario", s.scenario + " (" + std::string(to_string(s.world)) + " world)" +
                                     (s.interrupted ? ", interrupted" : ""));
-  rows.emplace_back("orders", std::to_string(s.orders_total) + " total, " + std::to_string(s.orders_done) +
-                                  " done, " + std::to_string(s.orders_failed) + " failed");
+  std::string orders = std::to_string(s.orders_total) + " total, " + std::to_string(s.orders_done) +
+                       " done, " + std::to_string(s.orders_failed) + " failed";
+  if (s.orders_impossible > 0)
+    orders += " (" + std::to_string(s.orders_impossible) + " of them no fleet could do)";
+  rows.emplace_back("orders", orders);
   double order_seconds = 0.0;
   std::size_t done = 0;
   for (const auto& o : s.orders) {

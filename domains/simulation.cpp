@@ -14,6 +14,7 @@
 #include "domains/grid/grid_world.h"
 #include "domains/khepera/khepera_interface.h"
 #include "domains/khepera/khepera_world.h"
+#include "domains/order_feasibility.h"
 #include "domains/primitives.h"
 #include "kb/blackboard.h"
 #include "kb/printer.h"
@@ -123,6 +124,7 @@ std::string RunSummary::to_json() const {
   out += ",\"orders_total\":" + std::to_string(orders_total) +
          ",\"orders_done\":" + std::to_string(orders_done) +
          ",\"orders_failed\":" + std::to_string(orders_failed) +
+         ",\"orders_impossible\":" + std::to_string(orders_impossible) +
          ",\"collisions\":" + std::to_string(collisions) +
          ",\"blocked_moves\":" + std::to_string(blocked_moves) + ",\"sim_seconds\":" + number(sim_seconds) +
          ",\"wall_seconds\":" + number(wall_seconds) + ",\"bbc_cycles\":" + std::to_string(bbc_cycles) +
@@ -185,6 +187,13 @@ struct Simulation::Impl final : OrderOffice {
     if (options.seed) scenario_.seed = *options.seed;
     schedule = FaultSchedule(scenario_, options.faults, scenario_.seed);
     advance_truck_departures(scenario_, schedule.faults());
+    impossible_reasons = impossible_orders(scenario_);
+    for (std::size_t i = 0; i < impossible_reasons.size(); ++i) {
+      if (impossible_reasons[i]) impossible.push_back(i);
+    }
+    std::stable_sort(impossible.begin(), impossible.end(), [&](std::size_t a, std::size_t b) {
+      return scenario_.orders[a].release < scenario_.orders[b].release;
+    });
     if (options.world == WorldKind::grid) {
       own_dock = std::make_unique<DockState>(scenario_);
       dock = own_dock.get();
@@ -335,7 +344,10 @@ struct Simulation::Impl final : OrderOffice {
   std::vector<std::unique_ptr<khepera::KheperaInterface>> khepera_interfaces;
   std::vector<std::unique_ptr<Agent>> agents;
   std::vector<OrderRecord> orders;
-  std::size_t first_open_order = 0;  // every order before it has ended
+  std::vector<std::optional<std::string>> impossible_reasons;  // per order: why no fleet could do it
+  std::vector<std::size_t> impossible;                         // the orders no fleet could do, by release
+  std::size_t next_impossible = 0;                             // the first of them not yet refused
+  std::size_t first_open_order = 0;                            // every order before it has ended
   std::uint64_t term_collections = 0, terms_freed = 0, term_collections_skipped = 0;
   double term_collection_seconds = 0.0;
   std::map<std::pair<std::string, std::string>, int> reserved;  // (place, goods) -> boxes promised
@@ -601,6 +613,17 @@ struct Simulation::Impl final : OrderOffice {
     }
   }
 
+  // Orders no fleet could do fail at their release, before any forklift is offered them.
+  void refuse_impossible_orders() {
+    const double now = time();
+    while (next_impossible < impossible.size() && orders[impossible[next_impossible]].released <= now) {
+      const std::size_t i = impossible[next_impossible++];
+      if (ended(orders[i].state)) continue;
+      orders[i].impossible = true;
+      fail_order(i, "no fleet could do it: " + *impossible_reasons[i]);
+    }
+  }
+
   void fail_order(std::size_t i, std::string reason) {
     OrderRecord& r = orders[i];
     if (r.state == OrderState::assigned) {
@@ -646,6 +669,7 @@ struct Simulation::Impl final : OrderOffice {
       return false;
     }
     trucks_leave();
+    refuse_impossible_orders();
     dispatch();
     const double now = time();
     for (auto& a : agents) {
@@ -779,6 +803,7 @@ struct Simulation::Impl final : OrderOffice {
     for (const auto& o : orders) {
       if (o.state == OrderState::done) ++s.orders_done;
       if (o.state == OrderState::failed) ++s.orders_failed;
+      if (o.impossible) ++s.orders_impossible;
     }
     s.blocked_moves = grid ? grid->blocked_moves() : 0;
     s.collisions = collisions();

@@ -204,7 +204,9 @@ struct OrderRecord {
   std::string to;    ///< where it goes
   double released = 0.0;
   double finished = 0.0;
-  std::string reason;       ///< why it failed
+  std::string reason;  ///< why it failed
+  /// No fleet could do it (domains/order_feasibility.h): it fails at its release, never offered.
+  bool impossible = false;
   bool from_taken = false;  ///< the box has left its source
 };
 
@@ -223,6 +225,9 @@ struct RunSummary {
   std::size_t orders_total = 0;
   std::size_t orders_done = 0;
   std::size_t orders_failed = 0;
+  /// Of the failed orders, those that no fleet could do (OrderRecord::impossible): the agents failed
+  /// orders_failed - orders_impossible.
+  std::size_t orders_impossible = 0;
   std::uint64_t collisions = 0;  ///< blocked moves in the grid; contacts in Box2D
   std::uint64_t blocked_moves = 0;
   double sim_seconds = 0.0;

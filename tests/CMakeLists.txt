@@ -50,7 +50,8 @@ interrap_add_test(scenario_test SOURCES domains/scenario_test.cpp LIBS interrap:
 interrap_add_test(khepera_test SOURCES domains/khepera_test.cpp LIBS interrap::domains)
 
 interrap_add_test(planner_test SOURCES planner/hddl_test.cpp LIBS interrap::planner)
-interrap_add_test(forklift_test SOURCES domains/forklift_test.cpp LIBS interrap::domains)
+interrap_add_test(forklift_test SOURCES domains/forklift_test.cpp domains/order_feasibility_test.cpp
+  LIBS interrap::domains)
 interrap_add_test(forks_plan_test SOURCES planner/forks_plan_test.cpp LIBS interrap::planner interrap::domains)
 interrap_add_test(motion_test SOURCES planner/motion_test.cpp LIBS interrap::planner interrap::domains)
 

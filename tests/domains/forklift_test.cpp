@@ -88,9 +88,10 @@ TEST(Forklift, DefaultDockRunsToItsTimeLimitAndAccountsForEveryOrder) {
   }
 }
 
-// An order still waiting when the run ends says what it waited for: tiny.yaml's dock has two boxes of
-// apples and one of pears, so a third load of apples and a second unload of pears can never move, and
-// an order released after the time limit never came.
+// An order still waiting when the run ends says what it waited for (one released after the time limit
+// never came), and one that no fleet could do is refused at its release and says why: tiny.yaml's dock
+// has two boxes of apples and one of pears, so a third load of apples and a second unload of pears can
+// never move (domains/order_feasibility.h).
 TEST(Forklift, AnOrderThatWaitsToTheEndSaysWhatItWaitedFor) {
   Scenario s = load("tiny.yaml");
   auto order = [&](std::string id, Order::Kind kind, std::string goods, double release) {
@@ -115,9 +116,23 @@ TEST(Forklift, AnOrderThatWaitsToTheEndSaysWhatItWaitedFor) {
   EXPECT_EQ(reasons["o2"], "done");
   EXPECT_EQ(reasons["o3"], "done");
   EXPECT_EQ(reasons["o4"],
-            ended + "a box of apples on a shelf (none there, or every one promised to other orders)");
-  EXPECT_EQ(reasons["o5"], ended + "a box of pears on truck t1 (none there, or every one promised)");
+            "no fleet could do it: the shelves never hold more than 2 boxes of apples and this is the 3rd "
+            "order to load them");
+  EXPECT_EQ(reasons["o5"],
+            "no fleet could do it: truck t1 never holds more than 1 box of pears and this is the 2nd order "
+            "to unload them");
   EXPECT_EQ(reasons["o6"], ended + "its release, at 1000 s");
+  EXPECT_EQ(r.summary.orders_failed, 3u);
+  EXPECT_EQ(r.summary.orders_impossible, 2u);
+  for (const auto& o : r.summary.orders)
+    EXPECT_EQ(o.impossible, o.id == "o4" || o.id == "o5") << o.id;
+  // Refused at their release, before any forklift was offered them.
+  for (const auto& o : r.summary.orders) {
+    if (o.impossible) {
+      EXPECT_TRUE(o.holders.empty()) << o.id;
+      EXPECT_DOUBLE_EQ(o.finished, o.released) << o.id;
+    }
+  }
 }
 
 // The yield move of a joint plan (plan.pob's make_way) gives up after its third failed attempt and
