@@ -9,6 +9,7 @@
 
 #include "domains/khepera/khepera_world.h"
 #include "domains/scenario.h"
+#include "kb/hash.h"
 
 namespace interrap::domains {
 
@@ -236,13 +237,6 @@ class OptionParser {
   const Scenario& scenario_;
 };
 
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
 }  // namespace
 
 std::string to_string(const Fault& f) {
@@ -319,7 +313,7 @@ void apply_fault(const Fault& f, khepera::KheperaWorld& world) {
 // --- FaultSchedule -----------------------------------------------------------------------------------
 
 FaultSchedule::FaultSchedule(std::vector<Fault> faults, std::uint64_t seed)
-    : faults_(std::move(faults)), rng_(mix(seed ^ 0x6661756c7473ULL)) {  // "faults"
+    : faults_(std::move(faults)), rng_(kb::mix(seed ^ 0x6661756c7473ULL)) {  // "faults"
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     if (is_timed(faults_[i].kind)) timed_.push_back(i);
   }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "kb/hash.h"
 #include "planner/hddl.h"
 
 namespace interrap::planner::detail {
@@ -18,13 +19,7 @@ namespace interrap::planner::detail {
 inline constexpr std::uint32_t kNone = UINT32_MAX;
 inline constexpr std::uint64_t kNoAtom = UINT64_MAX;
 
-/// The finaliser of SplitMix64: a fast 64-bit mixing function with full avalanche.
-inline std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
+using kb::mix;
 
 // An argument of a lifted atom or task: a variable slot of its schema, or an object.
 struct Arg {

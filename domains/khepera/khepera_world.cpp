@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "kb/hash.h"
 #include "planner/floor_geometry.h"
 
 namespace interrap::domains::khepera {
@@ -28,13 +29,6 @@ constexpr double kSweepSegmentAngle = kPi / 8;
 constexpr double kGraspAngleTolerance = 20.0 * kPi / 180.0;
 /// [Webots] khepera_gripper.wbt: ContactProperties of material "khepera", coulombFriction 0.1.
 constexpr float kStaticFriction = 0.1f;
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
 
 Cell neighbour(Cell c, Heading h) {
   switch (h) {
@@ -283,7 +277,7 @@ KheperaWorld::KheperaWorld(const Scenario& scenario, WorldOptions options)
   for (std::size_t i = 0; i < n; ++i) {
     const Forklift& f = scenario_.forklifts[i];
     const auto centre = centre_of(f.start);
-    const std::uint64_t seed = splitmix64(scenario_.seed ^ splitmix64(static_cast<std::uint64_t>(i) + 1));
+    const std::uint64_t seed = kb::mix(scenario_.seed ^ kb::mix(static_cast<std::uint64_t>(i) + 1));
     p.robots.emplace_back(p.world, i, Pose{centre[0], centre[1], heading_angle(f.heading)}, seed);
     hardware_.emplace_back(*this, i);
     auto object = std::make_unique<fcl::CollisionObjectd>(robot_shape, planar(centre[0], centre[1], 0.0));
@@ -452,9 +446,8 @@ std::array<int, kProximitySensorCount> KheperaWorld::proximity(std::size_t i) {
         } else if (const int a = f.noise[k]; a > 0) {
           // A uniform integer in [-a, a] from a hash of (seed, robot, sensor, step): 32 bits scaled to
           // 2a + 1 values by multiply-and-shift.
-          const std::uint64_t h =
-              splitmix64(scenario_.seed ^
-                         splitmix64(physics_steps_ ^ splitmix64(((static_cast<std::uint64_t>(i) << 3) | k) +
+          const std::uint64_t h = kb::mix(
+              scenario_.seed ^ kb::mix(physics_steps_ ^ kb::mix(((static_cast<std::uint64_t>(i) << 3) | k) +
                                                                 0x6e6f697365ULL)));  // "noise"
           const auto offset = static_cast<int>(((h >> 32) * static_cast<std::uint64_t>(2 * a + 1)) >> 32) - a;
           reading = std::clamp(reading + offset, 0, static_cast<int>(kProximityMaximum));
