@@ -17,30 +17,6 @@ constexpr std::array<std::string_view, kPerformativeCount> kPerformativeNames = 
     "failure", "cancel",  "request", "agree",           "inform",
 };
 
-// The text of a string parameter, escaped as the kb lexer reads strings back.
-void append_quoted(std::string& out, std::string_view text) {
-  out += '"';
-  for (char c : text) {
-    switch (c) {
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '"':
-        out += "\\\"";
-        break;
-      default:
-        out += c;
-    }
-  }
-  out += '"';
-}
-
 void append_number(std::string& out, double value) {
   char buffer[64];
   auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
@@ -307,15 +283,15 @@ std::string to_string(const Message& message) {
   out += ')';
   if (!message.conversation_id.empty()) {
     out += " :conversation-id ";
-    append_quoted(out, message.conversation_id);
+    out += kb::quote_string(message.conversation_id);
   }
   if (!message.reply_with.empty()) {
     out += " :reply-with ";
-    append_quoted(out, message.reply_with);
+    out += kb::quote_string(message.reply_with);
   }
   if (!message.in_reply_to.empty()) {
     out += " :in-reply-to ";
-    append_quoted(out, message.in_reply_to);
+    out += kb::quote_string(message.in_reply_to);
   }
   if (message.reply_by) {
     out += " :reply-by ";

@@ -194,6 +194,10 @@ void print(std::string& out, const Formula& f, const VariableTable* v) {
 
 }  // namespace
 
+std::string quote_string(std::string_view text) {
+  return escape(text, '"');
+}
+
 std::string quote_symbol(std::string_view name, const VariableTable* variables) {
   if (is_plain_name(name, variables)) return std::string(name);
   return escape(name, '\'');
@@ -210,7 +214,7 @@ std::string to_string(const Term& t, const VariableTable* v) {
     case Term::Kind::real:
       return format_real(t.as_real());
     case Term::Kind::string:
-      return escape(t.as_string(), '"');
+      return quote_string(t.as_string());
     case Term::Kind::variable:
       if (v != nullptr && t.variable_slot() < v->size()) return std::string(v->name(t.variable_slot()));
       return "_G" + std::to_string(t.variable_slot());

@@ -19,5 +19,8 @@ std::string format_facts(const FactBase& facts);
 
 /// A symbol as written in source: bare when it reads back as the same symbol, else 'quoted'.
 std::string quote_symbol(std::string_view name, const VariableTable* variables = nullptr);
+/// A string as written in source: in double quotes, with newline, tab, backslash and '"' escaped as
+/// the lexer reads them back.
+std::string quote_string(std::string_view text);
 
 }  // namespace interrap::kb
