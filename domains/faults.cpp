@@ -10,6 +10,7 @@
 #include "domains/khepera/khepera_world.h"
 #include "domains/scenario.h"
 #include "kb/hash.h"
+#include "kb/spelling.h"
 
 namespace interrap::domains {
 
@@ -106,7 +107,7 @@ class OptionParser {
     const std::string_view kind = spec.substr(0, colon);
     const auto known = std::find(kOptionKinds.begin(), kOptionKinds.end(), kind);
     if (known == kOptionKinds.end()) {
-      fail("unknown fault kind '" + std::string(kind) + "'" + detail::did_you_mean(kind, kOptionKinds) +
+      fail("unknown fault kind '" + std::string(kind) + "'" + kb::did_you_mean(kind, kOptionKinds) +
            "; the kinds are crash, wheel, sensor-dead, sensor-noise, drop, delay and truck");
     }
     Fault fault;
@@ -155,7 +156,7 @@ class OptionParser {
       } else {
         static constexpr std::array<std::string_view, 2> kWheels{"left", "right"};
         fail("expected a wheel (left or right), found '" + std::string(args[1]) + "'" +
-             detail::did_you_mean(args[1], kWheels));
+             kb::did_you_mean(args[1], kWheels));
       }
     }
     if (fault.kind == Fault::Kind::sensor_dead || fault.kind == Fault::Kind::sensor_noise)
@@ -231,7 +232,7 @@ class OptionParser {
     std::vector<std::string_view> ids;
     for (const auto& t : things)
       ids.push_back(t.id);
-    fail("unknown " + std::string(noun) + " '" + std::string(id) + "'" + detail::did_you_mean(id, ids));
+    fail("unknown " + std::string(noun) + " '" + std::string(id) + "'" + kb::did_you_mean(id, ids));
   }
 
   const Scenario& scenario_;

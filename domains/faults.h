@@ -168,10 +168,4 @@ class FaultSchedule {
   std::uint64_t dropped_ = 0;
 };
 
-namespace detail {
-/// ": did you mean 'x'?" for the candidate closest to `word` (at most two edits), or empty; the
-/// scenario parser's suggestion, shared with parse_fault_option.
-std::string did_you_mean(std::string_view word, std::span<const std::string_view> candidates);
-}  // namespace detail
-
 }  // namespace interrap::domains

@@ -22,6 +22,8 @@
 #include <utility>
 #include <vector>
 
+#include "kb/spelling.h"
+
 namespace interrap::domains {
 
 // Headings and cells ------------------------------------------------------------------------------
@@ -103,9 +105,6 @@ constexpr std::int64_t kMaxPerceptionRange = 64;
 // kMaxCellSize: metres per cell. The KHEPERA robot is 55 mm across (K-Team, Khepera User Manual 5.02);
 // a cell of more than 10 m is a typo for centimetres or millimetres.
 constexpr double kMaxCellSize = 10.0;
-// kMaxSuggestionCandidates: "did you mean" looks among at most this many names; a longer list is not
-// typed by hand, and the bound keeps one suggestion cheap.
-constexpr std::size_t kMaxSuggestionCandidates = 1000;
 
 std::string at_text(SourcePosition p) {
   return std::to_string(p.line) + ":" + std::to_string(p.column);
@@ -113,45 +112,6 @@ std::string at_text(SourcePosition p) {
 
 bool before(SourcePosition a, SourcePosition b) {
   return a.line < b.line || (a.line == b.line && a.column < b.column);
-}
-
-// Edits (insert, delete, replace, swap two neighbours) that turn a into b; more than `limit` counts as
-// limit + 1, so long words cost nothing.
-std::size_t edit_distance(std::string_view a, std::string_view b, std::size_t limit) {
-  const std::size_t longer = std::max(a.size(), b.size()), shorter = std::min(a.size(), b.size());
-  if (longer - shorter > limit) return limit + 1;
-  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
-  for (std::size_t i = 0; i <= a.size(); ++i)
-    d[i][0] = i;
-  for (std::size_t j = 0; j <= b.size(); ++j)
-    d[0][j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      d[i][j] =
-          std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
-        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-    }
-  }
-  return std::min(d[a.size()][b.size()], limit + 1);
-}
-
-// ": did you mean 'x'?" for the closest candidate, as the pattern parser suggests slots: at most two
-// edits and fewer than one per two letters, so 'ab' suggests nothing.
-template <typename Names>
-std::string suggestion(std::string_view word, const Names& candidates) {
-  if (std::size(candidates) > kMaxSuggestionCandidates || word.size() > 2 * kMaxIdentifierLength) return {};
-  std::string_view best;
-  std::size_t best_distance = 3;
-  for (const auto& candidate : candidates) {
-    const std::string_view c(candidate);
-    const std::size_t d = edit_distance(word, c, 2);
-    if (2 * d < word.size() && d < best_distance) {
-      best_distance = d;
-      best = c;
-    }
-  }
-  return best.empty() ? std::string() : ": did you mean '" + std::string(best) + "'?";
 }
 
 // The errors of one file in the order found. After kMaxErrors the rest are dropped, and a last error
@@ -555,7 +515,7 @@ class ScenarioReader {
       const std::size_t index = f.index(key.text);
       if (index == allowed.size()) {
         error(key.position,
-              "unknown key " + describe(key) + " in " + context + suggestion(key.text, allowed));
+              "unknown key " + describe(key) + " in " + context + kb::did_you_mean(key.text, allowed));
         continue;
       }
       if (f.keys[index] != nullptr) {
@@ -1115,7 +1075,7 @@ class ScenarioReader {
         if (heading->kind != YamlNode::Kind::invalid) {
           error(heading->position,
                 "expected a heading (north, east, south or west), found " + describe(*heading) +
-                    (heading->kind == YamlNode::Kind::scalar ? suggestion(heading->text, kHeadings)
+                    (heading->kind == YamlNode::Kind::scalar ? kb::did_you_mean(heading->text, kHeadings)
                                                              : std::string()));
         }
       }
@@ -1147,12 +1107,12 @@ class ScenarioReader {
       return std::nullopt;
     }
     std::vector<std::string_view> names;
-    if (places.size() <= kMaxSuggestionCandidates) {
+    if (places.size() <= kb::kMaxSuggestionNames) {
       for (const auto& p : places)
         names.push_back(p.id);
     }
     error(n.position,
-          what + " names unknown " + std::string(kind) + " '" + *id + "'" + suggestion(*id, names));
+          what + " names unknown " + std::string(kind) + " '" + *id + "'" + kb::did_you_mean(*id, names));
     return std::nullopt;
   }
 
@@ -1248,8 +1208,9 @@ class ScenarioReader {
     if (n.kind == YamlNode::Kind::invalid) return std::nullopt;
     if (n.kind == YamlNode::Kind::scalar && n.text == "left") return Wheel::left;
     if (n.kind == YamlNode::Kind::scalar && n.text == "right") return Wheel::right;
-    error(n.position, "expected a wheel (left or right), found " + describe(n) +
-                          (n.kind == YamlNode::Kind::scalar ? suggestion(n.text, kWheels) : std::string()));
+    error(n.position,
+          "expected a wheel (left or right), found " + describe(n) +
+              (n.kind == YamlNode::Kind::scalar ? kb::did_you_mean(n.text, kWheels) : std::string()));
     return std::nullopt;
   }
 
@@ -1533,12 +1494,6 @@ std::string stem_of(const std::string& file) {
 }
 
 }  // namespace
-
-namespace detail {
-std::string did_you_mean(std::string_view word, std::span<const std::string_view> candidates) {
-  return suggestion(word, candidates);
-}
-}  // namespace detail
 
 std::optional<Scenario> parse_scenario(std::string_view text, const std::string& file,
                                        kb::Diagnostics& diagnostics) {

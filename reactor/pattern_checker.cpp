@@ -4,6 +4,7 @@
 #include <unordered_map>
 
 #include "kb/printer.h"
+#include "kb/spelling.h"
 #include "reactor/pattern_parser.h"
 
 namespace interrap::reactor {
@@ -24,28 +25,6 @@ constexpr std::size_t kMaxSuggestedNameLength = 64;
 // (400 frames of 17 KB took 6 s under the fuzzer's sanitizers, 2,000 took 1.5 s in a release build);
 // every error is still reported, and nobody reads a hundred of them for the suggestions.
 constexpr std::size_t kMaxSuggestions = 100;
-
-// Edits (insert, delete, replace, swap two neighbours) that turn a into b, as the parser counts them; at
-// least the difference of the lengths, which is returned without the table when it is more than two
-// (nothing further away is suggested).
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  const std::size_t length_difference = a.size() > b.size() ? a.size() - b.size() : b.size() - a.size();
-  if (length_difference > 2) return length_difference;
-  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
-  for (std::size_t i = 0; i <= a.size(); ++i)
-    d[i][0] = i;
-  for (std::size_t j = 0; j <= b.size(); ++j)
-    d[0][j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      d[i][j] =
-          std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
-        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-    }
-  }
-  return d[a.size()][b.size()];
-}
 
 // "'X'", "'X' and 'Y'", "'X', 'Y' and 'Z'".
 std::string quoted_list(const std::vector<std::string_view>& names) {
@@ -146,24 +125,16 @@ class Checker {
   std::string suggestion(std::string_view name, Names names) {
     if (name.size() > kMaxSuggestedNameLength || suggestions_ == kMaxSuggestions) return {};
     ++suggestions_;
-    std::string best;
-    std::size_t best_distance = 3;
-    auto consider = [&](std::string_view candidate) {
-      const std::size_t d = edit_distance(name, candidate);
-      if (2 * d < name.size() && d < best_distance) {
-        best_distance = d;
-        best = std::string(candidate);
-      }
-    };
+    kb::NearestName nearest(name);
     if (names != Names::primitives) {
       for (const auto& p : patterns_)
-        consider(p.name.name());
+        nearest.consider(p.name.name());
     }
     if (names != Names::patterns) {
       for (const auto& s : primitives_)
-        consider(s.name);
+        nearest.consider(s.name);
     }
-    return best.empty() ? std::string() : ": did you mean '" + best + "'?";
+    return nearest.did_you_mean();
   }
 
   static std::string arguments_text(std::size_t n) {

@@ -8,6 +8,7 @@
 
 #include "kb/lexer.h"
 #include "kb/parser.h"
+#include "kb/spelling.h"
 
 namespace interrap::reactor {
 namespace {
@@ -28,24 +29,6 @@ constexpr int kMaxProgramNesting = 100;
 
 std::string at_text(SourcePosition p) {
   return std::to_string(p.line) + ":" + std::to_string(p.column);
-}
-
-// Edits (insert, delete, replace, swap two neighbours) that turn a into b: a typo such as 'whlie' is one.
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
-  for (std::size_t i = 0; i <= a.size(); ++i)
-    d[i][0] = i;
-  for (std::size_t j = 0; j <= b.size(); ++j)
-    d[0][j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      d[i][j] =
-          std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
-        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-    }
-  }
-  return d[a.size()][b.size()];
 }
 
 bool is_opening(TokenKind k) {
@@ -72,18 +55,11 @@ bool before(SourcePosition a, SourcePosition b) {
 
 // The closest of `candidates` to `word`, or "" when none is close: at most two edits and fewer than one
 // per two letters (so 'do' does not suggest 'ex'), or `word` cut off from it.
-std::string_view closest(std::string_view word, std::span<const std::string_view> candidates) {
-  std::string_view best;
-  std::size_t best_distance = 3;
-  for (auto candidate : candidates) {
-    std::size_t d = edit_distance(word, candidate);
-    if (word.size() >= 3 && candidate.starts_with(word)) d = std::min<std::size_t>(d, 1);
-    if (2 * d < word.size() && d < best_distance) {
-      best_distance = d;
-      best = candidate;
-    }
-  }
-  return best;
+std::string closest(std::string_view word, std::span<const std::string_view> candidates) {
+  kb::NearestName nearest(word, kb::NearestName::Prefixes::as_one_edit);
+  for (auto candidate : candidates)
+    nearest.consider(candidate);
+  return nearest.best();
 }
 
 constexpr std::array<std::string_view, 9> kStatementWords{
@@ -440,8 +416,8 @@ class PatternParser {
     for (const SlotRange* s : unknown) {
       if (reported_at(s->position, diagnostics_before)) continue;
       std::string message = "unknown slot ':" + std::string(s->name) + "'";
-      const std::string_view best = closest(s->name, kSlots);
-      if (!best.empty()) message += ": did you mean ':" + std::string(best) + "'?";
+      const std::string best = closest(s->name, kSlots);
+      if (!best.empty()) message += ": did you mean ':" + best + "'?";
       tokens_.error(s->position, message);
     }
   }
@@ -859,10 +835,10 @@ class PatternParser {
   void unknown_statement() {
     const kb::Token& t = tokens_.peek();
     if (t.kind == TokenKind::identifier) {
-      const std::string_view best = closest(t.text, kStatementWords);
+      const std::string best = closest(t.text, kStatementWords);
       if (!best.empty()) {
-        tokens_.error(t.position, "unknown statement '" + std::string(t.text) + "': did you mean '" +
-                                      std::string(best) + "'?");
+        tokens_.error(t.position,
+                      "unknown statement '" + std::string(t.text) + "': did you mean '" + best + "'?");
         return;
       }
     }
