@@ -19,6 +19,7 @@ add_custom_command(OUTPUT ${embedded_files}
 
 interrap_add_layer(domains
   SOURCES primitives.cpp scenario.cpp faults.cpp dock_state.cpp embedded.cpp simulation.cpp forks_problem.cpp ${embedded_files}
+          yaml_tree.cpp
           grid/grid_world.cpp
           khepera/khepera_robot.cpp khepera/khepera_world.cpp khepera/khepera_interface.cpp
           forks/dock_floor.cpp forks/forks_agent.cpp forks/forks_cooperation.cpp
