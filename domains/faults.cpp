@@ -9,6 +9,8 @@
 
 #include "domains/khepera/khepera_world.h"
 #include "domains/scenario.h"
+#include "kb/hash.h"
+#include "kb/spelling.h"
 
 namespace interrap::domains {
 
@@ -105,7 +107,7 @@ class OptionParser {
     const std::string_view kind = spec.substr(0, colon);
     const auto known = std::find(kOptionKinds.begin(), kOptionKinds.end(), kind);
     if (known == kOptionKinds.end()) {
-      fail("unknown fault kind '" + std::string(kind) + "'" + detail::did_you_mean(kind, kOptionKinds) +
+      fail("unknown fault kind '" + std::string(kind) + "'" + kb::did_you_mean(kind, kOptionKinds) +
            "; the kinds are crash, wheel, sensor-dead, sensor-noise, drop, delay and truck");
     }
     Fault fault;
@@ -154,7 +156,7 @@ class OptionParser {
       } else {
         static constexpr std::array<std::string_view, 2> kWheels{"left", "right"};
         fail("expected a wheel (left or right), found '" + std::string(args[1]) + "'" +
-             detail::did_you_mean(args[1], kWheels));
+             kb::did_you_mean(args[1], kWheels));
       }
     }
     if (fault.kind == Fault::Kind::sensor_dead || fault.kind == Fault::Kind::sensor_noise)
@@ -230,18 +232,11 @@ class OptionParser {
     std::vector<std::string_view> ids;
     for (const auto& t : things)
       ids.push_back(t.id);
-    fail("unknown " + std::string(noun) + " '" + std::string(id) + "'" + detail::did_you_mean(id, ids));
+    fail("unknown " + std::string(noun) + " '" + std::string(id) + "'" + kb::did_you_mean(id, ids));
   }
 
   const Scenario& scenario_;
 };
-
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
 
 }  // namespace
 
@@ -319,7 +314,7 @@ void apply_fault(const Fault& f, khepera::KheperaWorld& world) {
 // --- FaultSchedule -----------------------------------------------------------------------------------
 
 FaultSchedule::FaultSchedule(std::vector<Fault> faults, std::uint64_t seed)
-    : faults_(std::move(faults)), rng_(mix(seed ^ 0x6661756c7473ULL)) {  // "faults"
+    : faults_(std::move(faults)), rng_(kb::mix(seed ^ 0x6661756c7473ULL)) {  // "faults"
   for (std::size_t i = 0; i < faults_.size(); ++i) {
     if (is_timed(faults_[i].kind)) timed_.push_back(i);
   }

@@ -1,10 +1,5 @@
 #include "domains/scenario.h"
 
-#include <yaml-cpp/eventhandler.h>
-#include <yaml-cpp/exceptions.h>
-#include <yaml-cpp/mark.h>
-#include <yaml-cpp/parser.h>
-
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -21,6 +16,9 @@
 #include <unordered_map>
 #include <utility>
 #include <vector>
+
+#include "domains/yaml_tree.h"
+#include "kb/spelling.h"
 
 namespace interrap::domains {
 
@@ -84,9 +82,6 @@ using kb::SourcePosition;
 // many orders, take about 1 MiB; a larger file is a mistake, and the bound keeps the parser's memory
 // bounded (about 64 bytes per YAML node).
 constexpr std::size_t kMaxScenarioBytes = 8u << 20;
-// kMaxNesting: lists and mappings nest at most this deep. A scenario nests four deep (dock > walls >
-// wall > number); the bound stops deep input before yaml-cpp's recursion and gives it a clear message.
-constexpr int kMaxNesting = 16;
 // kMaxErrors: after this many errors the rest is not reported. Nobody reads further, and the bound keeps
 // the cost of the error path (did-you-mean searches) bounded on a hostile file.
 constexpr std::size_t kMaxErrors = 200;
@@ -103,9 +98,6 @@ constexpr std::int64_t kMaxPerceptionRange = 64;
 // kMaxCellSize: metres per cell. The KHEPERA robot is 55 mm across (K-Team, Khepera User Manual 5.02);
 // a cell of more than 10 m is a typo for centimetres or millimetres.
 constexpr double kMaxCellSize = 10.0;
-// kMaxSuggestionCandidates: "did you mean" looks among at most this many names; a longer list is not
-// typed by hand, and the bound keeps one suggestion cheap.
-constexpr std::size_t kMaxSuggestionCandidates = 1000;
 
 std::string at_text(SourcePosition p) {
   return std::to_string(p.line) + ":" + std::to_string(p.column);
@@ -113,45 +105,6 @@ std::string at_text(SourcePosition p) {
 
 bool before(SourcePosition a, SourcePosition b) {
   return a.line < b.line || (a.line == b.line && a.column < b.column);
-}
-
-// Edits (insert, delete, replace, swap two neighbours) that turn a into b; more than `limit` counts as
-// limit + 1, so long words cost nothing.
-std::size_t edit_distance(std::string_view a, std::string_view b, std::size_t limit) {
-  const std::size_t longer = std::max(a.size(), b.size()), shorter = std::min(a.size(), b.size());
-  if (longer - shorter > limit) return limit + 1;
-  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
-  for (std::size_t i = 0; i <= a.size(); ++i)
-    d[i][0] = i;
-  for (std::size_t j = 0; j <= b.size(); ++j)
-    d[0][j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      d[i][j] =
-          std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
-        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-    }
-  }
-  return std::min(d[a.size()][b.size()], limit + 1);
-}
-
-// ": did you mean 'x'?" for the closest candidate, as the pattern parser suggests slots: at most two
-// edits and fewer than one per two letters, so 'ab' suggests nothing.
-template <typename Names>
-std::string suggestion(std::string_view word, const Names& candidates) {
-  if (std::size(candidates) > kMaxSuggestionCandidates || word.size() > 2 * kMaxIdentifierLength) return {};
-  std::string_view best;
-  std::size_t best_distance = 3;
-  for (const auto& candidate : candidates) {
-    const std::string_view c(candidate);
-    const std::size_t d = edit_distance(word, c, 2);
-    if (2 * d < word.size() && d < best_distance) {
-      best_distance = d;
-      best = c;
-    }
-  }
-  return best.empty() ? std::string() : ": did you mean '" + std::string(best) + "'?";
 }
 
 // The errors of one file in the order found. After kMaxErrors the rest are dropped, and a last error
@@ -256,143 +209,6 @@ std::optional<Decimal> parse_decimal(std::string_view text) {
   d.overflow = std::from_chars(text.data(), text.data() + text.size(), d.magnitude).ec != std::errc();
   return d;
 }
-
-// The YAML tree ------------------------------------------------------------------------------------
-
-// A node of the document as the scenario reader needs it: every node keeps its position. Aliases and
-// nodes after an error are `invalid`: their error is reported already, so readers skip them silently.
-struct YamlNode {
-  enum class Kind : std::uint8_t { null, scalar, list, mapping, invalid };
-  Kind kind = Kind::null;
-  SourcePosition position;
-  std::string text;             ///< a scalar's value
-  std::vector<YamlNode> items;  ///< a list's items; a mapping's keys and values, alternating
-
-  std::size_t size() const { return kind == Kind::mapping ? items.size() / 2 : items.size(); }
-  const YamlNode& key(std::size_t i) const { return items[2 * i]; }
-  const YamlNode& value(std::size_t i) const { return items[2 * i + 1]; }
-};
-
-SourcePosition position_of(const YAML::Mark& mark) {
-  if (mark.is_null() || mark.line < 0 || mark.column < 0) return {};
-  return {static_cast<std::uint32_t>(mark.line) + 1, static_cast<std::uint32_t>(mark.column) + 1};
-}
-
-// Thrown by the builder to stop yaml-cpp at input the scenario reader refuses outright.
-struct Refused {
-  SourcePosition position;
-  std::string message;
-  bool tree_complete = false;  ///< true when the document read so far is whole and can be checked
-};
-
-// Builds the YamlNode tree from yaml-cpp's events. The event interface (rather than YAML::Node) gives
-// every node's position, sees duplicate keys and aliases, and stops at a second document instead of
-// ignoring it.
-class TreeBuilder : public YAML::EventHandler {
- public:
-  TreeBuilder(std::string_view text, ErrorList& errors) : text_(text), errors_(errors) {}
-
-  std::optional<YamlNode>& root() { return root_; }
-
-  void OnDocumentStart(const YAML::Mark& mark) override {
-    if (documents_++ > 0)
-      throw Refused{position_of(mark), "a second YAML document: a scenario file holds exactly one", true};
-  }
-  void OnDocumentEnd() override {}
-
-  void OnNull(const YAML::Mark& mark, YAML::anchor_t) override {
-    YamlNode n = leaf(YamlNode::Kind::null, mark);
-    if (!open_.empty() && open_.back()->kind == YamlNode::Kind::list) n.position = before(mark);
-    add(std::move(n));
-  }
-  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override {
-    errors_.add(position_of(mark), "aliases are not supported in a scenario: write the value out");
-    add(leaf(YamlNode::Kind::invalid, mark));
-  }
-  void OnScalar(const YAML::Mark& mark, const std::string& tag, YAML::anchor_t,
-                const std::string& value) override {
-    check_tag(mark, tag);
-    YamlNode n = leaf(YamlNode::Kind::scalar, mark);
-    n.text = value;
-    add(std::move(n));
-  }
-  void OnSequenceStart(const YAML::Mark& mark, const std::string& tag, YAML::anchor_t,
-                       YAML::EmitterStyle::value) override {
-    check_tag(mark, tag);
-    open(leaf(YamlNode::Kind::list, mark), mark);
-  }
-  void OnSequenceEnd() override { open_.pop_back(); }
-  void OnMapStart(const YAML::Mark& mark, const std::string& tag, YAML::anchor_t,
-                  YAML::EmitterStyle::value) override {
-    check_tag(mark, tag);
-    open(leaf(YamlNode::Kind::mapping, mark), mark);
-  }
-  void OnMapEnd() override { open_.pop_back(); }
-
- private:
-  static YamlNode leaf(YamlNode::Kind kind, const YAML::Mark& mark) {
-    YamlNode n;
-    n.kind = kind;
-    n.position = position_of(mark);
-    return n;
-  }
-
-  // yaml-cpp marks a missing list item where the next token starts, often on a later line; the dash
-  // that announced it is the last character before the mark, so the item is reported there.
-  SourcePosition before(const YAML::Mark& mark) const {
-    if (mark.pos <= 0 || static_cast<std::size_t>(mark.pos) > text_.size() || mark.line < 0)
-      return position_of(mark);
-    auto pos = static_cast<std::size_t>(mark.pos);
-    int line = mark.line;
-    while (pos > 0 && (text_[pos - 1] == ' ' || text_[pos - 1] == '\t' || text_[pos - 1] == '\n' ||
-                       text_[pos - 1] == '\r')) {
-      if (text_[pos - 1] == '\n') --line;
-      --pos;
-    }
-    if (pos == 0 || line < 0) return position_of(mark);
-    const std::size_t line_start = text_.rfind('\n', pos - 1);
-    const std::size_t column = line_start == std::string_view::npos ? pos : pos - line_start - 1;
-    return {static_cast<std::uint32_t>(line) + 1, static_cast<std::uint32_t>(column)};
-  }
-
-  // yaml-cpp gives "?" for a plain node and "!" for a quoted one; anything else is an explicit tag.
-  void check_tag(const YAML::Mark& mark, const std::string& tag) {
-    if (tag == "?" || tag == "!" || tag.empty()) return;
-    constexpr std::string_view kCore = "tag:yaml.org,2002:";
-    const std::string shown = tag.starts_with(kCore) ? "!!" + tag.substr(kCore.size()) : tag;
-    errors_.add(position_of(mark), "tags are not supported in a scenario, found '" + shown + "'");
-  }
-
-  // Appends `n` to the open container. A null value of a mapping takes its key's position: `shelves:`
-  // with nothing after it is reported where the key is, not on the next line.
-  YamlNode* add(YamlNode n) {
-    if (open_.empty()) {
-      root_ = std::move(n);
-      return &*root_;
-    }
-    YamlNode& parent = *open_.back();
-    if (n.kind == YamlNode::Kind::null && parent.kind == YamlNode::Kind::mapping &&
-        parent.items.size() % 2 == 1)
-      n.position = parent.items.back().position;
-    parent.items.push_back(std::move(n));
-    return &parent.items.back();
-  }
-
-  // A container stays open until its end event; pointers into the tree stay valid meanwhile because
-  // only the innermost open container grows.
-  void open(YamlNode n, const YAML::Mark& mark) {
-    if (static_cast<int>(open_.size()) >= kMaxNesting)
-      throw Refused{position_of(mark), "lists and mappings nest deeper than " + std::to_string(kMaxNesting) +
-                                           " levels: a scenario nests at most four"};
-    open_.push_back(add(std::move(n)));
-  }
-
-  std::string_view text_;
-  ErrorList& errors_;
-  std::optional<YamlNode> root_;
-  std::vector<YamlNode*> open_;
-  int documents_ = 0;
-};
 
 // The scenario reader -------------------------------------------------------------------------------
 
@@ -555,7 +371,7 @@ class ScenarioReader {
       const std::size_t index = f.index(key.text);
       if (index == allowed.size()) {
         error(key.position,
-              "unknown key " + describe(key) + " in " + context + suggestion(key.text, allowed));
+              "unknown key " + describe(key) + " in " + context + kb::did_you_mean(key.text, allowed));
         continue;
       }
       if (f.keys[index] != nullptr) {
@@ -1115,7 +931,7 @@ class ScenarioReader {
         if (heading->kind != YamlNode::Kind::invalid) {
           error(heading->position,
                 "expected a heading (north, east, south or west), found " + describe(*heading) +
-                    (heading->kind == YamlNode::Kind::scalar ? suggestion(heading->text, kHeadings)
+                    (heading->kind == YamlNode::Kind::scalar ? kb::did_you_mean(heading->text, kHeadings)
                                                              : std::string()));
         }
       }
@@ -1147,12 +963,12 @@ class ScenarioReader {
       return std::nullopt;
     }
     std::vector<std::string_view> names;
-    if (places.size() <= kMaxSuggestionCandidates) {
+    if (places.size() <= kb::kMaxSuggestionNames) {
       for (const auto& p : places)
         names.push_back(p.id);
     }
     error(n.position,
-          what + " names unknown " + std::string(kind) + " '" + *id + "'" + suggestion(*id, names));
+          what + " names unknown " + std::string(kind) + " '" + *id + "'" + kb::did_you_mean(*id, names));
     return std::nullopt;
   }
 
@@ -1248,8 +1064,9 @@ class ScenarioReader {
     if (n.kind == YamlNode::Kind::invalid) return std::nullopt;
     if (n.kind == YamlNode::Kind::scalar && n.text == "left") return Wheel::left;
     if (n.kind == YamlNode::Kind::scalar && n.text == "right") return Wheel::right;
-    error(n.position, "expected a wheel (left or right), found " + describe(n) +
-                          (n.kind == YamlNode::Kind::scalar ? suggestion(n.text, kWheels) : std::string()));
+    error(n.position,
+          "expected a wheel (left or right), found " + describe(n) +
+              (n.kind == YamlNode::Kind::scalar ? kb::did_you_mean(n.text, kWheels) : std::string()));
     return std::nullopt;
   }
 
@@ -1534,12 +1351,6 @@ std::string stem_of(const std::string& file) {
 
 }  // namespace
 
-namespace detail {
-std::string did_you_mean(std::string_view word, std::span<const std::string_view> candidates) {
-  return suggestion(word, candidates);
-}
-}  // namespace detail
-
 std::optional<Scenario> parse_scenario(std::string_view text, const std::string& file,
                                        kb::Diagnostics& diagnostics) {
   ErrorList errors;
@@ -1553,28 +1364,15 @@ std::optional<Scenario> parse_scenario(std::string_view text, const std::string&
   } else if (auto bad = check_text(text)) {
     errors.add(bad->first, std::move(bad->second));
   } else {
-    TreeBuilder builder(text, errors);
-    bool complete = false;
-    try {
-      std::istringstream in{std::string(text)};
-      YAML::Parser parser(in);
-      if (parser.HandleNextDocument(builder)) parser.HandleNextDocument(builder);
-      complete = true;
-    } catch (const Refused& refused) {
-      errors.add(refused.position, refused.message);
-      complete = refused.tree_complete;
-    } catch (const YAML::Exception& e) {
-      const SourcePosition p = position_of(e.mark);
-      errors.add(p.known() ? p : SourcePosition{1, 1}, "invalid YAML: " + e.msg);
-    } catch (const std::exception& e) {
-      errors.add({1, 1}, std::string("cannot parse the file: ") + e.what());
-    }
+    const YamlTree tree = read_yaml_tree(text, [&](SourcePosition position, std::string message) {
+      errors.add(position, std::move(message));
+    });
     // A file with a YAML syntax error is reported for that error alone: its tree is cut short, and
     // messages about what is missing from it would be wrong.
-    if (complete && !builder.root()) {
+    if (tree.complete && !tree.root) {
       errors.add({1, 1}, "the file is empty: a scenario needs at least the keys 'dock' and 'forklifts'");
-    } else if (complete) {
-      ScenarioReader(errors).read(*builder.root(), scenario);
+    } else if (tree.complete) {
+      ScenarioReader(errors).read(*tree.root, scenario);
     }
   }
 
