@@ -99,11 +99,8 @@ struct Agent {
   double seen_replans = 0, seen_joint_plans = 0;
   bool crashed = false;  // a crash fault happened: the agent does nothing any more
 
-  /// A message for the agent: its BBC reads it next cycle, its upper layers now.
-  void deliver(const kb::Term& message) {
-    wif->inbox.push_back(message);
-    if (layers) layers->receive(message);
-  }
+  /// A message for the agent: it waits in its WIF's inbox for the BBC's next cycle, which passes it up.
+  void deliver(const kb::Term& message) { wif->inbox.push_back(message); }
 };
 
 std::string json_escape(std::string_view s) {
@@ -232,8 +229,7 @@ struct Simulation::Impl final : OrderOffice {
           bbc_options);
       if (options.layers) {
         a->context = std::make_unique<AgentContext>(
-            AgentContext{a->id, i, scenario_, options.world, a->blackboard, *a->bbc, *a->library,
-                         [this, i](const kb::Term& m) { route_message(i, m); }});
+            AgentContext{a->id, i, scenario_, options.world, a->blackboard, *a->bbc, *a->library});
         a->layers = options.layers(*a->context);
       }
       agents.push_back(std::move(a));
@@ -675,7 +671,11 @@ struct Simulation::Impl final : OrderOffice {
     for (auto& a : agents) {
       if (a->crashed) continue;
       a->bbc->run_cycle();
-      if (a->layers) a->layers->after_cycle(now);
+      if (a->layers) {
+        for (const kb::Term& m : a->bbc->received_messages())
+          a->layers->receive(m);
+        a->layers->after_cycle(now);
+      }
       ++cycles;
     }
     account_transfers();

@@ -36,13 +36,13 @@ struct AgentContext {
   kb::Blackboard& blackboard;
   reactor::BehaviourComponent& bbc;
   reactor::PatternLibrary& library;
-  /// Sends `tell(Receiver, Content)` as the BBC's messages go; `tell(dock, failed(Order, Reason))`
-  /// tells the dispatcher that an order cannot be done.
-  std::function<void(const kb::Term&)> send;
 };
 
-/// The layers above an agent's BBC. The simulation calls after_cycle() after every BBC cycle of the
-/// agent, and receive() with every message the agent receives (the BBC gets it too, as msg(M)).
+/// The layers above an agent's BBC. After every BBC cycle of the agent the simulation calls receive()
+/// with each message the cycle read from the agent's WIF (BehaviourComponent::received_messages, which
+/// the BBC also had as msg(M)), then after_cycle(). The layers send through the BBC
+/// (BehaviourComponent::send_message): `tell(Receiver, Content)`, and `tell(dock, failed(Order,
+/// Reason))` tells the dispatcher that an order cannot be done.
 class AgentLayers {
  public:
   virtual ~AgentLayers() = default;

@@ -39,7 +39,8 @@ void BehaviourComponent::Impl::deliver_messages(std::vector<Request>& requests) 
     world.assert_fact(msg, std::span<const kb::Term>(&m, 1));
     delivered_messages.push_back(m);
   };
-  for (const kb::Term& m : wif.receive())
+  received = wif.receive();
+  for (const kb::Term& m : received)
     deliver(m);
   for (const kb::Term& m : posted)
     deliver(m);
@@ -258,6 +259,14 @@ std::uint64_t BehaviourComponent::reactor_successes() const {
 
 void BehaviourComponent::post_message(const kb::Term& message) {
   impl_->posted.push_back(message);
+}
+
+std::span<const kb::Term> BehaviourComponent::received_messages() const {
+  return impl_->received;
+}
+
+void BehaviourComponent::send_message(const kb::Term& message) {
+  impl_->wif.send(message);
 }
 
 std::vector<PlannerCall> BehaviourComponent::take_planner_calls() {

@@ -107,6 +107,14 @@ class BehaviourComponent {
   /// the fact `msg(message)` during the next cycle, as messages from other agents are.
   void post_message(const kb::Term& message);
 
+  /// The messages from other agents that the last cycle read from the WIF (as msg(M) facts), in arrival
+  /// order: how the layers above the BBC hear them (section 2: only the BBC touches the WIF). Valid
+  /// until the next cycle.
+  std::span<const kb::Term> received_messages() const;
+  /// Sends a message of the upper layers (a kb term naming its receivers) to other agents through the
+  /// WIF, now.
+  void send_message(const kb::Term& message);
+
   /// Calls to the PBC made since the last take.
   std::vector<PlannerCall> take_planner_calls();
   /// Ends of requested instances since the last take.

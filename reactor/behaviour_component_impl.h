@@ -96,6 +96,7 @@ struct BehaviourComponent::Impl {
   std::vector<std::int32_t> forgotten_slots;  // forgotten (or retired) slots, to index when refilled
   std::vector<Request> pending;               // ACT-REQ for the next cycle
   std::vector<kb::Term> posted;               // messages from the upper layers for the next cycle
+  std::vector<kb::Term> received;             // messages from the WIF this cycle, for the upper layers
   std::vector<kb::Term> delivered_messages;   // msg(activate(...)) facts asserted this cycle
 
   std::vector<PlannerCall> planner_calls;

@@ -99,7 +99,7 @@ class ForksPlanningLayer final : public domains::AgentLayers {
       // The order cannot be done here: the dock hears why.
       auto it = orders_.find(kb::to_string(e.goal));
       if (it == orders_.end()) continue;
-      context_.send(kb::Term::compound(
+      context_.bbc.send_message(kb::Term::compound(
           "tell", {kb::Term::symbol("dock"), kb::Term::compound("failed", {kb::Term::symbol(it->second),
                                                                            kb::Term::string(e.reason)})}));
     }

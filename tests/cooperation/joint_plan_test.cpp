@@ -227,9 +227,12 @@ TEST(JointPlanGolden, TheAisleDeadlockTraceMatchesTheGoldenFile) {
   EXPECT_EQ(number("deadlocks_unresolved"), 0.0) << summary;
   EXPECT_EQ(number("cooperative_planning"), number("deadlocks")) << summary;
   // The head-on joint plan in the trace: both BBCs note it (f2 makes way to field 22, (9, 1), for f1),
-  // and in the same cycle the yielder's BBC starts the yield move (make_way) that its PBC requested.
+  // and in the next cycle the yielder's BBC starts the yield move (make_way) that its PBC requested: the
+  // PBC hears the joint plan from the BBC's cycle that read it from the WIF, and its activation request
+  // is delivered at the start of the cycle after.
   EXPECT_EQ(count(trace, "\"agent\":\"f1\",\"active\":"), count(trace, "\"agent\":\"f2\",\"active\":"));
   std::size_t noted_f1 = 0, noted_f2 = 0, yield_moves = 0;
+  bool f2_noted_last_cycle = false;
   std::istringstream lines(trace);
   for (std::string line; std::getline(lines, line);) {
     const auto from = line.find("\"activated\":[");
@@ -237,9 +240,10 @@ TEST(JointPlanGolden, TheAisleDeadlockTraceMatchesTheGoldenFile) {
     const std::string activated = line.substr(from, line.find(']', from) - from);
     const bool noted = activated.find("\"joint_plan_agreed(f1, f2, 22)#") != std::string::npos;
     if (noted && line.find("\"agent\":\"f1\"") != std::string::npos) ++noted_f1;
-    if (noted && line.find("\"agent\":\"f2\"") != std::string::npos) {
-      ++noted_f2;
-      if (activated.find("\"make_way(9, 1)#") != std::string::npos) ++yield_moves;
+    if (line.find("\"agent\":\"f2\"") != std::string::npos) {
+      if (f2_noted_last_cycle && activated.find("\"make_way(9, 1)#") != std::string::npos) ++yield_moves;
+      f2_noted_last_cycle = noted;
+      if (noted) ++noted_f2;
     }
   }
   EXPECT_EQ(noted_f1, 1u);
