@@ -23,3 +23,7 @@ execute_process(COMMAND ${WORK_DIR}/build/consumer RESULT_VARIABLE rc OUTPUT_VAR
 if(rc OR NOT out MATCHES "1 solution")
   message(FATAL_ERROR "the consumer ran wrong: ${out}")
 endif()
+execute_process(COMMAND ${WORK_DIR}/build/consumer_agent RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+if(rc OR NOT out MATCHES "presses 1, plans 1, done yes")
+  message(FATAL_ERROR "the consumer's agent ran wrong: ${out}")
+endif()
