@@ -7,6 +7,7 @@
 
 #include "cli/commands.h"
 #include "domains/primitives.h"
+#include "kb/input_file.h"
 #include "reactor/pattern_library.h"
 #include "reactor/pattern_printer.h"
 
@@ -24,11 +25,12 @@ int run_check(const CheckOptions& options) {
   reactor::PatternLibrary library;
   bool unreadable = false;
   for (const auto& file : options.files) {
-    const std::size_t before = diagnostics.all().size();
-    library.add_file(file, diagnostics);
-    for (std::size_t i = before; i < diagnostics.all().size(); ++i) {
-      if (diagnostics.all()[i].message == "cannot read the file") unreadable = true;
+    const std::optional<std::string> text = kb::read_input_file(file, diagnostics);
+    if (!text) {
+      unreadable = true;
+      continue;
     }
+    library.add_text(*text, file, diagnostics);
   }
   if (!unreadable) library.check(domains::primitives_of(options.world), diagnostics);
   std::cerr << diagnostics.format();
@@ -55,7 +57,7 @@ void add_check_command(CLI::App& app, int& exit_code) {
   check->footer(
       "Loads the files as one pattern library: patterns may activate patterns of another file.\n"
       "Errors are printed as file:line:col: error: message. Exit 0 when clean, 1 on any error,\n"
-      "2 when a file cannot be read.\n\n"
+      "2 when a file cannot be read or is larger than 16 MiB.\n\n"
       "Example:\n  interrap check domains/forks/patterns/*.pob --world grid");
   check->add_option("files", options->files, "Pattern files to check")->required();
   check->add_option("--world", options->world, "The world whose primitives ex(...) may name")

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "kb/input_file.h"
 #include "planner/hddl_parser.h"
 #include "planner/htn_planner.h"
 #include "planner/ipc_plan.h"
@@ -34,14 +35,9 @@ struct CompileCommandOptions {
 // Reads, parses and verifies a plan file; nullopt (diagnostics printed) when it is not a valid plan.
 std::optional<planner::Plan> read_plan(const std::string& path, const planner::Domain& domain,
                                        const planner::Problem& problem, kb::Diagnostics& diagnostics) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    diagnostics.error(path, {}, std::string(planner::kCannotReadFile));
-    return std::nullopt;
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  std::optional<planner::Plan> plan = planner::parse_ipc_plan(text.str(), path, diagnostics);
+  const std::optional<std::string> text = kb::read_input_file(path, diagnostics);
+  if (!text) return std::nullopt;
+  std::optional<planner::Plan> plan = planner::parse_ipc_plan(*text, path, diagnostics);
   if (plan && !planner::verify_plan(domain, problem, *plan, path, diagnostics)) return std::nullopt;
   return plan;
 }

@@ -37,6 +37,7 @@
 #include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
+#include "kb/input_file.h"
 #include "reactor/pattern_library.h"
 #include "reactor/selection.h"
 
@@ -127,16 +128,11 @@ kb::SourcePosition position_of(const YAML::Mark& mark) {
 // value; JSON is YAML too) into `selection`. Every error goes to `diagnostics` with file:line:col.
 bool read_params(const std::string& path, reactor::DynamicPrioritySelection& selection,
                  kb::Diagnostics& diagnostics) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    diagnostics.error(path, {}, "cannot read the parameter file");
-    return false;
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::optional<std::string> text = kb::read_input_file(path, diagnostics);
+  if (!text) return false;
   YAML::Node root;
   try {
-    root = YAML::Load(text.str());
+    root = YAML::Load(*text);
   } catch (const YAML::Exception& e) {
     diagnostics.error(path, position_of(e.mark), "malformed YAML: " + e.msg);
     return false;

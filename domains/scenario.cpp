@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "domains/yaml_tree.h"
+#include "kb/input_file.h"
 #include "kb/spelling.h"
 
 namespace interrap::domains {
@@ -1382,23 +1383,10 @@ std::optional<Scenario> parse_scenario(std::string_view text, const std::string&
 }
 
 std::optional<Scenario> load_scenario(const std::string& path, kb::Diagnostics& diagnostics) {
-  std::error_code ec;
-  std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path, ec)) {
-    diagnostics.error(path, {}, "cannot read the file");
-    return std::nullopt;
-  }
-  // Stops reading once there is more than a scenario may have, so a huge file (or /dev/zero) is
-  // refused by its size without being read whole.
-  std::string text;
-  std::array<char, 65536> chunk;
-  while (text.size() <= kMaxScenarioBytes && in.read(chunk.data(), chunk.size()).gcount() > 0)
-    text.append(chunk.data(), static_cast<std::size_t>(in.gcount()));
-  if (in.bad()) {
-    diagnostics.error(path, {}, "cannot read the file");
-    return std::nullopt;
-  }
-  return parse_scenario(text, path, diagnostics);
+  const std::optional<std::string> text =
+      kb::read_input_file(path, diagnostics, kMaxScenarioBytes, "a scenario");
+  if (!text) return std::nullopt;
+  return parse_scenario(*text, path, diagnostics);
 }
 
 }  // namespace interrap::domains

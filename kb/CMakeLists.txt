@@ -1,2 +1,3 @@
 interrap_add_layer(kb
-  SOURCES diagnostic.cpp term.cpp fact_base.cpp formula.cpp query.cpp compiled_query.cpp lexer.cpp parser.cpp printer.cpp spelling.cpp)
+  SOURCES diagnostic.cpp term.cpp fact_base.cpp formula.cpp query.cpp compiled_query.cpp lexer.cpp parser.cpp printer.cpp spelling.cpp
+          input_file.cpp)

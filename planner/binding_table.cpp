@@ -7,6 +7,7 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "kb/input_file.h"
 #include "reactor/pattern_parser.h"
 
 namespace interrap::planner {
@@ -504,14 +505,9 @@ std::optional<BindingTable> parse_binding_table(std::string_view text, const std
 }
 
 std::optional<BindingTable> load_binding_table(const std::string& path, kb::Diagnostics& diagnostics) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    diagnostics.error(path, {}, "cannot read the file");
-    return std::nullopt;
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_binding_table(text.str(), path, diagnostics);
+  const std::optional<std::string> text = kb::read_input_file(path, diagnostics);
+  if (!text) return std::nullopt;
+  return parse_binding_table(*text, path, diagnostics);
 }
 
 bool resolve_bindings(const Domain& domain, BindingTable& table, kb::Diagnostics& diagnostics) {

@@ -3,6 +3,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "kb/input_file.h"
 #include "reactor/pattern_checker.h"
 #include "reactor/pattern_parser.h"
 
@@ -41,14 +42,8 @@ bool PatternLibrary::add_text(std::string_view text, const std::string& file, kb
 }
 
 bool PatternLibrary::add_file(const std::string& path, kb::Diagnostics& diagnostics) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    diagnostics.error(path, {}, "cannot read the file");
-    return false;
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return add_text(text.str(), path, diagnostics);
+  const std::optional<std::string> text = kb::read_input_file(path, diagnostics);
+  return text && add_text(*text, path, diagnostics);
 }
 
 void PatternLibrary::add(Pattern pattern) {

@@ -12,7 +12,7 @@ function(interrap_add_test name)
 endfunction()
 
 interrap_add_test(kb_test SOURCES kb/term_test.cpp kb/fact_base_test.cpp kb/query_test.cpp kb/parser_test.cpp
-  kb/blackboard_test.cpp LIBS interrap::kb)
+  kb/blackboard_test.cpp kb/input_file_test.cpp LIBS interrap::kb)
 interrap_add_test(kb_collect_test SOURCES kb/collect_test.cpp LIBS interrap::kb)
 interrap_add_test(cli_test SOURCES cli/cli_test.cpp LIBS interrap::kb)
 add_dependencies(cli_test interrap)

@@ -85,6 +85,20 @@ TEST(Cli, HelpGoesToStdoutAndExitsZero) {
   EXPECT_TRUE(r.err.empty()) << r.err;
 }
 
+// Every file a user hands the CLI goes through one bounded reader (kb/input_file.h): an endless input
+// is refused at once with the file's name, exit 2, whatever the command.
+TEST(Cli, AnEndlessInputIsRefusedAtOnceWithItsName) {
+  const std::string message =
+      "/dev/zero:1:1: error: the file is larger than 16777216 bytes, the most an input file may have\n";
+  const CliRun check = run_cli("check /dev/zero");
+  EXPECT_EQ(check.exit_code, 2);
+  EXPECT_EQ(check.err, message);
+  const CliRun scenario = run_cli("run /dev/zero --quiet");
+  EXPECT_EQ(scenario.exit_code, 2);
+  EXPECT_EQ(scenario.err,
+            "/dev/zero:1:1: error: the file is larger than 8388608 bytes, the most a scenario may have\n");
+}
+
 TEST(Cli, VersionPrintsTheProjectVersion) {
   CliRun r = run_cli("--version");
   EXPECT_EQ(r.exit_code, 0);

@@ -169,7 +169,7 @@ TEST(Tune, BadParameterFilesNameTheirPosition) {
   }
   const CliRun missing = run_cli("tune " + kTinyRun + " --params /nonexistent/p.yaml");
   EXPECT_EQ(missing.exit_code, 2);
-  EXPECT_EQ(missing.err, "/nonexistent/p.yaml: error: cannot read the parameter file\n");
+  EXPECT_EQ(missing.err, "/nonexistent/p.yaml: error: cannot read the file\n");
 }
 
 TEST(Tune, BadFlagsExitTwoWithAMessage) {
