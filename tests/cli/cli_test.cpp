@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <cstdlib>
@@ -297,7 +298,23 @@ TEST(Cli, UnknownSubcommandIsAUsageError) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_TRUE(r.out.empty()) << r.out;
   EXPECT_NE(r.err.find("frobnicate"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("Usage"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("(interrap --help lists the options)"), std::string::npos) << r.err;
+}
+
+// A bad flag is one line that names the flag, what it wants and what it got, and points to --help.
+TEST(Cli, ABadFlagValueIsOneLineThatNamesTheFlag) {
+  CliRun r = run_cli("run --seed abc");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_EQ(r.err,
+            "interrap: error: --seed: expected a whole number from 0 to 18446744073709551615, got 'abc' "
+            "(interrap run --help lists the options)\n");
+  r = run_cli("plan --timeout soon a.hddl b.hddl");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("--timeout"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("soon"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("(interrap plan --help lists the options)"), std::string::npos) << r.err;
 }
 
 TEST(Cli, UnknownFlagIsAUsageError) {
