@@ -43,11 +43,12 @@ install_packages() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 }
 
+# configure_and_build DIR TARGET [CMAKE ARGS...]: TARGET "all" builds everything.
 configure_and_build() {
-  local dir=$1
-  shift
+  local dir=$1 target=$2
+  shift 2
   cmake -S "$here" -B "$dir" -G Ninja "$@" >/dev/null
-  cmake --build "$dir" -j "$jobs"
+  cmake --build "$dir" -j "$jobs" --target "$target"
 }
 
 mode=${1:-run}
@@ -55,23 +56,24 @@ mode=${1:-run}
 case "$mode" in
   run)
     install_packages "${packages[@]}"
-    configure_and_build "$here/build/release" -DCMAKE_BUILD_TYPE=Release
+    # Only the executable: the tests and benchmarks are built by the test mode.
+    configure_and_build "$here/build/release" interrap -DCMAKE_BUILD_TYPE=Release
     exec "$here/build/release/cli/interrap" "$@"
     ;;
   test)
     install_packages "${packages[@]}" "${test_packages[@]}"
-    configure_and_build "$here/build/release" -DCMAKE_BUILD_TYPE=Release
+    configure_and_build "$here/build/release" all -DCMAKE_BUILD_TYPE=Release
     ctest --test-dir "$here/build/release" --output-on-failure -j "$jobs" -LE soak "$@"
     ;;
   soak)
     # The soak run (docs/reliability.md): 10,000 simulated seconds per world with faults, memory flat.
     install_packages "${packages[@]}" "${test_packages[@]}"
-    configure_and_build "$here/build/release" -DCMAKE_BUILD_TYPE=Release
+    configure_and_build "$here/build/release" all -DCMAKE_BUILD_TYPE=Release
     ctest --test-dir "$here/build/release" --output-on-failure -L soak "$@"
     ;;
   sanitize)
     install_packages "${packages[@]}"
-    configure_and_build "$here/build/sanitize" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DINTERRAP_SANITIZE=ON \
+    configure_and_build "$here/build/sanitize" all -DCMAKE_BUILD_TYPE=RelWithDebInfo -DINTERRAP_SANITIZE=ON \
       -DINTERRAP_BUILD_BENCHMARKS=OFF
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1 \
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
