@@ -21,7 +21,7 @@ interrap_add_layer(domains
   SOURCES primitives.cpp scenario.cpp faults.cpp dock_state.cpp embedded.cpp simulation.cpp forks_problem.cpp ${embedded_files}
           yaml_tree.cpp
           grid/grid_world.cpp
-          khepera/khepera_robot.cpp khepera/khepera_world.cpp khepera/khepera_interface.cpp
+          khepera/khepera_robot.cpp khepera/khepera_world.cpp khepera/khepera_interface.cpp world.cpp
           forks/dock_floor.cpp forks/forks_agent.cpp forks/forks_cooperation.cpp order_feasibility.cpp
   DEPENDS interrap::reactor interrap::planner interrap::cooperation box2d::box2d fcl
   PRIVATE_DEPENDS yaml-cpp)

@@ -11,20 +11,14 @@
 
 #include "domains/embedded.h"
 #include "domains/forks_problem.h"
-#include "domains/grid/grid_world.h"
-#include "domains/khepera/khepera_interface.h"
-#include "domains/khepera/khepera_world.h"
 #include "domains/order_feasibility.h"
 #include "domains/primitives.h"
+#include "domains/world.h"
 #include "kb/blackboard.h"
 #include "kb/printer.h"
 #include "reactor/behaviour_component.h"
 
 namespace interrap::domains {
-
-std::string_view to_string(WorldKind w) {
-  return w == WorldKind::grid ? "grid" : "khepera";
-}
 
 std::string_view to_string(OrderState s) {
   switch (s) {
@@ -191,17 +185,8 @@ struct Simulation::Impl final : OrderOffice {
     std::stable_sort(impossible.begin(), impossible.end(), [&](std::size_t a, std::size_t b) {
       return scenario_.orders[a].release < scenario_.orders[b].release;
     });
-    if (options.world == WorldKind::grid) {
-      own_dock = std::make_unique<DockState>(scenario_);
-      dock = own_dock.get();
-      grid = std::make_unique<grid::GridWorld>(scenario_, *dock);
-    } else {
-      khepera = std::make_unique<khepera::KheperaWorld>(scenario_);
-      dock = &khepera->dock();
-      for (std::size_t i = 0; i < scenario_.forklifts.size(); ++i) {
-        khepera_interfaces.push_back(std::make_unique<khepera::KheperaInterface>(*khepera, i));
-      }
-    }
+    world = make_world(options.world, scenario_);
+    dock = &world->dock();
     for (std::size_t i = 0; i < scenario_.forklifts.size(); ++i) {
       auto a = std::make_unique<Agent>();
       a->id = scenario_.forklifts[i].id;
@@ -278,9 +263,7 @@ struct Simulation::Impl final : OrderOffice {
   std::size_t agent_count() const override { return agents.size(); }
   const std::string& agent_id(std::size_t a) const override { return agents[a]->id; }
   Cell agent_cell(std::size_t a) const override { return position(a); }
-  Heading agent_heading(std::size_t a) const override {
-    return grid ? grid->heading(a) : khepera->heading_of(a);
-  }
+  Heading agent_heading(std::size_t a) const override { return world->heading_of(a); }
   bool agent_crashed(std::size_t a) const override { return agents[a]->crashed; }
   void tell_agent(std::size_t a, const kb::Term& message) override {
     if (!agents[a]->crashed) agents[a]->deliver(message);
@@ -333,11 +316,8 @@ struct Simulation::Impl final : OrderOffice {
   bool allocation_failing = false;  // fail() called by the allocation: it knows
   const reactor::PatternLibrary& library;
   RunOptions options;
-  std::unique_ptr<DockState> own_dock;
-  DockState* dock = nullptr;
-  std::unique_ptr<grid::GridWorld> grid;
-  std::unique_ptr<khepera::KheperaWorld> khepera;
-  std::vector<std::unique_ptr<khepera::KheperaInterface>> khepera_interfaces;
+  std::unique_ptr<World> world;
+  DockState* dock = nullptr;  // the world's
   std::vector<std::unique_ptr<Agent>> agents;
   std::vector<OrderRecord> orders;
   std::vector<std::optional<std::string>> impossible_reasons;  // per order: why no fleet could do it
@@ -356,28 +336,12 @@ struct Simulation::Impl final : OrderOffice {
   std::chrono::steady_clock::time_point started;
   double wall_seconds = 0.0;
 
-  reactor::WorldInterface& world_interface(std::size_t i) {
-    if (grid) return grid->interface(i);
-    return *khepera_interfaces[i];
-  }
-  double time() const { return grid ? grid->time() : khepera->time(); }
-  Cell position(std::size_t i) const { return grid ? grid->position(i) : khepera->cell_of(i); }
-  void advance_world() {
-    if (grid) {
-      grid->step();
-      return;
-    }
-    khepera->step();
-    for (auto& wif : khepera_interfaces)
-      wif->step();
-  }
-  const RobotCollisions& robot_collisions(std::size_t i) const {
-    return grid ? grid->collisions(i) : khepera->attribution(i);
-  }
-  std::uint64_t collisions() const {
-    return grid ? grid->blocked_moves()
-                : khepera->robot_robot_collisions() + khepera->robot_static_collisions();
-  }
+  reactor::WorldInterface& world_interface(std::size_t i) { return world->interface(i); }
+  double time() const { return world->time(); }
+  Cell position(std::size_t i) const { return world->cell_of(i); }
+  void advance_world() { world->step(); }
+  const RobotCollisions& robot_collisions(std::size_t i) const { return world->collisions(i); }
+  std::uint64_t collisions() const { return world->collision_count(); }
 
   // What every forklift knows of the dock before it starts: its name and where the places are, with
   // the floor fields from which each place can be served.
@@ -697,7 +661,7 @@ struct Simulation::Impl final : OrderOffice {
   void inject_faults() {
     for (const Fault* f : schedule.due(time())) {
       faults_happened.push_back(to_string(*f));
-      if (khepera) apply_fault(*f, *khepera);
+      world->apply_fault(*f);
       if (f->kind != Fault::Kind::crash || f->robot_index >= agents.size()) continue;
       Agent& a = *agents[f->robot_index];
       a.crashed = true;
@@ -714,11 +678,9 @@ struct Simulation::Impl final : OrderOffice {
       Agent& a = *agents[i];
       const StepSnapshot::Robot& r = s.robots[i];
       auto event = [&](const char* kind) { s.events.push_back(StepSnapshot::Event{a.id, kind, r.x, r.y}); };
-      if (grid) {
-        const std::uint64_t blocked = grid->blocked_moves(i);
-        if (blocked > a.seen_blocked) event("blocked");
-        a.seen_blocked = blocked;
-      }
+      const std::uint64_t blocked = world->blocked_moves(i);
+      if (blocked > a.seen_blocked) event("blocked");
+      a.seen_blocked = blocked;
       const std::uint64_t reactors = a.bbc->reactor_successes();
       if (reactors > a.seen_reactors) event("dodge");
       a.seen_reactors = reactors;
@@ -743,17 +705,10 @@ struct Simulation::Impl final : OrderOffice {
       StepSnapshot::Robot r;
       r.id = agents[i]->id;
       r.cell = position(i);
-      if (grid) {
-        r.x = r.cell.x + 0.5;
-        r.y = r.cell.y + 0.5;
-        static constexpr double kAngle[] = {1.5707963267948966, 0.0, -1.5707963267948966, 3.141592653589793};
-        r.theta = kAngle[static_cast<int>(grid->heading(i))];
-      } else {
-        const double cell = scenario_.cell_size;
-        r.x = khepera->x(i) / cell;
-        r.y = khepera->y(i) / cell;
-        r.theta = khepera->theta(i);
-      }
+      const planner::Pose pose = world->pose_in_cells(i);
+      r.x = pose.x;
+      r.y = pose.y;
+      r.theta = pose.theta;
       r.carrying = dock->carried(i);
       r.selected = agents[i]->bbc->last_selected();
       const RobotCollisions& c = robot_collisions(i);
@@ -761,7 +716,7 @@ struct Simulation::Impl final : OrderOffice {
       r.collisions_caused = c.caused;
       s.robots.push_back(std::move(r));
     }
-    s.collisions_begun = grid ? grid->step_collisions() : khepera->step_collisions();
+    s.collisions_begun = world->step_collisions();
     for (const auto& o : orders) {
       if (o.state == OrderState::done) ++s.orders_done;
       if (o.state == OrderState::failed) ++s.orders_failed;
@@ -805,7 +760,7 @@ struct Simulation::Impl final : OrderOffice {
       if (o.state == OrderState::failed) ++s.orders_failed;
       if (o.impossible) ++s.orders_impossible;
     }
-    s.blocked_moves = grid ? grid->blocked_moves() : 0;
+    s.blocked_moves = world->blocked_moves();
     s.collisions = collisions();
     s.sim_seconds = time();
     s.wall_seconds = over ? wall_seconds
@@ -826,7 +781,7 @@ struct Simulation::Impl final : OrderOffice {
       s.robot_collisions.push_back(
           RobotCollisionRecord{agents[i]->id, c.caused, c.caused_static, c.suffered, c.max_pushing_seconds});
     }
-    s.uncaused_collisions = grid ? 0 : khepera->uncaused_collisions();
+    s.uncaused_collisions = world->uncaused_collisions();
     s.term_collections = term_collections;
     s.terms_freed = terms_freed;
     s.term_collections_skipped = term_collections_skipped;

@@ -16,15 +16,13 @@
 #include "domains/dock_state.h"
 #include "domains/faults.h"
 #include "domains/scenario.h"
+#include "domains/world.h"
 #include "kb/blackboard.h"
 #include "reactor/behaviour_component.h"
 #include "reactor/pattern_library.h"
 #include "reactor/trace.h"
 
 namespace interrap::domains {
-
-enum class WorldKind : std::uint8_t { grid, khepera };
-std::string_view to_string(WorldKind w);
 
 /// What the upper layers of one agent (its PBC, its CC) sit on: the forklift's BBC, blackboard and own
 /// pattern library (a copy of the run's, which the PBC extends with the plans it compiles).
