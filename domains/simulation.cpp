@@ -653,7 +653,9 @@ struct Simulation::Impl final : OrderOffice {
       options.observer(s);
     }
     const double limit = scenario_.time_limit;
-    if (all_orders_ended() || time() >= limit || (options.steps && steps >= *options.steps)) finish();
+    if ((!options.until_time_limit && all_orders_ended()) || time() >= limit ||
+        (options.steps && steps >= *options.steps))
+      finish();
     return !over;
   }
 

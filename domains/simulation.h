@@ -175,6 +175,9 @@ struct RunOptions {
   std::vector<Fault> faults;
   /// How orders reach forklifts; empty: the nearest idle forklift gets the next order.
   OrderAllocationFactory allocation;
+  /// Runs to the time limit (or `steps`) even once every order has ended, as a dock that stays open; by
+  /// default a run ends with its last order.
+  bool until_time_limit = false;
   /// Called after every world step with the dock's state; not called when empty.
   std::function<void(const StepSnapshot&)> observer;
   /// After a step, the compound terms nothing holds any more are freed (kb::collect_compounds_if_grown)

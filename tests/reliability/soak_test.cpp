@@ -167,6 +167,9 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
   domains::RunOptions options;
   options.world = world;
   options.seed = 1;
+  // The dock stays open to the end: the fleet idles once the orders have ended (the orders no fleet
+  // could do are refused at their release and no longer keep the run going).
+  options.until_time_limit = true;
   for (const auto& spec : fault_specs) {
     std::string error;
     auto f = domains::parse_fault_option(spec, s, error);
