@@ -97,11 +97,11 @@ class ForksPlanningLayer final : public domains::AgentLayers {
     for (const GoalEvent& e : pbc_.take_events()) {
       if (e.state != GoalState::failed) continue;
       // The order cannot be done here: the dock hears why.
-      auto it = orders_.find(kb::to_string(e.goal));
-      if (it == orders_.end()) continue;
+      const std::optional<kb::Term> order = order_of(e.goal);
+      if (!order) continue;
       context_.bbc.send_message(kb::Term::compound(
-          "tell", {kb::Term::symbol("dock"), kb::Term::compound("failed", {kb::Term::symbol(it->second),
-                                                                           kb::Term::string(e.reason)})}));
+          "tell",
+          {kb::Term::symbol("dock"), kb::Term::compound("failed", {*order, kb::Term::string(e.reason)})}));
     }
   }
 
@@ -112,7 +112,10 @@ class ForksPlanningLayer final : public domains::AgentLayers {
       const auto a = m.arguments();
       const kb::Term goal =
           kb::Term::compound("treat_order", {kb::Term::symbol(context_.id), a[1], a[2], a[3]});
-      orders_[kb::to_string(goal)] = std::string(a[0].as_symbol().name());
+      // The mental model holds which order each goal serves: order_goal(Id, Goal).
+      if (const std::optional<kb::Term> earlier = order_of(goal))
+        mental().retract_fact(order_goal_, std::array<kb::Term, 2>{*earlier, goal});
+      mental().assert_fact(order_goal_, std::array<kb::Term, 2>{a[0], goal});
     } else if (name == "joint_plan" && m.arity() == 4) {
       // joint_plan(Passer, Yielder, YieldNode, path(...)) from the CC: the yielder steps aside.
       const auto a = m.arguments();
@@ -134,18 +137,20 @@ class ForksPlanningLayer final : public domains::AgentLayers {
       // plans, and its own plans fail against it: they do not count until deadlock(ended).
       pbc_.hold_goals(m.arguments()[0].as_symbol().name() == "open");
     } else if (name == "cancel" && m.arity() == 1) {
-      const std::string id(m.arguments()[0].as_symbol().name());
-      for (auto it = orders_.begin(); it != orders_.end(); ++it) {
-        if (it->second != id) continue;
+      const kb::Term& id = m.arguments()[0];
+      if (const std::optional<kb::Term> goal = goal_of(id)) {
         for (const GoalRecord& g : pbc_.goals()) {
-          if (kb::to_string(g.goal) == it->first) {
-            pbc_.withdraw(g.goal, "order " + id + " was cancelled");
+          if (g.goal == *goal) {
+            pbc_.withdraw(g.goal, "order " + std::string(id.as_symbol().name()) + " was cancelled");
             break;
           }
         }
-        orders_.erase(it);
-        break;
+        mental().retract_fact(order_goal_, std::array<kb::Term, 2>{id, *goal});
       }
+    } else if (name == "order_done" && m.arity() == 1) {
+      const kb::Term& id = m.arguments()[0];
+      if (const std::optional<kb::Term> goal = goal_of(id))
+        mental().retract_fact(order_goal_, std::array<kb::Term, 2>{id, *goal});
     }
   }
 
@@ -238,11 +243,32 @@ class ForksPlanningLayer final : public domains::AgentLayers {
     return out;
   }
 
+  kb::FactBase& mental() const { return context_.blackboard.planning_view().mental(); }
+  // The order a goal serves, and the goal of an order: order_goal(Id, Goal) in the mental model.
+  std::optional<kb::Term> order_of(const kb::Term& goal) const {
+    if (const kb::Relation* r = mental().relation({order_goal_, 2})) {
+      for (std::uint32_t row : r->rows()) {
+        const auto a = r->row(row);
+        if (a[1] == goal) return a[0];
+      }
+    }
+    return std::nullopt;
+  }
+  std::optional<kb::Term> goal_of(const kb::Term& order) const {
+    if (const kb::Relation* r = mental().relation({order_goal_, 2})) {
+      for (std::uint32_t row : r->rows()) {
+        const auto a = r->row(row);
+        if (a[0] == order) return a[1];
+      }
+    }
+    return std::nullopt;
+  }
+
   domains::AgentContext& context_;
   FloorGeometry geometry_;
   PlanningComponent pbc_;
   const Domain& domain_;
-  std::map<std::string, std::string> orders_;  // goal text -> order id
+  const kb::Symbol order_goal_ = kb::Symbol::intern("order_goal");
 };
 
 }  // namespace
