@@ -1,7 +1,6 @@
 #include "domains/forks/forks_agent.h"
 
 #include <algorithm>
-#include <map>
 #include <string>
 #include <tuple>
 #include <utility>
