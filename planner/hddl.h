@@ -73,6 +73,21 @@ struct Condition {
   SourcePosition position;
 };
 
+/// True for `()` and `(and)`, the condition that always holds.
+inline bool is_empty(const Condition& c) {
+  return c.kind == Condition::Kind::conjunction && c.children.empty();
+}
+
+/// `(and a b)`, or one of them when the other is empty: a method's precondition with its constraints.
+inline Condition conjoin(const Condition& a, const Condition& b) {
+  if (is_empty(b)) return a;
+  if (is_empty(a)) return b;
+  Condition out;
+  out.position = a.position;
+  out.children = {a, b};
+  return out;
+}
+
 /// The effect of an action. Deletes happen before adds, so an atom both deleted and added holds after.
 struct Effect {
   enum class Kind : std::uint8_t {
@@ -113,7 +128,10 @@ struct Method {
   std::string name;
   std::vector<TypedName> parameters;
   TaskCall task;
-  Condition precondition;          ///< the empty conjunction when the method has none
+  Condition precondition;  ///< the empty conjunction when the method has none
+  /// `:constraints`: conditions on the method's variables, mostly `(not (= ?a ?b))`. They hold when the
+  /// method is chosen, exactly as its precondition does; the empty conjunction when absent.
+  Condition constraints;
   std::vector<TaskCall> subtasks;  ///< in the total order of :ordered-subtasks or :ordering
   SourcePosition position;
 };
@@ -175,6 +193,7 @@ struct Problem {
   SourcePosition htn_position;
   std::vector<TypedName> htn_parameters;  ///< variables the initial task network may use
   std::vector<TaskCall> htn_subtasks;     ///< the initial task network, in its total order
+  Condition htn_constraints;              ///< `:constraints` of the :htn; hold in the initial state
   std::vector<GroundAtom> init;
   std::optional<Condition> goal;
 };

@@ -118,6 +118,7 @@ class Checker {
     scope.push(problem.htn_parameters);
     for (const auto& s : problem.htn_subtasks)
       task_call(s, scope, owner);
+    condition(problem.htn_constraints, scope, owner);
     for (const auto& atom : problem.init) {
       Scope empty;
       check_atom(atom.predicate, atom.arguments, atom.position, empty, "the :init");
@@ -340,6 +341,7 @@ class Checker {
       }
     }
     condition(m.precondition, scope, owner);
+    condition(m.constraints, scope, owner);
     for (const auto& s : m.subtasks)
       task_call(s, scope, owner);
   }

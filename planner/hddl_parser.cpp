@@ -535,10 +535,6 @@ class Parser {
         break;
       }
       const Node& value = c.next();
-      if (key.token.text == ":constraints") {
-        unsupported(key.position(), "constraints (:constraints) are");
-        continue;
-      }
       if (std::find(allowed.begin(), allowed.end(), key.token.text) == allowed.end()) {
         std::string list;
         for (std::size_t i = 0; i < allowed.size(); ++i) {
@@ -599,7 +595,9 @@ class Parser {
   }
 
   // method ::= '(' ':method' NAME ':parameters' parameters ':task' task-call
-  //                [ ':precondition' condition ] [ network ] ')'
+  //                [ ':precondition' condition ] [ network ] [ ':constraints' condition ] ')'
+  // HDDL's constraints are (in)equalities of variables; any condition is read and, like the
+  // precondition, must hold when the method is chosen.
   void method(Cursor& c, const Node& item, Domain& domain) {
     Method method;
     method.position = item.position();
@@ -607,7 +605,7 @@ class Parser {
     const std::string owner = "method '" + method.name + "'";
     auto values = keyword_values(c,
                                  {":parameters", ":task", ":precondition", ":ordered-subtasks",
-                                  ":ordered-tasks", ":subtasks", ":tasks", ":ordering"},
+                                  ":ordered-tasks", ":subtasks", ":tasks", ":ordering", ":constraints"},
                                  owner);
     if (auto it = values.find(":parameters"); it != values.end())
       method.parameters = parameters(value(it->second));
@@ -618,6 +616,8 @@ class Parser {
     }
     if (auto it = values.find(":precondition"); it != values.end())
       method.precondition = condition(value(it->second), 0);
+    if (auto it = values.find(":constraints"); it != values.end())
+      method.constraints = condition(value(it->second), 0);
     WrittenNetwork network = written_network(values, owner);
     method.subtasks = order_network(std::move(network), owner);
     domain.methods.push_back(std::move(method));
@@ -1096,14 +1096,18 @@ class Parser {
     }
   }
 
-  // htn ::= '(' ':htn' [ ':parameters' parameters ] [ network ] ')'
+  // htn ::= '(' ':htn' [ ':parameters' parameters ] [ network ] [ ':constraints' condition ] ')'
   void htn(Cursor& c, const Node& item, Problem& problem) {
     problem.htn_position = item.position();
     const std::string owner = "the :htn";
-    auto values = keyword_values(
-        c, {":parameters", ":ordered-subtasks", ":ordered-tasks", ":subtasks", ":tasks", ":ordering"}, owner);
+    auto values = keyword_values(c,
+                                 {":parameters", ":ordered-subtasks", ":ordered-tasks", ":subtasks", ":tasks",
+                                  ":ordering", ":constraints"},
+                                 owner);
     if (auto it = values.find(":parameters"); it != values.end())
       problem.htn_parameters = parameters(value(it->second));
+    if (auto it = values.find(":constraints"); it != values.end())
+      problem.htn_constraints = condition(value(it->second), 0);
     problem.htn_subtasks = order_network(written_network(values, owner), owner);
   }
 

@@ -202,7 +202,7 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
       s.head.push_back(compiler.arg(t));
       if (!s.head.back().variable || !head_slots.insert(s.head.back().value).second) s.simple_head = false;
     }
-    s.precondition = compiler.formula(m.precondition);
+    s.precondition = compiler.formula(conjoin(m.precondition, m.constraints));
     s.residual = !top_literals(s.precondition, s.own);
     for (const auto& st : m.subtasks) {
       Subtask sub;
@@ -216,7 +216,7 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
     methods.push_back(std::move(s));
   }
 
-  // The initial task network; with :htn parameters it is the method of a synthetic task.
+  // The initial task network; with :htn parameters or constraints it is the method of a synthetic task.
   {
     MethodSchema top;
     top.name = "__top";
@@ -232,8 +232,10 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
         sub.args.push_back(compiler.arg(t));
       top.subtasks.push_back(std::move(sub));
     }
+    top.precondition = compiler.formula(problem.htn_constraints);
+    top.residual = !top_literals(top.precondition, top.own);
     top.base_slots = static_cast<std::uint32_t>(top.slot_types.size());
-    if (top.param_count > 0) {
+    if (top.param_count > 0 || !is_empty(problem.htn_constraints)) {
       TaskSchema t;
       t.name = "__top";
       top_task = static_cast<std::uint32_t>(tasks.size());

@@ -282,6 +282,7 @@ class Verifier {
                                        ", but the problem's :htn has '" + wanted + "' there");
       }
     }
+    root_binding_ = b;
     for (const auto& p : problem_.htn_parameters) {
       if (auto it = b.find(p.name); it != b.end() && !has_type(it->second, p.type)) {
         error(plan_.root_position,
@@ -430,6 +431,7 @@ class Verifier {
         args.push_back(t.name);
       state.insert(atom_key(atom.predicate, args));
     }
+    check_htn_constraints(state);
     std::size_t next_check = 0;
     for (std::size_t step = 0; step <= plan_.actions.size(); ++step) {
       while (next_check < checks_.size() && checks_[next_check].step == step) {
@@ -477,13 +479,37 @@ class Verifier {
     for (const auto& p : method.parameters) {
       if (!c.binding.count(p.name)) free.push_back(p);
     }
+    const Condition condition = conjoin(method.precondition, method.constraints);
     Binding b = c.binding;
     const bool ok = quantify(
-        free, 0, b, [&](Binding& x) { return holds(method.precondition, x, state); }, false);
+        free, 0, b, [&](Binding& x) { return holds(condition, x, state); }, false);
     if (!ok) {
       Binding shown = c.binding;
-      error(d.position, id_text(d.id) + ": the precondition of method '" + d.method + "' does not hold: " +
-                            failing_part(method.precondition, shown, state) + " is false");
+      Binding own = c.binding;
+      const bool precondition_holds = quantify(
+          free, 0, own, [&](Binding& x) { return holds(method.precondition, x, state); }, false);
+      const bool blame_constraints = precondition_holds && !is_empty(method.constraints);
+      const Condition& failed = blame_constraints ? method.constraints : condition;
+      error(d.position, id_text(d.id) + ": the " + (blame_constraints ? "constraints" : "precondition") +
+                            " of method '" + d.method + "' " + (blame_constraints ? "do" : "does") +
+                            " not hold: " + failing_part(failed, shown, state) + " is false");
+    }
+  }
+
+  // The :constraints of the :htn, under the binding of the root tasks, in the initial state.
+  void check_htn_constraints(const State& state) {
+    if (is_empty(problem_.htn_constraints)) return;
+    std::vector<TypedName> free;
+    for (const auto& p : problem_.htn_parameters) {
+      if (!root_binding_.count(p.name)) free.push_back(p);
+    }
+    Binding b = root_binding_;
+    const bool ok = quantify(
+        free, 0, b, [&](Binding& x) { return holds(problem_.htn_constraints, x, state); }, false);
+    if (!ok) {
+      Binding shown = root_binding_;
+      error(plan_.root_position, "the :constraints of the :htn do not hold for the root tasks: " +
+                                     failing_part(problem_.htn_constraints, shown, state) + " is false");
     }
   }
 
@@ -497,6 +523,7 @@ class Verifier {
   std::unordered_map<std::uint64_t, Node> nodes_;
   std::vector<std::uint64_t> leaves_;
   std::vector<Check> checks_;
+  Binding root_binding_;  // the :htn's parameters as the root tasks bind them
   std::size_t errors_ = 0;
 };
 
