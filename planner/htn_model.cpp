@@ -371,7 +371,10 @@ std::vector<bool> CompiledProblem::domain_of(const Arg& a,
 void CompiledProblem::add_changes(const EffectNode& e, const ActionSchema& a, Changes& changes) const {
   if (e.kind == Effect::Kind::add || e.kind == Effect::Kind::remove) {
     auto& per_arg = changes[e.atom.predicate];
-    if (per_arg.empty()) per_arg.assign(e.atom.args.size(), std::vector<bool>(object_names.size(), false));
+    // One entry more than the arguments, so that a changed predicate without arguments, such as
+    // Monroe's (l2), is not mistaken for one nothing changes (an empty entry).
+    if (per_arg.empty())
+      per_arg.assign(e.atom.args.size() + 1, std::vector<bool>(object_names.size(), false));
     for (std::size_t i = 0; i < e.atom.args.size(); ++i) {
       const auto d = domain_of(e.atom.args[i], a.slot_types);
       for (std::size_t o = 0; o < d.size(); ++o) {
@@ -485,7 +488,7 @@ void CompiledProblem::pull_into(MethodSchema& m, const std::vector<Necessary>& n
       const Change c = may_change(r, m.slot_types, before, &changeable);
       if (std::find(m.literals.begin(), m.literals.end(), r) != m.literals.end()) continue;
       if (c == Change::never) {
-        if (has_fresh && !r.positive) continue;
+        if (has_fresh && (!r.positive || r.equality)) continue;  // nothing binds its fresh slots
         kept.push_back(r);
         if (has_fresh) m.existentials = true;
       } else if (!has_fresh) {
@@ -494,10 +497,14 @@ void CompiledProblem::pull_into(MethodSchema& m, const std::vector<Necessary>& n
     }
     // Existential slots that no kept literal uses are dropped again.
     std::set<std::uint32_t> used;
+    auto use = [&](const Arg& a) {
+      if (a.variable && a.value >= slots_before) used.insert(a.value);
+    };
     for (const auto& l : kept) {
-      for (const auto& a : l.atom.args) {
-        if (a.variable && a.value >= slots_before) used.insert(a.value);
-      }
+      for (const auto& a : l.atom.args)
+        use(a);
+      use(l.left);
+      use(l.right);
     }
     if (used.size() != m.slot_types.size() - slots_before) {
       std::map<std::uint32_t, std::uint32_t> renumber;
@@ -507,10 +514,14 @@ void CompiledProblem::pull_into(MethodSchema& m, const std::vector<Necessary>& n
         types.push_back(m.slot_types[u]);
       }
       m.slot_types = types;
+      auto move = [&](Arg& a) {
+        if (a.variable && a.value >= slots_before) a.value = renumber.at(a.value);
+      };
       for (auto& l : kept) {
-        for (auto& a : l.atom.args) {
-          if (a.variable && a.value >= slots_before) a.value = renumber.at(a.value);
-        }
+        for (auto& a : l.atom.args)
+          move(a);
+        move(l.left);
+        move(l.right);
       }
     }
     m.literals.insert(m.literals.end(), kept.begin(), kept.end());
