@@ -1,8 +1,14 @@
-// interrap plan DOMAIN.hddl PROBLEM.hddl [--timeout SECONDS] [--node-limit N] [--verify]
+// interrap plan DOMAIN.hddl PROBLEM.hddl [--timeout SECONDS] [--node-limit N] [--memory-limit SIZE]
+//                                       [--verify]
 
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <chrono>
 #include <cstdint>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -18,11 +24,66 @@
 namespace interrap::cli {
 namespace {
 
+// The time limit counts from here: the process's static initialisation, before the files are read.
+const std::chrono::steady_clock::time_point kProcessStart = std::chrono::steady_clock::now();
+
+// kAnswerReserve: the search stops this long before the limit, so that verifying and printing a plan
+// found at the last moment still ends within it (a plan of 10^5 steps takes some tenths to verify).
+constexpr double kAnswerReserve = 0.15;
+
+// kVerifyGrace: --verify may run this far past the limit before it gives up (the answer is then a
+// timeout); the planner's answer must come within the limit plus half a second.
+constexpr double kVerifyGrace = 0.3;
+
+/// The default memory limit, as at IPC 2020.
+constexpr std::uint64_t kDefaultMemoryLimit = std::uint64_t{8} << 30;
+
+// "8G", "512M", "100K" (binary units) or a number of bytes; nothing when the text is not one.
+std::optional<std::uint64_t> parse_size(const std::string& text) {
+  std::uint64_t value = 0;
+  const char* begin = text.data();
+  const char* end = begin + text.size();
+  const auto [stop, error] = std::from_chars(begin, end, value);
+  if (text.empty() || error != std::errc() || stop == begin) return std::nullopt;
+  std::string unit(stop, end);
+  for (auto& ch : unit)
+    ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  int shift = 0;
+  if (unit.empty() || unit == "B") {
+    shift = 0;
+  } else if (unit == "K" || unit == "KB" || unit == "KIB") {
+    shift = 10;
+  } else if (unit == "M" || unit == "MB" || unit == "MIB") {
+    shift = 20;
+  } else if (unit == "G" || unit == "GB" || unit == "GIB") {
+    shift = 30;
+  } else if (unit == "T" || unit == "TB" || unit == "TIB") {
+    shift = 40;
+  } else {
+    return std::nullopt;
+  }
+  if (value == 0 || value > (std::numeric_limits<std::uint64_t>::max() >> shift)) return std::nullopt;
+  return value << shift;
+}
+
+std::string size_text(std::uint64_t bytes) {
+  std::ostringstream out;
+  if (bytes % (std::uint64_t{1} << 30) == 0) {
+    out << (bytes >> 30) << " GiB";
+  } else if (bytes % (std::uint64_t{1} << 20) == 0) {
+    out << (bytes >> 20) << " MiB";
+  } else {
+    out << bytes << " bytes";
+  }
+  return out.str();
+}
+
 struct PlanOptions {
   std::string domain;
   std::string problem;
   double timeout = planner::kDefaultTimeLimitSeconds;
   std::uint64_t node_limit = planner::kDefaultNodeLimit;
+  std::string memory_limit = "8G";
   bool verify = false;
 };
 
@@ -38,8 +99,10 @@ int run_plan(const PlanOptions& options) {
   std::cerr << diagnostics.format();  // warnings
 
   planner::PlannerOptions limits;
-  limits.time_limit_seconds = options.timeout;
+  limits.start = kProcessStart;
+  limits.time_limit_seconds = std::max(options.timeout - kAnswerReserve, options.timeout * 0.5);
   limits.node_limit = options.node_limit;
+  limits.memory_limit_bytes = parse_size(options.memory_limit).value_or(kDefaultMemoryLimit);
   const planner::PlanResult result = planner::solve(*domain, *problem, limits);
   const auto& s = result.statistics;
   std::ostringstream searched_text;
@@ -60,6 +123,10 @@ int run_plan(const PlanOptions& options) {
       case planner::PlanStatus::too_large:
         std::cerr << ": the problem has more than " << planner::kMaxGroundAtoms << " ground atoms";
         break;
+      case planner::PlanStatus::memory_limit:
+        std::cerr << ": the search would use more than " << size_text(limits.memory_limit_bytes) << " ("
+                  << searched << "); raise --memory-limit";
+        break;
       case planner::PlanStatus::solved:
         break;
     }
@@ -68,7 +135,17 @@ int run_plan(const PlanOptions& options) {
   }
   if (options.verify) {
     kb::Diagnostics verification;
-    if (!planner::verify_plan(*domain, *problem, result.plan, "<plan>", verification)) {
+    const auto deadline = kProcessStart + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                              std::chrono::duration<double>(options.timeout + kVerifyGrace));
+    const std::optional<bool> valid =
+        planner::verify_plan_until(*domain, *problem, result.plan, "<plan>", verification, deadline);
+    if (!valid) {
+      std::cerr << "interrap plan: timeout: a plan of " << result.plan.actions.size()
+                << " actions was found (" << searched << "), but verifying it did not end within "
+                << options.timeout << " s; raise --timeout\n";
+      return kExitGoalNotReached;
+    }
+    if (!*valid) {
       std::cerr << verification.format() << "interrap plan: the plan failed verification\n";
       return kExitGoalNotReached;
     }
@@ -87,16 +164,27 @@ void add_plan_command(CLI::App& app, int& exit_code) {
       app.add_subcommand("plan", "Solve a total-order HDDL problem; print the plan in IPC 2020 format");
   plan->footer(
       "Prints the plan to stdout ('==>' ... '<=='), and a one-line summary to stderr.\n"
-      "Exit 0 with a plan; 1 when no plan exists, the time or node limit is reached, or --verify fails;\n"
+      "Exit 0 with a plan; 1 when no plan exists, the time, node or memory limit is reached, or --verify\n"
+      "fails;\n"
       "2 when a file cannot be read or has errors (printed as file:line:col: error: message).\n\n"
       "Example:\n  interrap plan Transport/domain.hddl Transport/pfile01.hddl --timeout 10 --verify");
   plan->add_option("domain", options->domain, "The HDDL domain file")->required();
   plan->add_option("problem", options->problem, "The HDDL problem file")->required();
-  plan->add_option("--timeout", options->timeout, "Wall-clock limit of the search in seconds")
+  plan->add_option("--timeout", options->timeout,
+                   "Wall-clock limit in seconds, from the start of the process to the answer")
       ->check(CLI::Range(0.001, 1e7))
       ->capture_default_str();
   plan->add_option("--node-limit", options->node_limit, "Limit of search nodes")
       ->check(whole_number_at_least(1))
+      ->capture_default_str();
+  plan->add_option("--memory-limit", options->memory_limit,
+                   "Memory limit of the search: bytes, or a number with K, M, G or T (binary units)")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            return parse_size(text) ? std::string()
+                                    : "expected a size such as 8G, 512M or 1000000, got '" + text + "'";
+          },
+          "SIZE"))
       ->capture_default_str();
   plan->add_flag("--verify", options->verify,
                  "Check the plan with the independent verifier before printing it");

@@ -1,7 +1,10 @@
 #include "planner/htn_model.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cassert>
+#include <cstdio>
 #include <functional>
 #include <set>
 #include <unordered_map>
@@ -18,7 +21,8 @@ constexpr int kPullUpRounds = 64;
 
 }  // namespace
 
-CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
+CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem, Budget* limits)
+    : budget(limits) {
   const TypeHierarchy hierarchy(domain);
   const std::size_t type_count = hierarchy.names().size();
   std::unordered_map<std::string, std::uint32_t> object_index;
@@ -35,6 +39,7 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
   type_objects.assign(type_count, {});
   position_in_type.assign(type_count, std::vector<std::int32_t>(object_names.size(), -1));
   for (std::size_t t = 0; t < type_count; ++t) {
+    poll();
     for (std::uint32_t o = 0; o < object_names.size(); ++o) {
       if (hierarchy.is_subtype(hierarchy.names()[object_type[o]], hierarchy.names()[t])) {
         position_in_type[t][o] = static_cast<std::int32_t>(type_objects[t].size());
@@ -259,6 +264,7 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
 
   initial_state.assign((atom_count + 63) / 64, 0);
   for (const auto& atom : problem.init) {
+    poll();
     std::vector<std::uint32_t> objects;
     for (const auto& t : atom.arguments)
       objects.push_back(object_index.at(t.name));
@@ -270,9 +276,21 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
   order_methods();
   pull_up();
   for (auto& m : methods) {
+    if (budget != nullptr) budget->check_time();
     m.plan = plan_match(m, m.literals, m.filters);
     m.plain_plan = plan_match(m, m.own, {});
   }
+  budget = nullptr;
+}
+
+std::uint64_t resident_bytes() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (f == nullptr) return 0;
+  unsigned long long size = 0, resident = 0;  // NOLINT(google-runtime-int): the format of fscanf
+  const int read = std::fscanf(f, "%llu %llu", &size, &resident);
+  std::fclose(f);
+  if (read != 2) return 0;
+  return static_cast<std::uint64_t>(resident) * static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE));
 }
 
 bool CompiledProblem::top_literals(const Formula& f, std::vector<Literal>& out) {
@@ -416,6 +434,7 @@ std::vector<Changes> CompiledProblem::task_changes() const {
   for (bool changed = true; changed;) {
     changed = false;
     for (std::size_t t = 0; t < tasks.size(); ++t) {
+      if (budget != nullptr) budget->check_time();
       for (auto m : tasks[t].methods) {
         for (const auto& s : methods[m].subtasks) {
           if (s.task != t) changed |= merge(changes[t], changes[s.task]);
@@ -569,8 +588,10 @@ void CompiledProblem::pull_up() {
     }
   }
   for (int round = 0; round < kPullUpRounds; ++round) {
-    for (auto& m : methods)
+    for (auto& m : methods) {
+      if (budget != nullptr) budget->check_time();
       pull_into(m, necessary, changes);
+    }
     bool changed = false;
     for (std::size_t t = 0; t < tasks.size(); ++t) {
       if (tasks[t].primitive) continue;

@@ -12,8 +12,48 @@
 #include <vector>
 
 #include "planner/hddl.h"
+#include "planner/htn_planner.h"
 
 namespace interrap::planner::detail {
+
+/// Thrown when a limit is reached deep inside compiling or searching; caught by HtnPlanner.
+struct Interrupted {
+  PlanStatus::Code code;
+};
+
+/// The resident memory of this process in bytes (from /proc/self/statm; 0 where it cannot be read).
+std::uint64_t resident_bytes();
+
+/// The time and memory limits of one solve, checked cheaply from inner loops.
+class Budget {
+ public:
+  Budget() = default;  // no limits
+  Budget(std::chrono::steady_clock::time_point deadline, std::uint64_t memory_limit_bytes)
+      : deadline_(deadline), memory_limit_(memory_limit_bytes), limited_(true) {}
+
+  /// Counts one unit of work; reads the clock every 256 calls and the memory every 65536.
+  void poll() {
+    if (!limited_) return;
+    if ((++calls_ & 255U) == 0) check_time();
+    if ((calls_ & 65535U) == 0) check_memory(0);
+  }
+  /// Throws Interrupted{timeout} when the deadline has passed.
+  void check_time() const {
+    if (limited_ && std::chrono::steady_clock::now() >= deadline_) throw Interrupted{PlanStatus::timeout};
+  }
+  /// Throws Interrupted{memory_limit} when the resident memory plus `more` bytes exceeds the limit.
+  void check_memory(std::uint64_t more) const {
+    if (limited_ && memory_limit_ != 0 && resident_bytes() + more > memory_limit_)
+      throw Interrupted{PlanStatus::memory_limit};
+  }
+  bool timed_out() const { return limited_ && std::chrono::steady_clock::now() >= deadline_; }
+
+ private:
+  std::chrono::steady_clock::time_point deadline_{};
+  std::uint64_t memory_limit_ = 0;
+  bool limited_ = false;
+  std::uint64_t calls_ = 0;
+};
 
 inline constexpr std::uint32_t kNone = UINT32_MAX;
 inline constexpr std::uint64_t kNoAtom = UINT64_MAX;
@@ -190,7 +230,12 @@ struct CompiledProblem {
 
   // Compile ---------------------------------------------------------------------------------------
 
-  CompiledProblem(const Domain& domain, const Problem& problem);
+  // Compiles; `budget`, when given, is polled in the long loops and may throw Interrupted.
+  CompiledProblem(const Domain& domain, const Problem& problem, Budget* budget = nullptr);
+  Budget* budget = nullptr;  // while compiling only
+  void poll() {
+    if (budget != nullptr) budget->poll();
+  }
 
   // Collects the top-level literals of `f`; false when `f` has other parts.
   static bool top_literals(const Formula& f, std::vector<Literal>& out);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <functional>
 #include <map>
+#include <new>
 #include <optional>
 #include <set>
 #include <unordered_map>
@@ -26,6 +27,8 @@ std::string_view PlanStatus::name() const {
       return "node limit";
     case too_large:
       return "too large";
+    case memory_limit:
+      return "memory limit";
   }
   return "no plan exists";
 }
@@ -38,11 +41,15 @@ using namespace detail;
 // of the clock some tens of nanoseconds; a node that grounds a method with thousands of bindings can
 // cost a millisecond, and then the limit is overshot by a few.
 constexpr std::uint64_t kClockInterval = 16;
+// kMemoryInterval: the resident memory is read once per this many nodes (a read costs microseconds).
+constexpr std::uint64_t kMemoryInterval = 1 << 14;
 
 // An insert-only set of 64-bit hashes with open addressing.
 class HashSet {
  public:
   HashSet() : table_(1 << 10, 0) {}
+  // Checked before the table doubles, the largest single allocation of a search.
+  void set_budget(const Budget* budget) { budget_ = budget; }
   // True when `key` was not in the set.
   bool insert(std::uint64_t key) {
     if (key == 0) key = 1;
@@ -74,6 +81,7 @@ class HashSet {
 
  private:
   void grow() {
+    if (budget_ != nullptr) budget_->check_memory(table_.size() * 2 * sizeof(std::uint64_t));
     std::vector<std::uint64_t> old(table_.size() * 2, 0);
     old.swap(table_);
     const std::size_t mask = table_.size() - 1;
@@ -87,6 +95,7 @@ class HashSet {
   }
   std::vector<std::uint64_t> table_;
   std::size_t size_ = 0;
+  const Budget* budget_ = nullptr;
 };
 
 // The search ------------------------------------------------------------------------------------------
@@ -95,14 +104,23 @@ class Search {
  public:
   using Model = detail::CompiledProblem;
 
-  Search(Model& model, const PlannerOptions& options, std::chrono::steady_clock::time_point start)
-      : m_(model), limits_(options), start_(start) {}
+  Search(Model& model, const PlannerOptions& options, Budget& budget)
+      : m_(model), limits_(options), budget_(budget) {
+    visited_.set_budget(&budget_);
+    failed_.set_budget(&budget_);
+    failed_in_context_.set_budget(&budget_);
+  }
 
   PlanResult run() {
     PlanResult result;
     std::uint32_t bound = 0;
     while (true) {
-      const PlanStatus::Code code = round(bound);
+      PlanStatus::Code code = PlanStatus::no_plan_exists;
+      try {
+        code = round(bound);
+      } catch (const Interrupted& stop) {
+        code = stop.code;  // a limit reached inside a node: the search is abandoned where it stands
+      }
       result.statistics.recursion_bound = bound;
       result.statistics.recursion_prunes = recursion_prunes_;
       result.statistics.unresolved_prunes = harmful_prunes_;
@@ -211,6 +229,7 @@ class Search {
   }
 
   bool quantified(const Formula& f, std::size_t k, std::vector<std::uint32_t>& b, bool universal) const {
+    budget_.poll();
     if (k == f.slots.size()) return holds(f.children[0], b);
     const std::uint32_t slot = f.slots[k];
     for (auto o : m_.type_objects[slot_types_->at(slot)]) {
@@ -258,6 +277,7 @@ class Search {
 
   void collect_all(const EffectNode& e, std::size_t k, std::vector<std::uint32_t>& b,
                    std::vector<std::uint64_t>& add, std::vector<std::uint64_t>& remove) {
+    budget_.poll();
     if (k == e.slots.size()) {
       collect(e.children[0], b, add, remove);
       return;
@@ -362,6 +382,7 @@ class Search {
   }
 
   void match(const MethodSchema& m, std::uint32_t mi, std::size_t step) {
+    budget_.poll();  // one method may have millions of bindings
     const std::vector<MatchStep>& plan = limits_.pull_up ? m.plan : m.plain_plan;
     const std::vector<Literal>& literals = limits_.pull_up ? m.literals : m.own;
     if (step == plan.size()) {
@@ -448,13 +469,11 @@ class Search {
       code = PlanStatus::node_limit;
       return true;
     }
-    if (nodes_ % kClockInterval == 0) {
-      const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start_;
-      if (elapsed.count() >= limits_.time_limit_seconds) {
-        code = PlanStatus::timeout;
-        return true;
-      }
+    if (nodes_ % kClockInterval == 0 && budget_.timed_out()) {
+      code = PlanStatus::timeout;
+      return true;
     }
+    if (nodes_ % kMemoryInterval == 0) budget_.check_memory(0);
     return false;
   }
 
@@ -727,7 +746,7 @@ class Search {
 
   Model& m_;
   PlannerOptions limits_;
-  std::chrono::steady_clock::time_point start_;
+  Budget& budget_;
 
   std::vector<std::uint64_t> state_;
   std::uint64_t state_hash_ = 0;
@@ -765,18 +784,60 @@ class Search {
 
 }  // namespace
 
+namespace {
+
+std::chrono::steady_clock::time_point start_of(const PlannerOptions& options) {
+  return options.start == std::chrono::steady_clock::time_point{} ? std::chrono::steady_clock::now()
+                                                                  : options.start;
+}
+
+std::chrono::steady_clock::time_point deadline_of(const PlannerOptions& options,
+                                                  std::chrono::steady_clock::time_point start) {
+  const double seconds = std::min(options.time_limit_seconds, 1e9);  // a year is "no limit"
+  return start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                     std::chrono::duration<double>(seconds));
+}
+
+}  // namespace
+
 HtnPlanner::HtnPlanner(const Domain& domain, const Problem& problem)
     : model_(std::make_unique<detail::CompiledProblem>(domain, problem)) {}
+
+HtnPlanner::HtnPlanner(const Domain& domain, const Problem& problem, const PlannerOptions& limits) {
+  const auto start = std::chrono::steady_clock::now();
+  detail::Budget budget(deadline_of(limits, start_of(limits)), limits.memory_limit_bytes);
+  try {
+    model_ = std::make_unique<detail::CompiledProblem>(domain, problem, &budget);
+  } catch (const detail::Interrupted& stop) {
+    compile_status_ = stop.code;
+  } catch (const std::bad_alloc&) {
+    compile_status_ = PlanStatus::memory_limit;
+  }
+  compile_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
 
 HtnPlanner::~HtnPlanner() = default;
 
 PlanResult HtnPlanner::solve(const PlannerOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   PlanResult result;
-  if (model_->too_large) {
+  if (compile_status_ != PlanStatus::solved) {
+    result.status = compile_status_;
+  } else if (model_->too_large) {
     result.status = PlanStatus::too_large;
   } else {
-    result = Search(*model_, options, start).run();
+    detail::Budget budget(
+        deadline_of(options,
+                    options.start == std::chrono::steady_clock::time_point{} ? start : options.start),
+        options.memory_limit_bytes);
+    try {
+      result = Search(*model_, options, budget).run();
+    } catch (const detail::Interrupted& stop) {
+      result.status = stop.code;  // while extracting the plan
+    } catch (const std::bad_alloc&) {
+      result = PlanResult{};
+      result.status = PlanStatus::memory_limit;
+    }
   }
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
   result.statistics.seconds = elapsed.count();
@@ -791,8 +852,10 @@ PlanResult HtnPlanner::solve(double seconds) {
 
 PlanResult solve(const Domain& domain, const Problem& problem, const PlannerOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  HtnPlanner planner(domain, problem);
-  PlanResult result = planner.solve(options);
+  PlannerOptions limits = options;
+  if (limits.start == std::chrono::steady_clock::time_point{}) limits.start = start;  // compiling counts
+  HtnPlanner planner(domain, problem, limits);
+  PlanResult result = planner.solve(limits);
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
   result.statistics.seconds = elapsed.count();
   return result;

@@ -31,6 +31,7 @@
 // early (Transport: the package's location) and cuts methods that would fail many steps later. Pulled-up
 // literals only prune: applicability is decided by the methods' and actions' own preconditions.
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -67,13 +68,14 @@ class PlanStatus {
     timeout,         ///< the time limit was reached first
     node_limit,      ///< the node limit was reached first
     too_large,       ///< the problem exceeds kMaxGroundAtoms; nothing was searched
+    memory_limit,    ///< the memory limit was reached first (or an allocation failed)
   };
 
   PlanStatus(Code code = no_plan_exists) : code_(code) {}  // NOLINT: a status converts from its code
   Code code() const { return code_; }
   /// True when a plan was found.
   explicit operator bool() const { return code_ == solved; }
-  /// "solved", "no plan exists", "timeout", "node limit" or "too large".
+  /// "solved", "no plan exists", "timeout", "node limit", "too large" or "memory limit".
   std::string_view name() const;
   friend bool operator==(PlanStatus a, PlanStatus b) { return a.code_ == b.code_; }
 
@@ -83,13 +85,21 @@ class PlanStatus {
 
 /// The limits and switches of one search.
 struct PlannerOptions {
-  double time_limit_seconds = kDefaultTimeLimitSeconds;  ///< wall-clock seconds
-  std::uint64_t node_limit = kDefaultNodeLimit;          ///< search nodes, summed over restarts
+  /// Wall-clock seconds from `start`, compiling included: the clock is read inside long nodes and
+  /// while grounding, not only between nodes.
+  double time_limit_seconds = kDefaultTimeLimitSeconds;
+  std::uint64_t node_limit = kDefaultNodeLimit;  ///< search nodes, summed over restarts
   /// Bind and prune methods with the preconditions pulled up from their subtasks. Off only to measure
   /// what it gains, and in the tests that compare both answers.
   bool pull_up = true;
   /// Remember the (state, compound task) pairs that failed before any action was applied.
   bool learn_failures = true;
+  /// The moment the time limit counts from; the clock's epoch (the default) means when solve() starts.
+  /// `interrap plan` passes the start of the process, so that reading the files counts too.
+  std::chrono::steady_clock::time_point start{};
+  /// Resident memory in bytes at which the search ends with PlanStatus::memory_limit; 0: none. It is
+  /// read every few thousand nodes and before a table grows.
+  std::uint64_t memory_limit_bytes = 0;
 };
 
 /// What a search did.
@@ -118,6 +128,9 @@ struct PlanResult {
 class HtnPlanner {
  public:
   HtnPlanner(const Domain& domain, const Problem& problem);
+  /// Compiles within the time and memory limits of `limits`; when they are reached, solve() answers
+  /// with that status at once.
+  HtnPlanner(const Domain& domain, const Problem& problem, const PlannerOptions& limits);
   ~HtnPlanner();
   HtnPlanner(const HtnPlanner&) = delete;
   HtnPlanner& operator=(const HtnPlanner&) = delete;
@@ -129,6 +142,8 @@ class HtnPlanner {
 
  private:
   std::unique_ptr<detail::CompiledProblem> model_;
+  PlanStatus compile_status_ = PlanStatus::solved;  // not solved: compiling was cut by a limit
+  double compile_seconds_ = 0.0;
 };
 
 /// Compiles and solves in one call.

@@ -1,6 +1,8 @@
 #include "planner/plan_verifier.h"
 
+#include <chrono>
 #include <map>
+#include <optional>
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
@@ -24,6 +26,8 @@ std::string call_text(std::string_view name, const std::vector<std::string>& arg
   return atom_key(name, args);
 }
 
+struct OutOfTime {};
+
 class Verifier {
  public:
   Verifier(const Domain& domain, const Problem& problem, const Plan& plan, const std::string& file,
@@ -36,6 +40,13 @@ class Verifier {
         diagnostics_(diagnostics) {
     for (const auto& o : objects_of(domain, problem))
       object_type_.emplace(o.name, o.type);
+    // Indexed once: a plan of 10^5 steps looks each of them up several times.
+    for (const auto& a : domain.actions)
+      actions_.emplace(a.name, &a);
+    for (const auto& t : domain.tasks)
+      tasks_.emplace(t.name, &t);
+    for (const auto& m : domain.methods)
+      methods_.emplace(m.name, &m);
   }
 
   bool run() {
@@ -53,6 +64,15 @@ class Verifier {
     bool action = false;
     std::size_t index = 0;  // into plan.actions or plan.decompositions
   };
+
+  template <typename T>
+  static const T* lookup(const std::unordered_map<std::string_view, const T*>& index, std::string_view name) {
+    auto it = index.find(name);
+    return it == index.end() ? nullptr : it->second;
+  }
+  const Action* find_action(std::string_view name) const { return lookup(actions_, name); }
+  const Task* find_task(std::string_view name) const { return lookup(tasks_, name); }
+  const Method* find_method(std::string_view name) const { return lookup(methods_, name); }
 
   void error(kb::SourcePosition at, std::string message) {
     diagnostics_.error(file_, at, std::move(message));
@@ -128,12 +148,73 @@ class Verifier {
   bool quantify(const std::vector<TypedName>& variables, std::size_t k, Binding& b, F&& body,
                 bool universal) const {
     if (k == variables.size()) return body(b);
-    for (const auto& [object, type] : object_type_) {
-      if (!types_.is_subtype(type, variables[k].type)) continue;
-      b[variables[k].name] = object;
+    for (const std::string* object : objects_of_type(variables[k].type)) {
+      b[variables[k].name] = *object;
       if (quantify(variables, k + 1, b, body, universal) != universal) return !universal;
     }
     return universal;
+  }
+
+  // The objects of `type` and its subtypes, listed once per type.
+  const std::vector<const std::string*>& objects_of_type(const std::string& type) const {
+    auto it = objects_by_type_.find(type);
+    if (it != objects_by_type_.end()) return it->second;
+    std::vector<const std::string*> objects;
+    for (const auto& [object, object_type] : object_type_) {
+      if (types_.is_subtype(object_type, type)) objects.push_back(&object);
+    }
+    return objects_by_type_.emplace(type, std::move(objects)).first->second;
+  }
+
+  static void conjuncts(const Condition& c, std::vector<const Condition*>& out) {
+    if (c.kind == Condition::Kind::conjunction) {
+      for (const auto& child : c.children)
+        conjuncts(child, out);
+    } else {
+      out.push_back(&c);
+    }
+  }
+
+  static void mentioned(const Condition& c, std::set<std::string>& out) {
+    for (const auto& t : c.arguments) {
+      if (t.is_variable()) out.insert(t.name);
+    }
+    for (const auto& child : c.children)
+      mentioned(child, out);
+  }
+
+  // Whether some binding of `free` makes the conjunction `c` hold. The free variables are bound one at
+  // a time and each conjunct is checked as soon as the variables it mentions are bound, so a method
+  // with free parameters costs a few candidates per parameter instead of every combination.
+  bool satisfiable(const std::vector<TypedName>& free, Binding& b, const Condition& c, const State& s) const {
+    std::vector<const Condition*> parts;
+    conjuncts(c, parts);
+    // at[k]: the conjuncts decided once free[0 .. k-1] are bound (k = 0: by the given binding).
+    std::vector<std::vector<const Condition*>> at(free.size() + 1);
+    for (const Condition* part : parts) {
+      std::set<std::string> names;
+      mentioned(*part, names);
+      std::size_t last = 0;
+      for (std::size_t k = 0; k < free.size(); ++k) {
+        if (names.count(free[k].name)) last = k + 1;
+      }
+      at[last].push_back(part);
+    }
+    return bind_and_check(free, 0, b, at, s);
+  }
+
+  bool bind_and_check(const std::vector<TypedName>& free, std::size_t k, Binding& b,
+                      const std::vector<std::vector<const Condition*>>& at, const State& s) const {
+    for (const Condition* part : at[k]) {
+      if (!holds(*part, b, s)) return false;
+    }
+    if (k == free.size()) return true;
+    for (const std::string* object : objects_of_type(free[k].type)) {
+      b[free[k].name] = *object;
+      if (bind_and_check(free, k + 1, b, at, s)) return true;
+    }
+    b.erase(free[k].name);
+    return false;
   }
 
   // The first top-level conjunct of `c` that is false, as text, for a message.
@@ -218,27 +299,29 @@ class Verifier {
 
   void check_action_line(std::size_t i) {
     const PlanAction& a = plan_.actions[i];
-    const std::string text = "action " + std::to_string(a.id) + " '" + call_text(a.name, a.arguments) + "'";
-    const Action* action = domain_.find_action(a.name);
+    auto text = [&] {
+      return "action " + std::to_string(a.id) + " '" + call_text(a.name, a.arguments) + "'";
+    };
+    const Action* action = find_action(a.name);
     if (action == nullptr) {
-      if (domain_.find_task(a.name) != nullptr) {
+      if (find_task(a.name) != nullptr) {
         error(a.position,
-              text + " names the compound task '" + a.name + "', which needs a decomposition line");
+              text() + " names the compound task '" + a.name + "', which needs a decomposition line");
       } else {
-        error(a.position, text + ": unknown action '" + a.name + "'");
+        error(a.position, text() + ": unknown action '" + a.name + "'");
       }
       return;
     }
     if (action->parameters.size() != a.arguments.size()) {
-      error(a.position, text + ": '" + a.name + "' takes " + std::to_string(action->parameters.size()) +
+      error(a.position, text() + ": '" + a.name + "' takes " + std::to_string(action->parameters.size()) +
                             " arguments, found " + std::to_string(a.arguments.size()));
       return;
     }
     for (std::size_t k = 0; k < a.arguments.size(); ++k) {
       if (!object_type_.count(a.arguments[k])) {
-        error(a.position, text + ": unknown object '" + a.arguments[k] + "'");
+        error(a.position, text() + ": unknown object '" + a.arguments[k] + "'");
       } else if (!has_type(a.arguments[k], action->parameters[k].type)) {
-        error(a.position, text + ": argument " + std::to_string(k + 1) + " must be a '" +
+        error(a.position, text() + ": argument " + std::to_string(k + 1) + " must be a '" +
                               action->parameters[k].type + "', found '" + a.arguments[k] + "' of type '" +
                               object_type_.at(a.arguments[k]) + "'");
       }
@@ -323,6 +406,7 @@ class Verifier {
   void visit(std::uint64_t root, std::set<std::uint64_t>& seen, kb::SourcePosition referrer) {
     std::vector<std::pair<std::uint64_t, kb::SourcePosition>> stack{{root, referrer}};
     while (!stack.empty()) {
+      tick();
       const auto [id, from] = stack.back();
       stack.pop_back();
       if (!seen.insert(id).second) {
@@ -337,7 +421,7 @@ class Verifier {
       const PlanDecomposition& d = plan_.decompositions[n.index];
       Binding b;
       const bool ok = check_decomposition(d, b);
-      checks_.push_back(Check{n.index, leaves_.size(), ok ? b : Binding{}});
+      checks_.push_back(Check{n.index, leaves_.size(), ok ? std::move(b) : Binding{}});
       for (auto child = d.subtasks.rbegin(); child != d.subtasks.rend(); ++child) {
         if (!nodes_.count(*child)) {
           error(d.position, "task " + std::to_string(d.id) + " lists subtask " + std::to_string(*child) +
@@ -351,52 +435,53 @@ class Verifier {
 
   // The method of `d` fits its task and subtasks; `b` receives the method's parameters.
   bool check_decomposition(const PlanDecomposition& d, Binding& b) {
-    const std::string text = id_text(d.id);
-    if (domain_.find_action(d.task) != nullptr) {
-      error(d.position, text + " is primitive and cannot be decomposed");
+    auto text = [&] { return id_text(d.id); };  // made only for a message
+    if (find_action(d.task) != nullptr) {
+      error(d.position, text() + " is primitive and cannot be decomposed");
       return false;
     }
-    const Task* task = domain_.find_task(d.task);
+    const Task* task = find_task(d.task);
     if (task == nullptr) {
-      error(d.position, text + ": unknown task '" + d.task + "'");
+      error(d.position, text() + ": unknown task '" + d.task + "'");
       return false;
     }
     if (task->parameters.size() != d.arguments.size()) {
-      error(d.position, text + ": '" + d.task + "' takes " + std::to_string(task->parameters.size()) +
+      error(d.position, text() + ": '" + d.task + "' takes " + std::to_string(task->parameters.size()) +
                             " arguments, found " + std::to_string(d.arguments.size()));
       return false;
     }
     for (std::size_t k = 0; k < d.arguments.size(); ++k) {
       if (!object_type_.count(d.arguments[k])) {
-        error(d.position, text + ": unknown object '" + d.arguments[k] + "'");
+        error(d.position, text() + ": unknown object '" + d.arguments[k] + "'");
         return false;
       }
       if (!has_type(d.arguments[k], task->parameters[k].type)) {
-        error(d.position, text + ": argument " + std::to_string(k + 1) + " must be a '" +
+        error(d.position, text() + ": argument " + std::to_string(k + 1) + " must be a '" +
                               task->parameters[k].type + "', found '" + d.arguments[k] + "' of type '" +
                               object_type_.at(d.arguments[k]) + "'");
         return false;
       }
     }
-    const Method* method = domain_.find_method(d.method);
+    const Method* method = find_method(d.method);
     if (method == nullptr) {
-      error(d.position, text + ": unknown method '" + d.method + "'");
+      error(d.position, text() + ": unknown method '" + d.method + "'");
       return false;
     }
     if (method->task.task != d.task) {
-      error(d.position, text + " cannot be decomposed by method '" + d.method + "', which decomposes '" +
+      error(d.position, text() + " cannot be decomposed by method '" + d.method + "', which decomposes '" +
                             method->task.task + "'");
       return false;
     }
     if (!unify(method->task.arguments, d.arguments, b)) {
-      error(d.position, text + " does not match the task '" +
+      error(d.position, text() + " does not match the task '" +
                             call_text(method->task.task, values(method->task.arguments, {})) +
                             "' of method '" + d.method + "'");
       return false;
     }
     if (method->subtasks.size() != d.subtasks.size()) {
-      error(d.position, text + ": method '" + d.method + "' has " + std::to_string(method->subtasks.size()) +
-                            " subtasks, the line lists " + std::to_string(d.subtasks.size()));
+      error(d.position, text() + ": method '" + d.method + "' has " +
+                            std::to_string(method->subtasks.size()) + " subtasks, the line lists " +
+                            std::to_string(d.subtasks.size()));
       return false;
     }
     for (std::size_t i = 0; i < d.subtasks.size(); ++i) {
@@ -405,15 +490,15 @@ class Verifier {
       auto [name, args] = task_of(it->second);
       const TaskCall& wanted = method->subtasks[i];
       if (name != wanted.task || !unify(wanted.arguments, args, b)) {
-        error(d.position, text + ": subtask " + std::to_string(i + 1) + " of method '" + d.method + "' is '" +
-                              call_text(wanted.task, values(wanted.arguments, b)) + "', but the line lists " +
-                              id_text(d.subtasks[i]));
+        error(d.position, text() + ": subtask " + std::to_string(i + 1) + " of method '" + d.method +
+                              "' is '" + call_text(wanted.task, values(wanted.arguments, b)) +
+                              "', but the line lists " + id_text(d.subtasks[i]));
         return false;
       }
     }
     for (const auto& p : method->parameters) {
       if (auto it = b.find(p.name); it != b.end() && !has_type(it->second, p.type)) {
-        error(d.position, text + ": method '" + d.method + "' binds " + p.name + " to '" + it->second +
+        error(d.position, text() + ": method '" + d.method + "' binds " + p.name + " to '" + it->second +
                               "', which is not a '" + p.type + "'");
         return false;
       }
@@ -434,13 +519,14 @@ class Verifier {
     check_htn_constraints(state);
     std::size_t next_check = 0;
     for (std::size_t step = 0; step <= plan_.actions.size(); ++step) {
+      tick();
       while (next_check < checks_.size() && checks_[next_check].step == step) {
         check_method_precondition(checks_[next_check], state);
         ++next_check;
       }
       if (step == plan_.actions.size()) break;
       const PlanAction& a = plan_.actions[step];
-      const Action& action = *domain_.find_action(a.name);
+      const Action& action = *find_action(a.name);
       Binding b;
       for (std::size_t k = 0; k < action.parameters.size(); ++k)
         b[action.parameters[k].name] = a.arguments[k];
@@ -474,20 +560,18 @@ class Verifier {
 
   void check_method_precondition(const Check& c, const State& state) {
     const PlanDecomposition& d = plan_.decompositions[c.decomposition];
-    const Method& method = *domain_.find_method(d.method);
+    const Method& method = *find_method(d.method);
     std::vector<TypedName> free;
     for (const auto& p : method.parameters) {
       if (!c.binding.count(p.name)) free.push_back(p);
     }
     const Condition condition = conjoin(method.precondition, method.constraints);
     Binding b = c.binding;
-    const bool ok = quantify(
-        free, 0, b, [&](Binding& x) { return holds(condition, x, state); }, false);
+    const bool ok = satisfiable(free, b, condition, state);
     if (!ok) {
       Binding shown = c.binding;
       Binding own = c.binding;
-      const bool precondition_holds = quantify(
-          free, 0, own, [&](Binding& x) { return holds(method.precondition, x, state); }, false);
+      const bool precondition_holds = satisfiable(free, own, method.precondition, state);
       const bool blame_constraints = precondition_holds && !is_empty(method.constraints);
       const Condition& failed = blame_constraints ? method.constraints : condition;
       error(d.position, id_text(d.id) + ": the " + (blame_constraints ? "constraints" : "precondition") +
@@ -520,11 +604,27 @@ class Verifier {
   const std::string& file_;
   kb::Diagnostics& diagnostics_;
   std::map<std::string, std::string> object_type_;
+  mutable std::map<std::string, std::vector<const std::string*>> objects_by_type_;
   std::unordered_map<std::uint64_t, Node> nodes_;
   std::vector<std::uint64_t> leaves_;
   std::vector<Check> checks_;
+  std::unordered_map<std::string_view, const Action*> actions_;
+  std::unordered_map<std::string_view, const Task*> tasks_;
+  std::unordered_map<std::string_view, const Method*> methods_;
   Binding root_binding_;  // the :htn's parameters as the root tasks bind them
   std::size_t errors_ = 0;
+  std::optional<std::chrono::steady_clock::time_point> deadline_;
+  std::uint64_t ticks_ = 0;
+
+ public:
+  void set_deadline(std::chrono::steady_clock::time_point deadline) { deadline_ = deadline; }
+
+ private:
+  // One step of the tree walk or of the simulation; the clock is read every 1024.
+  void tick() {
+    if (deadline_ && (++ticks_ & 1023U) == 0 && std::chrono::steady_clock::now() >= *deadline_)
+      throw OutOfTime{};
+  }
 };
 
 }  // namespace
@@ -532,6 +632,22 @@ class Verifier {
 bool verify_plan(const Domain& domain, const Problem& problem, const Plan& plan, const std::string& plan_file,
                  kb::Diagnostics& diagnostics) {
   return Verifier(domain, problem, plan, plan_file, diagnostics).run();
+}
+
+std::optional<bool> verify_plan_until(const Domain& domain, const Problem& problem, const Plan& plan,
+                                      const std::string& plan_file, kb::Diagnostics& diagnostics,
+                                      std::chrono::steady_clock::time_point deadline) {
+  kb::Diagnostics found;
+  Verifier verifier(domain, problem, plan, plan_file, found);
+  verifier.set_deadline(deadline);
+  try {
+    const bool valid = verifier.run();
+    for (const auto& d : found.all())
+      diagnostics.add(d);
+    return valid;
+  } catch (const OutOfTime&) {
+    return std::nullopt;
+  }
 }
 
 }  // namespace interrap::planner

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -269,6 +270,108 @@ TEST_F(SharedData, ParsesEveryDomainAndProblemWithoutADiagnostic) {
   EXPECT_EQ(parsed, 70u);
 }
 
+// Every (domain, problem) pair of every folder: one domain.hddl, or pfileNN-domain.hddl beside pfileNN.hddl.
+std::vector<std::pair<fs::path, fs::path>> suite_pairs() {
+  std::vector<std::pair<fs::path, fs::path>> out;
+  std::vector<fs::path> folders;
+  for (const auto& e : fs::directory_iterator(kDataDir)) {
+    if (e.is_directory()) folders.push_back(e.path());
+  }
+  std::sort(folders.begin(), folders.end());
+  for (const auto& folder : folders) {
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(folder)) {
+      if (e.path().extension() == ".hddl") files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    const bool shared = fs::exists(folder / "domain.hddl");
+    for (const auto& f : files) {
+      const std::string name = f.filename().string();
+      if (name == "domain.hddl" || name.ends_with("-domain.hddl")) continue;
+      const fs::path domain = shared ? folder / "domain.hddl" : folder / (f.stem().string() + "-domain.hddl");
+      if (fs::exists(domain)) out.emplace_back(domain, f);
+    }
+  }
+  return out;
+}
+
+TEST_F(SharedData, ReadsEveryFileOfTheSuite) {
+  std::size_t parsed = 0;
+  for (const auto& [domain_file, problem_file] : suite_pairs()) {
+    Diagnostics d;
+    auto domain = load_domain(domain_file.string(), d);
+    ASSERT_TRUE(domain.has_value()) << d.format();
+    EXPECT_TRUE(load_problem(problem_file.string(), *domain, d).has_value()) << problem_file;
+    EXPECT_FALSE(d.has_errors()) << d.format();
+    ++parsed;
+  }
+  EXPECT_GE(parsed, 493u);
+}
+
+// "No plan exists" only where the search space is exhausted: no problem of the suite gets that answer
+// within a small budget, except the two Towers problems that lack facts (next test).
+TEST_F(SharedData, NoProblemOfTheSuiteIsSaidToHaveNoPlan) {
+  for (const auto& [domain_file, problem_file] : suite_pairs()) {
+    Diagnostics d;
+    auto domain = load_domain(domain_file.string(), d);
+    ASSERT_TRUE(domain.has_value()) << d.format();
+    auto problem = load_problem(problem_file.string(), *domain, d);
+    ASSERT_TRUE(problem.has_value()) << d.format();
+    const std::string folder = problem_file.parent_path().filename().string();
+    const std::string name = problem_file.filename().string();
+    if (folder == "Towers" && (name == "pfile_19.hddl" || name == "pfile_20.hddl")) continue;
+    PlannerOptions options;
+    options.time_limit_seconds = 0.3;
+    options.node_limit = 20'000;
+    const PlanResult result = solve(*domain, *problem, options);
+    EXPECT_NE(result.status, PlanStatus::no_plan_exists) << folder << "/" << name;
+    if (result) {
+      Diagnostics v;
+      EXPECT_TRUE(verify_plan(*domain, *problem, result.plan, name, v)) << folder << "/" << name << "\n"
+                                                                        << v.format();
+    }
+  }
+}
+
+// Towers pfile_19 and pfile_20 lack (smallerThan r3 r18), (smallerThan r12 r18) and (smallerThan r15
+// r18). The domain only allows the recursive Hanoi plan, whose move 65540 puts r3 on r18: no plan exists,
+// and the search proves it after 65539 moves.
+TEST_F(SharedData, TowersNineteenAndTwentyHaveNoPlan) {
+  Diagnostics d;
+  auto domain = load_domain((kDataDir / "Towers" / "domain.hddl").string(), d);
+  ASSERT_TRUE(domain.has_value()) << d.format();
+  for (const std::string name : {"pfile_19.hddl", "pfile_20.hddl"}) {
+    auto problem = load_problem((kDataDir / "Towers" / name).string(), *domain, d);
+    ASSERT_TRUE(problem.has_value()) << d.format();
+    const bool lacks = std::none_of(problem->init.begin(), problem->init.end(), [](const GroundAtom& a) {
+      return a.predicate == "smallerthan" && a.arguments.size() == 2 && a.arguments[0].name == "r3" &&
+             a.arguments[1].name == "r18";
+    });
+    EXPECT_TRUE(lacks) << name;
+    PlannerOptions options;
+    options.time_limit_seconds = 30.0;
+    EXPECT_EQ(solve(*domain, *problem, options).status, PlanStatus::no_plan_exists) << name;
+  }
+}
+
+TEST_F(SharedData, TheVerifierGivesUpAtItsDeadline) {
+  Diagnostics d;
+  auto domain = load_domain((kDataDir / "Towers" / "domain.hddl").string(), d);
+  ASSERT_TRUE(domain.has_value()) << d.format();
+  auto problem = load_problem((kDataDir / "Towers" / "pfile_12.hddl").string(), *domain, d);
+  ASSERT_TRUE(problem.has_value()) << d.format();
+  const PlanResult result = solve(*domain, *problem);
+  ASSERT_TRUE(result) << result.status.name();
+  ASSERT_EQ(result.plan.actions.size(), 4095u);
+  const auto now = std::chrono::steady_clock::now();
+  Diagnostics late;
+  EXPECT_EQ(verify_plan_until(*domain, *problem, result.plan, "plan", late, now), std::nullopt);
+  EXPECT_TRUE(late.empty()) << late.format();
+  Diagnostics in_time;
+  EXPECT_EQ(verify_plan_until(*domain, *problem, result.plan, "plan", in_time, now + std::chrono::minutes(1)),
+            std::optional<bool>(true));
+}
+
 TEST_F(SharedData, SolvesAndVerifiesTheFirstTransportProblems) {
   solve_first("Transport", 6);
 }
@@ -357,6 +460,163 @@ TEST(HtnPlanner, StatusNames) {
   EXPECT_TRUE(static_cast<bool>(PlanStatus(PlanStatus::solved)));
   EXPECT_FALSE(static_cast<bool>(PlanStatus(PlanStatus::timeout)));
   EXPECT_EQ(PlanStatus(PlanStatus::too_large).name(), "too large");
+  EXPECT_EQ(PlanStatus(PlanStatus::memory_limit).name(), "memory limit");
+}
+
+// :constraints, a method's and the :htn's ---------------------------------------------------------
+
+const PlanDecomposition* decomposition_of(const Plan& plan, const std::string& task) {
+  for (const auto& d : plan.decompositions) {
+    if (d.task == task) return &d;
+  }
+  return nullptr;
+}
+
+TEST(HddlConstraints, AMethodsConstraintsKeepItsParametersApart) {
+  const Domain domain = good_domain("pairs_domain.hddl");
+  ASSERT_EQ(domain.methods.size(), 2u);
+  const Condition& constraints = domain.methods[0].constraints;
+  ASSERT_EQ(constraints.kind, Condition::Kind::conjunction);
+  ASSERT_EQ(constraints.children.size(), 1u);
+  EXPECT_EQ(constraints.children[0].kind, Condition::Kind::negation);
+  EXPECT_EQ(constraints.children[0].children[0].kind, Condition::Kind::equality);
+  EXPECT_TRUE(is_empty(domain.methods[1].constraints));
+
+  const Problem problem = good_problem("pairs_p01.hddl", domain);
+  EXPECT_TRUE(is_empty(problem.htn_constraints));
+  const PlanResult result = solve(domain, problem);
+  ASSERT_TRUE(result) << result.status.name();
+  ASSERT_EQ(result.plan.actions.size(), 2u);
+  EXPECT_EQ(result.plan.actions[0].name, "start");
+  EXPECT_EQ(result.plan.actions[1].name, "do_link");
+  // Without the constraint the first binding, (i1 i1), would be taken.
+  EXPECT_EQ(result.plan.actions[1].arguments, (std::vector<std::string>{"i1", "i2"}));
+  Diagnostics d;
+  EXPECT_TRUE(verify_plan(domain, problem, result.plan, "plan", d)) << d.format();
+}
+
+TEST(HddlConstraints, PullUpDoesNotTakeAChangedAtomWithoutArgumentsForRigid) {
+  // (ready) holds only after (start); pulled up into m_link_two it made the problem look unsolvable.
+  const Domain domain = good_domain("pairs_domain.hddl");
+  const Problem problem = good_problem("pairs_p01.hddl", domain);
+  for (bool pull_up : {true, false}) {
+    PlannerOptions options;
+    options.pull_up = pull_up;
+    EXPECT_EQ(solve(domain, problem, options).status, PlanStatus::solved) << "pull_up " << pull_up;
+  }
+}
+
+TEST(HddlConstraints, TheHtnsConstraintsBindItsParameters) {
+  const Domain domain = good_domain("pairs_domain.hddl");
+  const Problem problem = good_problem("pairs_htn.hddl", domain);
+  ASSERT_EQ(problem.htn_constraints.children.size(), 3u);
+  const PlanResult result = solve(domain, problem);
+  ASSERT_TRUE(result) << result.status.name();
+  ASSERT_EQ(result.plan.actions.size(), 2u);
+  const auto& args = result.plan.actions[1].arguments;
+  ASSERT_EQ(args.size(), 2u);
+  EXPECT_NE(args[0], args[1]);
+  EXPECT_NE(args[0], "i1");
+  EXPECT_NE(args[1], "i3");
+  Diagnostics d;
+  EXPECT_TRUE(verify_plan(domain, problem, result.plan, "plan", d)) << d.format();
+}
+
+TEST(HddlConstraints, TheVerifierNamesBrokenConstraints) {
+  const Domain domain = good_domain("pairs_domain.hddl");
+  const Problem problem = good_problem("pairs_p01.hddl", domain);
+  const PlanResult result = solve(domain, problem);
+  ASSERT_TRUE(result) << result.status.name();
+  std::string text = format_ipc_plan(result.plan);
+  for (auto at = text.find("i1 i2"); at != std::string::npos; at = text.find("i1 i2"))
+    text.replace(at, 5, "i1 i1");
+  const std::string found = verify_text(domain, problem, text);
+  EXPECT_NE(found.find("the constraints of method 'm_link_two' do not hold: (not (= i1 i1)) is false"),
+            std::string::npos)
+      << found;
+}
+
+TEST(HddlConstraints, TheVerifierChecksTheHtnsConstraints) {
+  const Domain domain = good_domain("pairs_domain.hddl");
+  const Problem problem = good_problem("pairs_htn.hddl", domain);
+  const PlanResult result = solve(domain, problem);
+  ASSERT_TRUE(result) << result.status.name();
+  const std::string x = result.plan.actions[1].arguments[0];
+  const std::string y = result.plan.actions[1].arguments[1];
+  // Link (x x): every method is still followed, only the :htn's (not (= ?x ?y)) is broken.
+  std::string text = format_ipc_plan(result.plan);
+  for (auto at = text.find(x + " " + y); at != std::string::npos; at = text.find(x + " " + y))
+    text.replace(at, x.size() + 1 + y.size(), x + " " + x);
+  const std::string found = verify_text(domain, problem, text);
+  EXPECT_NE(found.find("the :constraints of the :htn do not hold for the root tasks: (not (= " + x + " " + x +
+                       ")) is false"),
+            std::string::npos)
+      << found;
+}
+
+// Limits -------------------------------------------------------------------------------------------
+
+// One method with six free parameters over 40 objects whose precondition is a disjunction, decided only
+// when all six are bound (it mentions two): 4 * 10^9 bindings in one search node.
+Domain explosive_domain() {
+  Diagnostics d;
+  auto domain = parse_domain(R"(
+    (define (domain explosive)
+      (:requirements :typing :hierarchy :disjunctive-preconditions :method-preconditions)
+      (:types thing)
+      (:predicates (never) (q ?a ?f - thing))
+      (:task go :parameters ())
+      (:method m :parameters (?a ?b ?c ?d ?e ?f - thing) :task (go)
+        :precondition (or (never) (q ?a ?f))
+        :ordered-subtasks (step))
+      (:action step :parameters ()))
+  )",
+                             "explosive", d);
+  EXPECT_TRUE(domain.has_value()) << d.format();
+  return domain ? *domain : Domain{};
+}
+
+Problem explosive_problem(const Domain& domain) {
+  std::string text = "(define (problem p) (:domain explosive) (:objects";
+  for (int i = 0; i < 40; ++i)
+    text += " o" + std::to_string(i);
+  text += " - thing) (:htn :ordered-subtasks (go)) (:init))";
+  Diagnostics d;
+  auto problem = parse_problem(text, "p", domain, d);
+  EXPECT_TRUE(problem.has_value()) << d.format();
+  return problem ? *problem : Problem{};
+}
+
+TEST(HtnPlanner, KeepsTheTimeLimitInsideOneLongNode) {
+  const Domain domain = explosive_domain();
+  const Problem problem = explosive_problem(domain);
+  PlannerOptions options;
+  options.time_limit_seconds = 0.2;
+  const PlanResult result = solve(domain, problem, options);
+  EXPECT_EQ(result.status, PlanStatus::timeout);
+  EXPECT_LE(result.statistics.nodes, 2u);
+  EXPECT_LT(result.statistics.seconds, 0.5);
+}
+
+TEST(HtnPlanner, CountsTheTimeLimitFromTheGivenStart) {
+  const Domain domain = good_domain("route_domain.hddl");
+  const Problem problem = good_problem("route_p01.hddl", domain);
+  PlannerOptions options;
+  options.time_limit_seconds = 1.0;
+  options.start = std::chrono::steady_clock::now() - std::chrono::seconds(2);  // spent reading, say
+  const PlanResult result = solve(domain, problem, options);
+  EXPECT_EQ(result.status, PlanStatus::timeout);
+}
+
+TEST(HtnPlanner, EndsAtTheMemoryLimitWithAStatusNotAnAbort) {
+  const Domain domain = good_domain("route_domain.hddl");
+  const Problem problem = good_problem("route_dead_end.hddl", domain);
+  PlannerOptions options;
+  options.memory_limit_bytes = 1;  // less than any process has: the first reading ends the search
+  const PlanResult result = solve(domain, problem, options);
+  EXPECT_EQ(result.status, PlanStatus::memory_limit);
+  EXPECT_EQ(result.status.name(), "memory limit");
+  EXPECT_TRUE(result.plan.actions.empty());
 }
 
 TEST(HtnPlanner, SolvesAnEmptyNetworkWithTheEmptyPlan) {
