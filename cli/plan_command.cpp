@@ -29,7 +29,7 @@ const std::chrono::steady_clock::time_point kProcessStart = std::chrono::steady_
 
 // kAnswerReserve: the search stops this long before the limit, so that verifying and printing a plan
 // found at the last moment still ends within it (a plan of 10^5 steps takes some tenths to verify).
-constexpr double kAnswerReserve = 0.15;
+constexpr double kAnswerReserve = 0.25;
 
 // kVerifyGrace: --verify may run this far past the limit before it gives up (the answer is then a
 // timeout); the planner's answer must come within the limit plus half a second.

@@ -7,6 +7,7 @@
 #include <map>
 #include <new>
 #include <optional>
+#include <random>
 #include <set>
 #include <unordered_map>
 #include <vector>
@@ -81,7 +82,9 @@ class HashSet {
 
  private:
   void grow() {
-    if (budget_ != nullptr) budget_->check_memory(table_.size() * 2 * sizeof(std::uint64_t));
+    // Small tables are not worth reading /proc for (tens of microseconds a read).
+    if (budget_ != nullptr && table_.size() >= (1U << 17))
+      budget_->check_memory(table_.size() * 2 * sizeof(std::uint64_t));
     std::vector<std::uint64_t> old(table_.size() * 2, 0);
     old.swap(table_);
     const std::size_t mask = table_.size() - 1;
@@ -111,32 +114,56 @@ class Search {
     failed_in_context_.set_budget(&budget_);
   }
 
-  PlanResult run() {
-    PlanResult result;
-    std::uint32_t bound = 0;
+  // A randomized search: the options of every node are shuffled with `seed`, and the search restarts
+  // (a new round with a new order) after a Luby sequence of node budgets (Luby, Sinclair, Zuckerman:
+  // "Optimal Speedup of Las Vegas Algorithms", 1993). Without it, the systematic search.
+  void randomize(std::uint64_t seed) {
+    rng_.emplace(seed);
+    restart_end_ = kRestartBase;
+  }
+
+  // Nodes of every search that shares `total` count against the node limit.
+  void share_node_count(std::uint64_t* total) { total_ = total; }
+
+  // Searches on for at most `slice` more nodes: nothing while no answer is known, else how it ended
+  // (then result() holds it).
+  std::optional<PlanStatus::Code> step(std::uint64_t slice) {
+    const std::uint64_t stop = slice > UINT64_MAX - nodes_ ? UINT64_MAX : nodes_ + slice;
     while (true) {
+      Step outcome = Step::ended;
       PlanStatus::Code code = PlanStatus::no_plan_exists;
       try {
-        code = round(bound);
-      } catch (const Interrupted& stop) {
-        code = stop.code;  // a limit reached inside a node: the search is abandoned where it stands
+        if (!in_round_) {
+          in_round_ = true;
+          if (!begin_round(next_bound_)) return finish(PlanStatus::no_plan_exists);
+        }
+        outcome = advance(stop, code);
+      } catch (const Interrupted& limit) {
+        code = limit.code;  // a limit reached inside a node: the search is abandoned where it stands
       }
-      result.statistics.recursion_bound = bound;
-      result.statistics.recursion_prunes = recursion_prunes_;
-      result.statistics.unresolved_prunes = harmful_prunes_;
-      if (code != PlanStatus::no_plan_exists || harmful_prunes_ == 0) {
-        result.status = code;
-        break;
+      if (outcome == Step::sliced) return std::nullopt;
+      in_round_ = false;
+      if (outcome == Step::restart) {
+        ++restarts_;
+        rng_->seed(mix(restarts_ + 0x2545f4914f6cdd1dULL));
+        restart_end_ = nodes_ + kRestartBase * luby(restarts_ + 1);
+        continue;
       }
-      ++bound;
+      result_.statistics.recursion_bound = next_bound_;
+      result_.statistics.recursion_prunes = recursion_prunes_;
+      result_.statistics.unresolved_prunes = harmful_prunes_;
+      if (code != PlanStatus::no_plan_exists || harmful_prunes_ == 0) return finish(code);
+      ++next_bound_;
     }
-    if (result.status == PlanStatus::solved) result.plan = extract();
-    result.statistics.nodes = nodes_;
-    result.statistics.duplicates = duplicates_;
-    result.statistics.ground_atoms = m_.atom_count;
-    result.statistics.ground_tasks = m_.ground_task.size();
-    return result;
   }
+
+  PlanResult run() {
+    step(UINT64_MAX);
+    return std::move(result_);
+  }
+
+  // The answer once step() has given one; taken, not copied (a plan may have 10^6 entries).
+  PlanResult take_result() { return std::move(result_); }
 
  private:
   struct Entry {
@@ -432,6 +459,10 @@ class Search {
         index += static_cast<std::uint64_t>(position) * p.strides[k];
         continue;
       }
+      if (free_suffix(atom, k)) {
+        scan_block(m, mi, step, atom, k, index);
+        return;
+      }
       const auto& objects = m_.type_objects[type];
       const std::uint32_t slot_type = m.slot_types[a.value];
       for (std::size_t position = 0; position < objects.size(); ++position) {
@@ -443,6 +474,54 @@ class Search {
       return;
     }
     if (test(index)) match(m, mi, step + 1);
+  }
+
+  // Whether the arguments of `atom` from `k` on are distinct unbound variables.
+  bool free_suffix(const Atom& atom, std::size_t k) const {
+    for (std::size_t j = k; j < atom.args.size(); ++j) {
+      const Arg& a = atom.args[j];
+      if (!a.variable || binding_[a.value] != kNone) return false;
+      for (std::size_t i = k; i < j; ++i) {
+        if (atom.args[i] == a) return false;
+      }
+    }
+    return true;
+  }
+
+  // Matches `atom`, whose arguments from `k` on are distinct unbound variables: its candidate atoms are
+  // one contiguous block of the state from `index`, scanned a word at a time for the ones that hold
+  // (in the order of the object by object enumeration, so the options come in the same order). With
+  // 600 blocks, (on ?x ?y) costs 5,600 word reads instead of 360,000 bit tests.
+  void scan_block(const MethodSchema& m, std::uint32_t mi, std::size_t step, const Atom& atom, std::size_t k,
+                  std::uint64_t index) {
+    const PredicateInfo& p = m_.predicates[atom.predicate];
+    const std::size_t n = atom.args.size();
+    for (std::size_t j = k; j < n; ++j) {
+      if (m_.type_objects[p.param_types[j]].empty()) return;
+    }
+    const std::uint64_t lo = index;
+    const std::uint64_t hi = index + m_.type_objects[p.param_types[k]].size() * p.strides[k];
+    for (std::uint64_t w = lo >> 6; w <= (hi - 1) >> 6; ++w) {
+      std::uint64_t bits = state_[w];
+      if (w == lo >> 6) bits &= ~std::uint64_t{0} << (lo & 63);
+      if (w == (hi - 1) >> 6 && (hi & 63) != 0) bits &= ~(~std::uint64_t{0} << (hi & 63));
+      while (bits != 0) {
+        std::uint64_t offset = w * 64 + static_cast<std::uint64_t>(__builtin_ctzll(bits)) - lo;
+        bits &= bits - 1;
+        bool fits = true;
+        for (std::size_t j = k; j < n && fits; ++j) {
+          const std::uint64_t position = offset / p.strides[j];
+          offset %= p.strides[j];
+          const std::uint32_t object = m_.type_objects[p.param_types[j]][position];
+          const std::uint32_t slot = atom.args[j].value;
+          fits = m_.in_type(m.slot_types[slot], object);
+          binding_[slot] = object;
+        }
+        if (fits) match(m, mi, step + 1);
+      }
+    }
+    for (std::size_t j = k; j < n; ++j)
+      binding_[atom.args[j].value] = kNone;
   }
 
   void emit(const MethodSchema& m, std::uint32_t mi) {
@@ -465,7 +544,7 @@ class Search {
   // Search ------------------------------------------------------------------------------------------
 
   bool limits_reached(PlanStatus::Code& code) {
-    if (nodes_ >= limits_.node_limit) {
+    if (*total_ >= limits_.node_limit) {
       code = PlanStatus::node_limit;
       return true;
     }
@@ -504,15 +583,45 @@ class Search {
     roots_.clear();
   }
 
-  // One depth-first search in which a compound task recurs at most `bound` times in one state.
-  PlanStatus::Code round(std::uint32_t bound) {
+  // kRestartBase: the node budget of the first restart of a randomized search; later ones follow the
+  // Luby sequence 1 1 2 1 1 2 4 1 ... times this.
+  static constexpr std::uint64_t kRestartBase = 4096;
+
+  static std::uint64_t luby(std::uint64_t i) {  // i >= 1
+    std::uint64_t k = 1;
+    while ((std::uint64_t{1} << k) - 1 < i)
+      ++k;
+    while (true) {
+      if ((std::uint64_t{1} << k) - 1 == i) return std::uint64_t{1} << (k - 1);
+      i -= (std::uint64_t{1} << (k - 1)) - 1;
+      k = 1;
+      while ((std::uint64_t{1} << k) - 1 < i)
+        ++k;
+    }
+  }
+
+  enum class Step : std::uint8_t { sliced, restart, ended };
+
+  std::optional<PlanStatus::Code> finish(PlanStatus::Code code) {
+    result_.status = code;
+    if (code == PlanStatus::solved) result_.plan = extract();
+    result_.statistics.nodes = nodes_;
+    result_.statistics.duplicates = duplicates_;
+    result_.statistics.ground_atoms = m_.atom_count;
+    result_.statistics.ground_tasks = m_.ground_task.size();
+    return code;
+  }
+
+  // Starts one depth-first search in which a compound task recurs at most `bound` times in one state;
+  // false when the initial network has no ground instance.
+  bool begin_round(std::uint32_t bound) {
     reset();
     bound_ = bound;
     std::vector<std::uint32_t> empty;
     std::vector<Entry> initial;
     for (const auto& s : m_.initial_network) {
       const std::uint32_t g = m_.ground_subtask(s, empty);
-      if (g == kNone) return PlanStatus::no_plan_exists;
+      if (g == kNone) return false;
       initial.push_back(Entry{g, static_cast<std::uint32_t>(initial.size())});
     }
     next_instance_ = static_cast<std::uint32_t>(initial.size());
@@ -520,21 +629,33 @@ class Search {
       roots_.push_back(e.instance);
     for (auto it = initial.rbegin(); it != initial.rend(); ++it)
       push_task(*it);
+    return true;
+  }
 
-    PlanStatus::Code code = PlanStatus::no_plan_exists;
+  // Runs the current round until node number `stop`, a restart, or its end (then `code` says how).
+  Step advance(std::uint64_t stop, PlanStatus::Code& code) {
     while (true) {
+      if (nodes_ >= stop) return Step::sliced;
+      if (rng_ && nodes_ >= restart_end_) return Step::restart;
       // Expand the current node; on failure, fall through to backtracking.
       bool advanced = false;
       ++nodes_;
-      if (limits_reached(code)) return code;
+      ++*total_;
+      if (limits_reached(code)) return Step::ended;
       if (network_.empty()) {
-        if (goal_holds()) return PlanStatus::solved;
+        if (goal_holds()) {
+          code = PlanStatus::solved;
+          return Step::ended;
+        }
       } else if (!visited_.insert(node_key())) {
         ++duplicates_;
       } else {
-        advanced = expand(bound);
+        advanced = expand(bound_);
       }
-      if (!advanced && !backtrack()) return PlanStatus::no_plan_exists;
+      if (!advanced && !backtrack()) {
+        code = PlanStatus::no_plan_exists;
+        return Step::ended;
+      }
     }
   }
 
@@ -622,6 +743,7 @@ class Search {
     }
     decompositions(top.ground);
     f.options_end = static_cast<std::uint32_t>(options_.size());
+    if (rng_) std::shuffle(options_.begin() + f.options_begin, options_.begin() + f.options_end, *rng_);
     if (f.options_begin == f.options_end) {
       options_.resize(f.options_begin);
       option_children_.resize(f.children_mark);
@@ -773,7 +895,15 @@ class Search {
   std::vector<std::uint64_t> add_, remove_;
 
   std::uint64_t nodes_ = 0;
+  std::uint64_t own_total_ = 0;
+  std::uint64_t* total_ = &own_total_;  // nodes of every search interleaved with this one
   std::uint64_t duplicates_ = 0;
+  bool in_round_ = false;
+  std::uint32_t next_bound_ = 0;
+  std::optional<std::mt19937_64> rng_;
+  std::uint64_t restart_end_ = 0;
+  std::uint64_t restarts_ = 0;
+  PlanResult result_;
   std::uint64_t recursion_prunes_ = 0;
   std::uint64_t harmful_prunes_ = 0;
   std::uint32_t bound_ =
@@ -796,6 +926,46 @@ std::chrono::steady_clock::time_point deadline_of(const PlannerOptions& options,
   const double seconds = std::min(options.time_limit_seconds, 1e9);  // a year is "no limit"
   return start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                      std::chrono::duration<double>(seconds));
+}
+
+// The systematic search alone for its first kSoloNodes nodes (every Transport and Depots problem is
+// solved by then), then, in turn, 2 * kSliceNodes nodes of it and kSliceNodes of a randomized one that
+// restarts (on the shared domains the randomized search finds its plans early or not at all, the
+// systematic one sometimes after millions of nodes). Both
+// count against one node limit, so the answer depends on the node limit, never on the clock, except
+// when the time limit ends the search.
+constexpr std::uint64_t kSoloNodes = 200'000;
+constexpr std::uint64_t kSliceNodes = 20'000;
+
+PlanResult search(detail::CompiledProblem& model, const PlannerOptions& options, Budget& budget) {
+  if (!options.restarts) return Search(model, options, budget).run();
+  std::uint64_t total = 0;
+  Search systematic(model, options, budget);
+  systematic.share_node_count(&total);
+  std::optional<PlanStatus::Code> answer = systematic.step(kSoloNodes);
+  if (answer) return systematic.take_result();
+  Search randomized(model, options, budget);
+  randomized.share_node_count(&total);
+  randomized.randomize(0x9e3779b97f4a7c15ULL);
+  bool randomized_running = true;
+  while (true) {
+    if (randomized_running) {
+      if (auto end = randomized.step(kSliceNodes)) {
+        // A plan, or a limit both share; "no plan exists" from it is a proof as good as the other's.
+        PlanResult result = randomized.take_result();
+        if (*end != PlanStatus::timeout && *end != PlanStatus::memory_limit) {
+          result.statistics.nodes = total;
+          return result;
+        }
+        randomized_running = false;
+      }
+    }
+    if (systematic.step(2 * kSliceNodes)) {
+      PlanResult result = systematic.take_result();
+      result.statistics.nodes = total;
+      return result;
+    }
+  }
 }
 
 }  // namespace
@@ -831,7 +1001,7 @@ PlanResult HtnPlanner::solve(const PlannerOptions& options) {
                     options.start == std::chrono::steady_clock::time_point{} ? start : options.start),
         options.memory_limit_bytes);
     try {
-      result = Search(*model_, options, budget).run();
+      result = search(*model_, options, budget);
     } catch (const detail::Interrupted& stop) {
       result.status = stop.code;  // while extracting the plan
     } catch (const std::bad_alloc&) {

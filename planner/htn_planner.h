@@ -94,6 +94,10 @@ struct PlannerOptions {
   bool pull_up = true;
   /// Remember the (state, compound task) pairs that failed before any action was applied.
   bool learn_failures = true;
+  /// Once the systematic search has spent 200,000 nodes, interleave it (40,000 nodes a turn) with a
+  /// randomized one (20,000 a turn) that restarts after a Luby sequence of budgets. Deterministic: the
+  /// turns are counted in nodes.
+  bool restarts = true;
   /// The moment the time limit counts from; the clock's epoch (the default) means when solve() starts.
   /// `interrap plan` passes the start of the process, so that reading the files counts too.
   std::chrono::steady_clock::time_point start{};

@@ -376,7 +376,8 @@ class Verifier {
 
   // Walks the decomposition tree from the root: the leaves in order, each decomposition checked.
   void walk_tree() {
-    std::set<std::uint64_t> seen;
+    std::unordered_set<std::uint64_t> seen;
+    seen.reserve(nodes_.size());
     for (auto id : plan_.root) {
       if (nodes_.count(id)) visit(id, seen, plan_.root_position);
     }
@@ -403,7 +404,7 @@ class Verifier {
   }
 
   // Visits the tree below `root` in preorder, with an explicit stack: a plan may nest deeply.
-  void visit(std::uint64_t root, std::set<std::uint64_t>& seen, kb::SourcePosition referrer) {
+  void visit(std::uint64_t root, std::unordered_set<std::uint64_t>& seen, kb::SourcePosition referrer) {
     std::vector<std::pair<std::uint64_t, kb::SourcePosition>> stack{{root, referrer}};
     while (!stack.empty()) {
       tick();
