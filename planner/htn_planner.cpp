@@ -85,11 +85,16 @@ class HashSet {
     // Small tables are not worth reading /proc for (tens of microseconds a read).
     if (budget_ != nullptr && table_.size() >= (1U << 17))
       budget_->check_memory(table_.size() * 2 * sizeof(std::uint64_t));
+    if (budget_ != nullptr) budget_->check_time();
     std::vector<std::uint64_t> old(table_.size() * 2, 0);
     old.swap(table_);
     const std::size_t mask = table_.size() - 1;
+    // Rehashing 16 million keys takes a second on a busy machine: the clock is read as it goes (a
+    // timeout leaves the table unusable, but the search ends with it).
+    std::size_t moved = 0;
     for (std::uint64_t key : old) {
       if (key == 0) continue;
+      if (budget_ != nullptr && (++moved & 0xFFFFU) == 0) budget_->check_time();
       std::size_t i = key & mask;
       while (table_[i] != 0)
         i = (i + 1) & mask;

@@ -30,6 +30,16 @@
 // subtask can change, must already hold when the method is chosen; this binds free method parameters
 // early (Transport: the package's location) and cuts methods that would fail many steps later. Pulled-up
 // literals only prune: applicability is decided by the methods' and actions' own preconditions.
+//
+// Restarts: after 200,000 nodes the search above is interleaved with a second one that shuffles every
+// node's options and restarts after a Luby sequence of node budgets (as SAT solvers do against the heavy
+// tails of a fixed order); either may answer. Both count against one node limit, and the turns are
+// counted in nodes, so the answer under a node limit does not depend on the machine.
+//
+// Limits: the time limit counts from PlannerOptions::start and is checked inside long nodes (binding a
+// method, quantifiers, forall effects) and while compiling; the memory limit is checked every 16,384
+// nodes and before a hash table doubles. Either ends the search with its status, never "no plan
+// exists".
 
 #include <chrono>
 #include <cstdint>

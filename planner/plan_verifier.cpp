@@ -187,6 +187,7 @@ class Verifier {
   // a time and each conjunct is checked as soon as the variables it mentions are bound, so a method
   // with free parameters costs a few candidates per parameter instead of every combination.
   bool satisfiable(const std::vector<TypedName>& free, Binding& b, const Condition& c, const State& s) const {
+    if (free.empty()) return holds(c, b, s);
     std::vector<const Condition*> parts;
     conjuncts(c, parts);
     // at[k]: the conjuncts decided once free[0 .. k-1] are bound (k = 0: by the given binding).
@@ -566,7 +567,9 @@ class Verifier {
     for (const auto& p : method.parameters) {
       if (!c.binding.count(p.name)) free.push_back(p);
     }
-    const Condition condition = conjoin(method.precondition, method.constraints);
+    Condition both;  // a copy only when there are constraints: this runs once per decomposition
+    if (!is_empty(method.constraints)) both = conjoin(method.precondition, method.constraints);
+    const Condition& condition = is_empty(method.constraints) ? method.precondition : both;
     Binding b = c.binding;
     const bool ok = satisfiable(free, b, condition, state);
     if (!ok) {

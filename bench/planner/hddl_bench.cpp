@@ -59,38 +59,61 @@ void solve_problem(benchmark::State& state, const Instance& instance) {
   }
 }
 
-// Registers one benchmark per problem of every domain folder; false when there is no data.
+void register_problem(const fs::path& folder, const fs::path& file, std::shared_ptr<const Domain> domain,
+                      interrap::kb::Diagnostics& diagnostics) {
+  auto problem = load_problem(file.string(), *domain, diagnostics);
+  if (!problem) {
+    std::cerr << diagnostics.format();
+    return;
+  }
+  const std::string name = folder.filename().string() + "/" + file.stem().string();
+  benchmark::RegisterBenchmark(name.c_str(), solve_problem, Instance{std::move(domain), std::move(*problem)})
+      ->Iterations(1)
+      ->UseManualTime()
+      ->Unit(benchmark::kMillisecond);
+}
+
+// Registers one benchmark per problem of every domain folder: one domain.hddl for all its problems, or
+// (Entertainment, Monroe-Fully-Observable) pfileNN-domain.hddl beside each pfileNN.hddl. False when
+// there is no data.
 bool register_problems(const fs::path& root) {
   if (!fs::is_directory(root)) return false;
   std::vector<fs::path> folders;
   for (const auto& e : fs::directory_iterator(root)) {
-    if (e.is_directory() && fs::exists(e.path() / "domain.hddl")) folders.push_back(e.path());
+    if (e.is_directory()) folders.push_back(e.path());
   }
   std::sort(folders.begin(), folders.end());
   for (const auto& folder : folders) {
     interrap::kb::Diagnostics diagnostics;
-    auto domain = load_domain((folder / "domain.hddl").string(), diagnostics);
-    if (!domain) {
-      std::cerr << diagnostics.format();
-      continue;
-    }
-    auto shared = std::make_shared<const Domain>(std::move(*domain));
     std::vector<fs::path> files;
     for (const auto& e : fs::directory_iterator(folder)) {
-      if (e.path().extension() == ".hddl" && e.path().filename() != "domain.hddl") files.push_back(e.path());
+      const std::string name = e.path().filename().string();
+      if (e.path().extension() == ".hddl" && name != "domain.hddl" && !name.ends_with("-domain.hddl"))
+        files.push_back(e.path());
     }
     std::sort(files.begin(), files.end());
-    for (const auto& file : files) {
-      auto problem = load_problem(file.string(), *shared, diagnostics);
-      if (!problem) {
+    std::shared_ptr<const Domain> shared;
+    if (fs::exists(folder / "domain.hddl")) {
+      auto domain = load_domain((folder / "domain.hddl").string(), diagnostics);
+      if (!domain) {
         std::cerr << diagnostics.format();
         continue;
       }
-      const std::string name = folder.filename().string() + "/" + file.stem().string();
-      benchmark::RegisterBenchmark(name.c_str(), solve_problem, Instance{shared, std::move(*problem)})
-          ->Iterations(1)
-          ->UseManualTime()
-          ->Unit(benchmark::kMillisecond);
+      shared = std::make_shared<const Domain>(std::move(*domain));
+    }
+    for (const auto& file : files) {
+      if (shared) {
+        register_problem(folder, file, shared, diagnostics);
+        continue;
+      }
+      const fs::path own = folder / (file.stem().string() + "-domain.hddl");
+      if (!fs::exists(own)) continue;
+      auto domain = load_domain(own.string(), diagnostics);
+      if (!domain) {
+        std::cerr << diagnostics.format();
+        continue;
+      }
+      register_problem(folder, file, std::make_shared<const Domain>(std::move(*domain)), diagnostics);
     }
   }
   return true;
@@ -110,6 +133,8 @@ bool own_flags(int& argc, char** argv) {
       options.pull_up = v != "false";
     } else if (auto v = value("--learn_failures"); !v.empty()) {
       options.learn_failures = v != "false";
+    } else if (auto v = value("--restarts"); !v.empty()) {
+      options.restarts = v != "false";
     } else if (auto v = value("--time_limit"); !v.empty()) {
       try {
         options.time_limit_seconds = std::stod(v);
