@@ -27,13 +27,14 @@ namespace {
 // The time limit counts from here: the process's static initialisation, before the files are read.
 const std::chrono::steady_clock::time_point kProcessStart = std::chrono::steady_clock::now();
 
-// kAnswerReserve: the search stops this long before the limit, so that verifying and printing a plan
-// found at the last moment still ends within it (a plan of 10^5 steps takes some tenths to verify).
-constexpr double kAnswerReserve = 0.25;
+// kAnswerReserve: the search stops this long before the limit, so that freeing its tables (hundreds of
+// megabytes after 10^7 nodes) and verifying and printing a plan found at the last moment still end
+// within the limit plus half a second on a busy machine.
+constexpr double kAnswerReserve = 0.4;
 
 // kVerifyGrace: --verify may run this far past the limit before it gives up (the answer is then a
-// timeout); the planner's answer must come within the limit plus half a second.
-constexpr double kVerifyGrace = 0.3;
+// timeout); unwinding a verifier of 10^6 decompositions takes a few tenths more.
+constexpr double kVerifyGrace = 0.1;
 
 /// The default memory limit, as at IPC 2020.
 constexpr std::uint64_t kDefaultMemoryLimit = std::uint64_t{8} << 30;
