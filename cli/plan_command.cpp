@@ -31,6 +31,11 @@ const std::chrono::steady_clock::time_point kProcessStart = std::chrono::steady_
 // megabytes after 10^7 nodes) and verifying and printing a plan found at the last moment still end
 // within the limit plus half a second on a busy machine.
 constexpr double kAnswerReserve = 0.4;
+// On a loaded 2-core machine freeing a search's tables took up to 0.85 s of wall time after a 10 s
+// search: the reserve grows to 8 % of the limit, at most a second.
+double answer_reserve(double timeout) {
+  return std::min(1.0, std::max(kAnswerReserve, 0.08 * timeout));
+}
 
 // kVerifyGrace: --verify may run this far past the limit before it gives up (the answer is then a
 // timeout); unwinding a verifier of 10^6 decompositions takes a few tenths more.
@@ -101,7 +106,8 @@ int run_plan(const PlanOptions& options) {
 
   planner::PlannerOptions limits;
   limits.start = kProcessStart;
-  limits.time_limit_seconds = std::max(options.timeout - kAnswerReserve, options.timeout * 0.5);
+  limits.time_limit_seconds =
+      std::max(options.timeout - answer_reserve(options.timeout), options.timeout * 0.5);
   limits.node_limit = options.node_limit;
   limits.memory_limit_bytes = parse_size(options.memory_limit).value_or(kDefaultMemoryLimit);
   const planner::PlanResult result = planner::solve(*domain, *problem, limits);
