@@ -74,8 +74,14 @@ class HashSet {
       if (table_[i] == 0) return true;
     }
   }
+  // Empties the set; a large table is given back rather than zeroed (a randomized search restarts every
+  // few thousand nodes, and zeroing megabytes each time cost more than the nodes).
   void clear() {
-    std::fill(table_.begin(), table_.end(), 0);
+    if (table_.size() > (1U << 14)) {
+      std::vector<std::uint64_t>(1 << 10, 0).swap(table_);
+    } else {
+      std::fill(table_.begin(), table_.end(), 0);
+    }
     size_ = 0;
   }
   std::size_t size() const { return size_; }
