@@ -1,7 +1,10 @@
 #include "planner/htn_model.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cassert>
+#include <cstdio>
 #include <functional>
 #include <set>
 #include <unordered_map>
@@ -18,7 +21,8 @@ constexpr int kPullUpRounds = 64;
 
 }  // namespace
 
-CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
+CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem, Budget* limits)
+    : budget(limits) {
   const TypeHierarchy hierarchy(domain);
   const std::size_t type_count = hierarchy.names().size();
   std::unordered_map<std::string, std::uint32_t> object_index;
@@ -35,6 +39,7 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
   type_objects.assign(type_count, {});
   position_in_type.assign(type_count, std::vector<std::int32_t>(object_names.size(), -1));
   for (std::size_t t = 0; t < type_count; ++t) {
+    poll();
     for (std::uint32_t o = 0; o < object_names.size(); ++o) {
       if (hierarchy.is_subtype(hierarchy.names()[object_type[o]], hierarchy.names()[t])) {
         position_in_type[t][o] = static_cast<std::int32_t>(type_objects[t].size());
@@ -202,7 +207,7 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
       s.head.push_back(compiler.arg(t));
       if (!s.head.back().variable || !head_slots.insert(s.head.back().value).second) s.simple_head = false;
     }
-    s.precondition = compiler.formula(m.precondition);
+    s.precondition = compiler.formula(conjoin(m.precondition, m.constraints));
     s.residual = !top_literals(s.precondition, s.own);
     for (const auto& st : m.subtasks) {
       Subtask sub;
@@ -216,7 +221,7 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
     methods.push_back(std::move(s));
   }
 
-  // The initial task network; with :htn parameters it is the method of a synthetic task.
+  // The initial task network; with :htn parameters or constraints it is the method of a synthetic task.
   {
     MethodSchema top;
     top.name = "__top";
@@ -232,8 +237,10 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
         sub.args.push_back(compiler.arg(t));
       top.subtasks.push_back(std::move(sub));
     }
+    top.precondition = compiler.formula(problem.htn_constraints);
+    top.residual = !top_literals(top.precondition, top.own);
     top.base_slots = static_cast<std::uint32_t>(top.slot_types.size());
-    if (top.param_count > 0) {
+    if (top.param_count > 0 || !is_empty(problem.htn_constraints)) {
       TaskSchema t;
       t.name = "__top";
       top_task = static_cast<std::uint32_t>(tasks.size());
@@ -257,6 +264,7 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
 
   initial_state.assign((atom_count + 63) / 64, 0);
   for (const auto& atom : problem.init) {
+    poll();
     std::vector<std::uint32_t> objects;
     for (const auto& t : atom.arguments)
       objects.push_back(object_index.at(t.name));
@@ -268,9 +276,21 @@ CompiledProblem::CompiledProblem(const Domain& domain, const Problem& problem) {
   order_methods();
   pull_up();
   for (auto& m : methods) {
+    if (budget != nullptr) budget->check_time();
     m.plan = plan_match(m, m.literals, m.filters);
     m.plain_plan = plan_match(m, m.own, {});
   }
+  budget = nullptr;
+}
+
+std::uint64_t resident_bytes() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (f == nullptr) return 0;
+  unsigned long long size = 0, resident = 0;  // NOLINT(google-runtime-int): the format of fscanf
+  const int read = std::fscanf(f, "%llu %llu", &size, &resident);
+  std::fclose(f);
+  if (read != 2) return 0;
+  return static_cast<std::uint64_t>(resident) * static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE));
 }
 
 bool CompiledProblem::top_literals(const Formula& f, std::vector<Literal>& out) {
@@ -369,7 +389,10 @@ std::vector<bool> CompiledProblem::domain_of(const Arg& a,
 void CompiledProblem::add_changes(const EffectNode& e, const ActionSchema& a, Changes& changes) const {
   if (e.kind == Effect::Kind::add || e.kind == Effect::Kind::remove) {
     auto& per_arg = changes[e.atom.predicate];
-    if (per_arg.empty()) per_arg.assign(e.atom.args.size(), std::vector<bool>(object_names.size(), false));
+    // One entry more than the arguments, so that a changed predicate without arguments, such as
+    // Monroe's (l2), is not mistaken for one nothing changes (an empty entry).
+    if (per_arg.empty())
+      per_arg.assign(e.atom.args.size() + 1, std::vector<bool>(object_names.size(), false));
     for (std::size_t i = 0; i < e.atom.args.size(); ++i) {
       const auto d = domain_of(e.atom.args[i], a.slot_types);
       for (std::size_t o = 0; o < d.size(); ++o) {
@@ -411,6 +434,7 @@ std::vector<Changes> CompiledProblem::task_changes() const {
   for (bool changed = true; changed;) {
     changed = false;
     for (std::size_t t = 0; t < tasks.size(); ++t) {
+      if (budget != nullptr) budget->check_time();
       for (auto m : tasks[t].methods) {
         for (const auto& s : methods[m].subtasks) {
           if (s.task != t) changed |= merge(changes[t], changes[s.task]);
@@ -483,7 +507,7 @@ void CompiledProblem::pull_into(MethodSchema& m, const std::vector<Necessary>& n
       const Change c = may_change(r, m.slot_types, before, &changeable);
       if (std::find(m.literals.begin(), m.literals.end(), r) != m.literals.end()) continue;
       if (c == Change::never) {
-        if (has_fresh && !r.positive) continue;
+        if (has_fresh && (!r.positive || r.equality)) continue;  // nothing binds its fresh slots
         kept.push_back(r);
         if (has_fresh) m.existentials = true;
       } else if (!has_fresh) {
@@ -492,10 +516,14 @@ void CompiledProblem::pull_into(MethodSchema& m, const std::vector<Necessary>& n
     }
     // Existential slots that no kept literal uses are dropped again.
     std::set<std::uint32_t> used;
+    auto use = [&](const Arg& a) {
+      if (a.variable && a.value >= slots_before) used.insert(a.value);
+    };
     for (const auto& l : kept) {
-      for (const auto& a : l.atom.args) {
-        if (a.variable && a.value >= slots_before) used.insert(a.value);
-      }
+      for (const auto& a : l.atom.args)
+        use(a);
+      use(l.left);
+      use(l.right);
     }
     if (used.size() != m.slot_types.size() - slots_before) {
       std::map<std::uint32_t, std::uint32_t> renumber;
@@ -505,10 +533,14 @@ void CompiledProblem::pull_into(MethodSchema& m, const std::vector<Necessary>& n
         types.push_back(m.slot_types[u]);
       }
       m.slot_types = types;
+      auto move = [&](Arg& a) {
+        if (a.variable && a.value >= slots_before) a.value = renumber.at(a.value);
+      };
       for (auto& l : kept) {
-        for (auto& a : l.atom.args) {
-          if (a.variable && a.value >= slots_before) a.value = renumber.at(a.value);
-        }
+        for (auto& a : l.atom.args)
+          move(a);
+        move(l.left);
+        move(l.right);
       }
     }
     m.literals.insert(m.literals.end(), kept.begin(), kept.end());
@@ -556,8 +588,10 @@ void CompiledProblem::pull_up() {
     }
   }
   for (int round = 0; round < kPullUpRounds; ++round) {
-    for (auto& m : methods)
+    for (auto& m : methods) {
+      if (budget != nullptr) budget->check_time();
       pull_into(m, necessary, changes);
+    }
     bool changed = false;
     for (std::size_t t = 0; t < tasks.size(); ++t) {
       if (tasks[t].primitive) continue;

@@ -5,7 +5,9 @@
 #include <chrono>
 #include <functional>
 #include <map>
+#include <new>
 #include <optional>
+#include <random>
 #include <set>
 #include <unordered_map>
 #include <vector>
@@ -26,6 +28,8 @@ std::string_view PlanStatus::name() const {
       return "node limit";
     case too_large:
       return "too large";
+    case memory_limit:
+      return "memory limit";
   }
   return "no plan exists";
 }
@@ -38,11 +42,15 @@ using namespace detail;
 // of the clock some tens of nanoseconds; a node that grounds a method with thousands of bindings can
 // cost a millisecond, and then the limit is overshot by a few.
 constexpr std::uint64_t kClockInterval = 16;
+// kMemoryInterval: the resident memory is read once per this many nodes (a read costs microseconds).
+constexpr std::uint64_t kMemoryInterval = 1 << 14;
 
 // An insert-only set of 64-bit hashes with open addressing.
 class HashSet {
  public:
   HashSet() : table_(1 << 10, 0) {}
+  // Checked before the table doubles, the largest single allocation of a search.
+  void set_budget(const Budget* budget) { budget_ = budget; }
   // True when `key` was not in the set.
   bool insert(std::uint64_t key) {
     if (key == 0) key = 1;
@@ -66,19 +74,33 @@ class HashSet {
       if (table_[i] == 0) return true;
     }
   }
+  // Empties the set; a large table is given back rather than zeroed (a randomized search restarts every
+  // few thousand nodes, and zeroing megabytes each time cost more than the nodes).
   void clear() {
-    std::fill(table_.begin(), table_.end(), 0);
+    if (table_.size() > (1U << 14)) {
+      std::vector<std::uint64_t>(1 << 10, 0).swap(table_);
+    } else {
+      std::fill(table_.begin(), table_.end(), 0);
+    }
     size_ = 0;
   }
   std::size_t size() const { return size_; }
 
  private:
   void grow() {
+    // Small tables are not worth reading /proc for (tens of microseconds a read).
+    if (budget_ != nullptr && table_.size() >= (1U << 17))
+      budget_->check_memory(table_.size() * 2 * sizeof(std::uint64_t));
+    if (budget_ != nullptr) budget_->check_time();
     std::vector<std::uint64_t> old(table_.size() * 2, 0);
     old.swap(table_);
     const std::size_t mask = table_.size() - 1;
+    // Rehashing 16 million keys takes a second on a busy machine: the clock is read as it goes (a
+    // timeout leaves the table unusable, but the search ends with it).
+    std::size_t moved = 0;
     for (std::uint64_t key : old) {
       if (key == 0) continue;
+      if (budget_ != nullptr && (++moved & 0xFFFFU) == 0) budget_->check_time();
       std::size_t i = key & mask;
       while (table_[i] != 0)
         i = (i + 1) & mask;
@@ -87,6 +109,7 @@ class HashSet {
   }
   std::vector<std::uint64_t> table_;
   std::size_t size_ = 0;
+  const Budget* budget_ = nullptr;
 };
 
 // The search ------------------------------------------------------------------------------------------
@@ -95,30 +118,63 @@ class Search {
  public:
   using Model = detail::CompiledProblem;
 
-  Search(Model& model, const PlannerOptions& options, std::chrono::steady_clock::time_point start)
-      : m_(model), limits_(options), start_(start) {}
+  Search(Model& model, const PlannerOptions& options, Budget& budget)
+      : m_(model), limits_(options), budget_(budget) {
+    visited_.set_budget(&budget_);
+    failed_.set_budget(&budget_);
+    failed_in_context_.set_budget(&budget_);
+  }
+
+  // A randomized search: the options of every node are shuffled with `seed`, and the search restarts
+  // (a new round with a new order) after a Luby sequence of node budgets (Luby, Sinclair, Zuckerman:
+  // "Optimal Speedup of Las Vegas Algorithms", 1993). Without it, the systematic search.
+  void randomize(std::uint64_t seed) {
+    rng_.emplace(seed);
+    restart_end_ = kRestartBase;
+  }
+
+  // Nodes of every search that shares `total` count against the node limit.
+  void share_node_count(std::uint64_t* total) { total_ = total; }
+
+  // Searches on for at most `slice` more nodes: nothing while no answer is known, else how it ended
+  // (then result() holds it).
+  std::optional<PlanStatus::Code> step(std::uint64_t slice) {
+    const std::uint64_t stop = slice > UINT64_MAX - nodes_ ? UINT64_MAX : nodes_ + slice;
+    while (true) {
+      Step outcome = Step::ended;
+      PlanStatus::Code code = PlanStatus::no_plan_exists;
+      try {
+        if (!in_round_) {
+          in_round_ = true;
+          if (!begin_round(next_bound_)) return finish(PlanStatus::no_plan_exists);
+        }
+        outcome = advance(stop, code);
+      } catch (const Interrupted& limit) {
+        code = limit.code;  // a limit reached inside a node: the search is abandoned where it stands
+      }
+      if (outcome == Step::sliced) return std::nullopt;
+      in_round_ = false;
+      if (outcome == Step::restart) {
+        ++restarts_;
+        rng_->seed(mix(restarts_ + 0x2545f4914f6cdd1dULL));
+        restart_end_ = nodes_ + kRestartBase * luby(restarts_ + 1);
+        continue;
+      }
+      result_.statistics.recursion_bound = next_bound_;
+      result_.statistics.recursion_prunes = recursion_prunes_;
+      result_.statistics.unresolved_prunes = harmful_prunes_;
+      if (code != PlanStatus::no_plan_exists || harmful_prunes_ == 0) return finish(code);
+      ++next_bound_;
+    }
+  }
 
   PlanResult run() {
-    PlanResult result;
-    std::uint32_t bound = 0;
-    while (true) {
-      const PlanStatus::Code code = round(bound);
-      result.statistics.recursion_bound = bound;
-      result.statistics.recursion_prunes = recursion_prunes_;
-      result.statistics.unresolved_prunes = harmful_prunes_;
-      if (code != PlanStatus::no_plan_exists || harmful_prunes_ == 0) {
-        result.status = code;
-        break;
-      }
-      ++bound;
-    }
-    if (result.status == PlanStatus::solved) result.plan = extract();
-    result.statistics.nodes = nodes_;
-    result.statistics.duplicates = duplicates_;
-    result.statistics.ground_atoms = m_.atom_count;
-    result.statistics.ground_tasks = m_.ground_task.size();
-    return result;
+    step(UINT64_MAX);
+    return std::move(result_);
   }
+
+  // The answer once step() has given one; taken, not copied (a plan may have 10^6 entries).
+  PlanResult take_result() { return std::move(result_); }
 
  private:
   struct Entry {
@@ -211,6 +267,7 @@ class Search {
   }
 
   bool quantified(const Formula& f, std::size_t k, std::vector<std::uint32_t>& b, bool universal) const {
+    budget_.poll();
     if (k == f.slots.size()) return holds(f.children[0], b);
     const std::uint32_t slot = f.slots[k];
     for (auto o : m_.type_objects[slot_types_->at(slot)]) {
@@ -258,6 +315,7 @@ class Search {
 
   void collect_all(const EffectNode& e, std::size_t k, std::vector<std::uint32_t>& b,
                    std::vector<std::uint64_t>& add, std::vector<std::uint64_t>& remove) {
+    budget_.poll();
     if (k == e.slots.size()) {
       collect(e.children[0], b, add, remove);
       return;
@@ -362,6 +420,7 @@ class Search {
   }
 
   void match(const MethodSchema& m, std::uint32_t mi, std::size_t step) {
+    budget_.poll();  // one method may have millions of bindings
     const std::vector<MatchStep>& plan = limits_.pull_up ? m.plan : m.plain_plan;
     const std::vector<Literal>& literals = limits_.pull_up ? m.literals : m.own;
     if (step == plan.size()) {
@@ -411,6 +470,10 @@ class Search {
         index += static_cast<std::uint64_t>(position) * p.strides[k];
         continue;
       }
+      if (free_suffix(atom, k)) {
+        scan_block(m, mi, step, atom, k, index);
+        return;
+      }
       const auto& objects = m_.type_objects[type];
       const std::uint32_t slot_type = m.slot_types[a.value];
       for (std::size_t position = 0; position < objects.size(); ++position) {
@@ -422,6 +485,54 @@ class Search {
       return;
     }
     if (test(index)) match(m, mi, step + 1);
+  }
+
+  // Whether the arguments of `atom` from `k` on are distinct unbound variables.
+  bool free_suffix(const Atom& atom, std::size_t k) const {
+    for (std::size_t j = k; j < atom.args.size(); ++j) {
+      const Arg& a = atom.args[j];
+      if (!a.variable || binding_[a.value] != kNone) return false;
+      for (std::size_t i = k; i < j; ++i) {
+        if (atom.args[i] == a) return false;
+      }
+    }
+    return true;
+  }
+
+  // Matches `atom`, whose arguments from `k` on are distinct unbound variables: its candidate atoms are
+  // one contiguous block of the state from `index`, scanned a word at a time for the ones that hold
+  // (in the order of the object by object enumeration, so the options come in the same order). With
+  // 600 blocks, (on ?x ?y) costs 5,600 word reads instead of 360,000 bit tests.
+  void scan_block(const MethodSchema& m, std::uint32_t mi, std::size_t step, const Atom& atom, std::size_t k,
+                  std::uint64_t index) {
+    const PredicateInfo& p = m_.predicates[atom.predicate];
+    const std::size_t n = atom.args.size();
+    for (std::size_t j = k; j < n; ++j) {
+      if (m_.type_objects[p.param_types[j]].empty()) return;
+    }
+    const std::uint64_t lo = index;
+    const std::uint64_t hi = index + m_.type_objects[p.param_types[k]].size() * p.strides[k];
+    for (std::uint64_t w = lo >> 6; w <= (hi - 1) >> 6; ++w) {
+      std::uint64_t bits = state_[w];
+      if (w == lo >> 6) bits &= ~std::uint64_t{0} << (lo & 63);
+      if (w == (hi - 1) >> 6 && (hi & 63) != 0) bits &= ~(~std::uint64_t{0} << (hi & 63));
+      while (bits != 0) {
+        std::uint64_t offset = w * 64 + static_cast<std::uint64_t>(__builtin_ctzll(bits)) - lo;
+        bits &= bits - 1;
+        bool fits = true;
+        for (std::size_t j = k; j < n && fits; ++j) {
+          const std::uint64_t position = offset / p.strides[j];
+          offset %= p.strides[j];
+          const std::uint32_t object = m_.type_objects[p.param_types[j]][position];
+          const std::uint32_t slot = atom.args[j].value;
+          fits = m_.in_type(m.slot_types[slot], object);
+          binding_[slot] = object;
+        }
+        if (fits) match(m, mi, step + 1);
+      }
+    }
+    for (std::size_t j = k; j < n; ++j)
+      binding_[atom.args[j].value] = kNone;
   }
 
   void emit(const MethodSchema& m, std::uint32_t mi) {
@@ -444,17 +555,15 @@ class Search {
   // Search ------------------------------------------------------------------------------------------
 
   bool limits_reached(PlanStatus::Code& code) {
-    if (nodes_ >= limits_.node_limit) {
+    if (*total_ >= limits_.node_limit) {
       code = PlanStatus::node_limit;
       return true;
     }
-    if (nodes_ % kClockInterval == 0) {
-      const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start_;
-      if (elapsed.count() >= limits_.time_limit_seconds) {
-        code = PlanStatus::timeout;
-        return true;
-      }
+    if (nodes_ % kClockInterval == 0 && budget_.timed_out()) {
+      code = PlanStatus::timeout;
+      return true;
     }
+    if (nodes_ % kMemoryInterval == 0) budget_.check_memory(0);
     return false;
   }
 
@@ -485,15 +594,45 @@ class Search {
     roots_.clear();
   }
 
-  // One depth-first search in which a compound task recurs at most `bound` times in one state.
-  PlanStatus::Code round(std::uint32_t bound) {
+  // kRestartBase: the node budget of the first restart of a randomized search; later ones follow the
+  // Luby sequence 1 1 2 1 1 2 4 1 ... times this.
+  static constexpr std::uint64_t kRestartBase = 4096;
+
+  static std::uint64_t luby(std::uint64_t i) {  // i >= 1
+    std::uint64_t k = 1;
+    while ((std::uint64_t{1} << k) - 1 < i)
+      ++k;
+    while (true) {
+      if ((std::uint64_t{1} << k) - 1 == i) return std::uint64_t{1} << (k - 1);
+      i -= (std::uint64_t{1} << (k - 1)) - 1;
+      k = 1;
+      while ((std::uint64_t{1} << k) - 1 < i)
+        ++k;
+    }
+  }
+
+  enum class Step : std::uint8_t { sliced, restart, ended };
+
+  std::optional<PlanStatus::Code> finish(PlanStatus::Code code) {
+    result_.status = code;
+    if (code == PlanStatus::solved) result_.plan = extract();
+    result_.statistics.nodes = nodes_;
+    result_.statistics.duplicates = duplicates_;
+    result_.statistics.ground_atoms = m_.atom_count;
+    result_.statistics.ground_tasks = m_.ground_task.size();
+    return code;
+  }
+
+  // Starts one depth-first search in which a compound task recurs at most `bound` times in one state;
+  // false when the initial network has no ground instance.
+  bool begin_round(std::uint32_t bound) {
     reset();
     bound_ = bound;
     std::vector<std::uint32_t> empty;
     std::vector<Entry> initial;
     for (const auto& s : m_.initial_network) {
       const std::uint32_t g = m_.ground_subtask(s, empty);
-      if (g == kNone) return PlanStatus::no_plan_exists;
+      if (g == kNone) return false;
       initial.push_back(Entry{g, static_cast<std::uint32_t>(initial.size())});
     }
     next_instance_ = static_cast<std::uint32_t>(initial.size());
@@ -501,21 +640,33 @@ class Search {
       roots_.push_back(e.instance);
     for (auto it = initial.rbegin(); it != initial.rend(); ++it)
       push_task(*it);
+    return true;
+  }
 
-    PlanStatus::Code code = PlanStatus::no_plan_exists;
+  // Runs the current round until node number `stop`, a restart, or its end (then `code` says how).
+  Step advance(std::uint64_t stop, PlanStatus::Code& code) {
     while (true) {
+      if (nodes_ >= stop) return Step::sliced;
+      if (rng_ && nodes_ >= restart_end_) return Step::restart;
       // Expand the current node; on failure, fall through to backtracking.
       bool advanced = false;
       ++nodes_;
-      if (limits_reached(code)) return code;
+      ++*total_;
+      if (limits_reached(code)) return Step::ended;
       if (network_.empty()) {
-        if (goal_holds()) return PlanStatus::solved;
+        if (goal_holds()) {
+          code = PlanStatus::solved;
+          return Step::ended;
+        }
       } else if (!visited_.insert(node_key())) {
         ++duplicates_;
       } else {
-        advanced = expand(bound);
+        advanced = expand(bound_);
       }
-      if (!advanced && !backtrack()) return PlanStatus::no_plan_exists;
+      if (!advanced && !backtrack()) {
+        code = PlanStatus::no_plan_exists;
+        return Step::ended;
+      }
     }
   }
 
@@ -603,6 +754,7 @@ class Search {
     }
     decompositions(top.ground);
     f.options_end = static_cast<std::uint32_t>(options_.size());
+    if (rng_) std::shuffle(options_.begin() + f.options_begin, options_.begin() + f.options_end, *rng_);
     if (f.options_begin == f.options_end) {
       options_.resize(f.options_begin);
       option_children_.resize(f.children_mark);
@@ -727,7 +879,7 @@ class Search {
 
   Model& m_;
   PlannerOptions limits_;
-  std::chrono::steady_clock::time_point start_;
+  Budget& budget_;
 
   std::vector<std::uint64_t> state_;
   std::uint64_t state_hash_ = 0;
@@ -754,7 +906,15 @@ class Search {
   std::vector<std::uint64_t> add_, remove_;
 
   std::uint64_t nodes_ = 0;
+  std::uint64_t own_total_ = 0;
+  std::uint64_t* total_ = &own_total_;  // nodes of every search interleaved with this one
   std::uint64_t duplicates_ = 0;
+  bool in_round_ = false;
+  std::uint32_t next_bound_ = 0;
+  std::optional<std::mt19937_64> rng_;
+  std::uint64_t restart_end_ = 0;
+  std::uint64_t restarts_ = 0;
+  PlanResult result_;
   std::uint64_t recursion_prunes_ = 0;
   std::uint64_t harmful_prunes_ = 0;
   std::uint32_t bound_ =
@@ -765,18 +925,100 @@ class Search {
 
 }  // namespace
 
+namespace {
+
+std::chrono::steady_clock::time_point start_of(const PlannerOptions& options) {
+  return options.start == std::chrono::steady_clock::time_point{} ? std::chrono::steady_clock::now()
+                                                                  : options.start;
+}
+
+std::chrono::steady_clock::time_point deadline_of(const PlannerOptions& options,
+                                                  std::chrono::steady_clock::time_point start) {
+  const double seconds = std::min(options.time_limit_seconds, 1e9);  // a year is "no limit"
+  return start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                     std::chrono::duration<double>(seconds));
+}
+
+// The systematic search alone for its first kSoloNodes nodes (every Transport and Depots problem is
+// solved by then), then, in turn, 2 * kSliceNodes nodes of it and kSliceNodes of a randomized one that
+// restarts (on the shared domains the randomized search finds its plans early or not at all, the
+// systematic one sometimes after millions of nodes). Both
+// count against one node limit, so the answer depends on the node limit, never on the clock, except
+// when the time limit ends the search.
+constexpr std::uint64_t kSoloNodes = 200'000;
+constexpr std::uint64_t kSliceNodes = 20'000;
+
+PlanResult search(detail::CompiledProblem& model, const PlannerOptions& options, Budget& budget) {
+  if (!options.restarts) return Search(model, options, budget).run();
+  std::uint64_t total = 0;
+  Search systematic(model, options, budget);
+  systematic.share_node_count(&total);
+  std::optional<PlanStatus::Code> answer = systematic.step(kSoloNodes);
+  if (answer) return systematic.take_result();
+  Search randomized(model, options, budget);
+  randomized.share_node_count(&total);
+  randomized.randomize(0x9e3779b97f4a7c15ULL);
+  bool randomized_running = true;
+  while (true) {
+    if (randomized_running) {
+      if (auto end = randomized.step(kSliceNodes)) {
+        // A plan, or a limit both share; "no plan exists" from it is a proof as good as the other's.
+        PlanResult result = randomized.take_result();
+        if (*end != PlanStatus::timeout && *end != PlanStatus::memory_limit) {
+          result.statistics.nodes = total;
+          return result;
+        }
+        randomized_running = false;
+      }
+    }
+    if (systematic.step(2 * kSliceNodes)) {
+      PlanResult result = systematic.take_result();
+      result.statistics.nodes = total;
+      return result;
+    }
+  }
+}
+
+}  // namespace
+
 HtnPlanner::HtnPlanner(const Domain& domain, const Problem& problem)
     : model_(std::make_unique<detail::CompiledProblem>(domain, problem)) {}
+
+HtnPlanner::HtnPlanner(const Domain& domain, const Problem& problem, const PlannerOptions& limits) {
+  const auto start = std::chrono::steady_clock::now();
+  detail::Budget budget(deadline_of(limits, start_of(limits)), limits.memory_limit_bytes);
+  try {
+    model_ = std::make_unique<detail::CompiledProblem>(domain, problem, &budget);
+  } catch (const detail::Interrupted& stop) {
+    compile_status_ = stop.code;
+  } catch (const std::bad_alloc&) {
+    compile_status_ = PlanStatus::memory_limit;
+  }
+  compile_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
 
 HtnPlanner::~HtnPlanner() = default;
 
 PlanResult HtnPlanner::solve(const PlannerOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   PlanResult result;
-  if (model_->too_large) {
+  if (compile_status_ != PlanStatus::solved) {
+    result.status = compile_status_;
+  } else if (model_->too_large) {
     result.status = PlanStatus::too_large;
   } else {
-    result = Search(*model_, options, start).run();
+    detail::Budget budget(
+        deadline_of(options,
+                    options.start == std::chrono::steady_clock::time_point{} ? start : options.start),
+        options.memory_limit_bytes);
+    try {
+      result = search(*model_, options, budget);
+    } catch (const detail::Interrupted& stop) {
+      result.status = stop.code;  // while extracting the plan
+    } catch (const std::bad_alloc&) {
+      result = PlanResult{};
+      result.status = PlanStatus::memory_limit;
+    }
   }
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
   result.statistics.seconds = elapsed.count();
@@ -791,8 +1033,10 @@ PlanResult HtnPlanner::solve(double seconds) {
 
 PlanResult solve(const Domain& domain, const Problem& problem, const PlannerOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  HtnPlanner planner(domain, problem);
-  PlanResult result = planner.solve(options);
+  PlannerOptions limits = options;
+  if (limits.start == std::chrono::steady_clock::time_point{}) limits.start = start;  // compiling counts
+  HtnPlanner planner(domain, problem, limits);
+  PlanResult result = planner.solve(limits);
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
   result.statistics.seconds = elapsed.count();
   return result;

@@ -30,7 +30,18 @@
 // subtask can change, must already hold when the method is chosen; this binds free method parameters
 // early (Transport: the package's location) and cuts methods that would fail many steps later. Pulled-up
 // literals only prune: applicability is decided by the methods' and actions' own preconditions.
+//
+// Restarts: after 200,000 nodes the search above is interleaved with a second one that shuffles every
+// node's options and restarts after a Luby sequence of node budgets (as SAT solvers do against the heavy
+// tails of a fixed order); either may answer. Both count against one node limit, and the turns are
+// counted in nodes, so the answer under a node limit does not depend on the machine.
+//
+// Limits: the time limit counts from PlannerOptions::start and is checked inside long nodes (binding a
+// method, quantifiers, forall effects) and while compiling; the memory limit is checked every 16,384
+// nodes and before a hash table doubles. Either ends the search with its status, never "no plan
+// exists".
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -67,13 +78,14 @@ class PlanStatus {
     timeout,         ///< the time limit was reached first
     node_limit,      ///< the node limit was reached first
     too_large,       ///< the problem exceeds kMaxGroundAtoms; nothing was searched
+    memory_limit,    ///< the memory limit was reached first (or an allocation failed)
   };
 
   PlanStatus(Code code = no_plan_exists) : code_(code) {}  // NOLINT: a status converts from its code
   Code code() const { return code_; }
   /// True when a plan was found.
   explicit operator bool() const { return code_ == solved; }
-  /// "solved", "no plan exists", "timeout", "node limit" or "too large".
+  /// "solved", "no plan exists", "timeout", "node limit", "too large" or "memory limit".
   std::string_view name() const;
   friend bool operator==(PlanStatus a, PlanStatus b) { return a.code_ == b.code_; }
 
@@ -83,13 +95,25 @@ class PlanStatus {
 
 /// The limits and switches of one search.
 struct PlannerOptions {
-  double time_limit_seconds = kDefaultTimeLimitSeconds;  ///< wall-clock seconds
-  std::uint64_t node_limit = kDefaultNodeLimit;          ///< search nodes, summed over restarts
+  /// Wall-clock seconds from `start`, compiling included: the clock is read inside long nodes and
+  /// while grounding, not only between nodes.
+  double time_limit_seconds = kDefaultTimeLimitSeconds;
+  std::uint64_t node_limit = kDefaultNodeLimit;  ///< search nodes, summed over restarts
   /// Bind and prune methods with the preconditions pulled up from their subtasks. Off only to measure
   /// what it gains, and in the tests that compare both answers.
   bool pull_up = true;
   /// Remember the (state, compound task) pairs that failed before any action was applied.
   bool learn_failures = true;
+  /// Once the systematic search has spent 200,000 nodes, interleave it (40,000 nodes a turn) with a
+  /// randomized one (20,000 a turn) that restarts after a Luby sequence of budgets. Deterministic: the
+  /// turns are counted in nodes.
+  bool restarts = true;
+  /// The moment the time limit counts from; the clock's epoch (the default) means when solve() starts.
+  /// `interrap plan` passes the start of the process, so that reading the files counts too.
+  std::chrono::steady_clock::time_point start{};
+  /// Resident memory in bytes at which the search ends with PlanStatus::memory_limit; 0: none. It is
+  /// read every few thousand nodes and before a table grows.
+  std::uint64_t memory_limit_bytes = 0;
 };
 
 /// What a search did.
@@ -118,6 +142,9 @@ struct PlanResult {
 class HtnPlanner {
  public:
   HtnPlanner(const Domain& domain, const Problem& problem);
+  /// Compiles within the time and memory limits of `limits`; when they are reached, solve() answers
+  /// with that status at once.
+  HtnPlanner(const Domain& domain, const Problem& problem, const PlannerOptions& limits);
   ~HtnPlanner();
   HtnPlanner(const HtnPlanner&) = delete;
   HtnPlanner& operator=(const HtnPlanner&) = delete;
@@ -129,6 +156,8 @@ class HtnPlanner {
 
  private:
   std::unique_ptr<detail::CompiledProblem> model_;
+  PlanStatus compile_status_ = PlanStatus::solved;  // not solved: compiling was cut by a limit
+  double compile_seconds_ = 0.0;
 };
 
 /// Compiles and solves in one call.
