@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "kb/input_file.h"
 #include "planner/hddl_checker.h"
 
 namespace interrap::planner {
@@ -1163,15 +1164,6 @@ void append_sorted(Diagnostics& local, Diagnostics& out) {
     out.add(std::move(d));
 }
 
-std::optional<std::string> read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) return std::nullopt;
-  return s.str();
-}
-
 }  // namespace
 
 std::optional<Domain> parse_domain(std::string_view text, const std::string& file, Diagnostics& diagnostics) {
@@ -1204,20 +1196,14 @@ std::optional<Problem> parse_problem(std::string_view text, const std::string& f
 }
 
 std::optional<Domain> load_domain(const std::string& path, Diagnostics& diagnostics) {
-  auto text = read_text(path);
-  if (!text) {
-    diagnostics.error(path, {}, std::string(kCannotReadFile));
-    return std::nullopt;
-  }
+  const std::optional<std::string> text = kb::read_input_file(path, diagnostics);
+  if (!text) return std::nullopt;
   return parse_domain(*text, path, diagnostics);
 }
 
 std::optional<Problem> load_problem(const std::string& path, const Domain& domain, Diagnostics& diagnostics) {
-  auto text = read_text(path);
-  if (!text) {
-    diagnostics.error(path, {}, std::string(kCannotReadFile));
-    return std::nullopt;
-  }
+  const std::optional<std::string> text = kb::read_input_file(path, diagnostics);
+  if (!text) return std::nullopt;
   return parse_problem(*text, path, domain, diagnostics);
 }
 

@@ -465,13 +465,6 @@ TEST(HtnPlanner, StatusNames) {
 
 // :constraints, a method's and the :htn's ---------------------------------------------------------
 
-const PlanDecomposition* decomposition_of(const Plan& plan, const std::string& task) {
-  for (const auto& d : plan.decompositions) {
-    if (d.task == task) return &d;
-  }
-  return nullptr;
-}
-
 TEST(HddlConstraints, AMethodsConstraintsKeepItsParametersApart) {
   const Domain domain = good_domain("pairs_domain.hddl");
   ASSERT_EQ(domain.methods.size(), 2u);
