@@ -25,3 +25,4 @@ interrap_add_layer(domains
           forks/dock_floor.cpp forks/forks_agent.cpp forks/forks_cooperation.cpp order_feasibility.cpp
   DEPENDS interrap::reactor interrap::planner interrap::cooperation box2d::box2d fcl
   PRIVATE_DEPENDS yaml-cpp)
+add_subdirectory(warehouse)
