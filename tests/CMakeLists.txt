@@ -96,3 +96,4 @@ interrap_add_test(compiled_query_test SOURCES kb/compiled_query_test.cpp LIBS in
 # interrap tune: the parameter file, a tiny tuning run on tiny.yaml, deterministic evaluations.
 interrap_add_test(cli_tune_test SOURCES cli/tune_test.cpp LIBS interrap::reactor)
 add_dependencies(cli_tune_test interrap)
+interrap_add_test(movingai_test SOURCES domains/movingai_test.cpp LIBS interrap::warehouse)
