@@ -169,9 +169,14 @@ std::optional<LacamResult> parse_lacam_result(std::string_view text, const std::
       std::optional<std::vector<Cell>> cells = parse_cells(
           line.substr(colon + 1), file, number, static_cast<std::uint32_t>(colon + 2), diagnostics);
       if (!cells) continue;
-      if (seen_agents && cells->size() != static_cast<std::size_t>(r.agents)) {
+      // Without an agents= line, the first time step gives the number of agents.
+      if (!seen_agents && r.solution.empty()) {
+        r.agents = static_cast<int>(cells->size());
+        seen_agents = true;
+      }
+      if (cells->size() != static_cast<std::size_t>(r.agents)) {
         diagnostics.error(file, {number, static_cast<std::uint32_t>(colon + 2)},
-                          "expected " + std::to_string(r.agents) + " cells (agents=), found " +
+                          "expected " + std::to_string(r.agents) + " cells (one per agent), found " +
                               std::to_string(cells->size()));
       }
       r.solution.push_back(std::move(*cells));
@@ -211,8 +216,14 @@ std::optional<LacamResult> parse_lacam_result(std::string_view text, const std::
     } else if (key == "comp_time") {
       if (!parse_number(value, r.comp_time_ms)) bad("a number of milliseconds");
     } else if (key == "starts" || key == "goals") {
-      if (auto cells = parse_cells(value, file, number, value_column, diagnostics))
+      if (auto cells = parse_cells(value, file, number, value_column, diagnostics)) {
+        if (seen_agents && cells->size() != static_cast<std::size_t>(r.agents)) {
+          diagnostics.error(file, {number, value_column},
+                            "expected " + std::to_string(r.agents) + " cells (one per agent), found " +
+                                std::to_string(cells->size()));
+        }
         (key == "starts" ? r.starts : r.goals) = std::move(*cells);
+      }
     } else {
       r.extra.emplace_back(key, std::string(value));
     }

@@ -360,6 +360,68 @@ TEST(LacamResult, ReadsAFileAsLacamWritesIt) {
   EXPECT_EQ(v.makespan, r->makespan);
 }
 
+// Mutated good inputs (bytes flipped, dropped, duplicated; deterministic) give diagnostics or values,
+// never a crash; what parses is consistent with itself. Run it under INTERRAP_SANITIZE for the real check.
+TEST(MovingaiMutations, NeverCrash) {
+  const std::string inputs[] = {slurp(kDataDir / "good.map"), slurp(kDataDir / "good.scen"),
+                                slurp(kDataDir / "lacam_sample.txt")};
+  const char alphabet[] = ".@GTx\n\r\t 0123456789-,():=\0";
+  std::uint32_t state = 12345;
+  const auto next = [&] {
+    state = state * 1664525u + 1013904223u;
+    return state >> 8;
+  };
+  for (int round = 0; round < 3000; ++round) {
+    const std::size_t which = static_cast<std::size_t>(round % 3);
+    std::string text = inputs[which];
+    const int edits = 1 + static_cast<int>(next() % 4);
+    for (int e = 0; e < edits && !text.empty(); ++e) {
+      const std::size_t at = next() % text.size();
+      switch (next() % 3) {
+        case 0:
+          text[at] = alphabet[next() % (sizeof alphabet - 1)];
+          break;
+        case 1:
+          text.erase(at, 1 + next() % 8);
+          break;
+        default:
+          text.insert(at, text.substr(at, 1 + next() % 16));
+      }
+    }
+    kb::Diagnostics d;
+    if (which == 0) {
+      if (const std::optional<GridMap> map = parse_map(text, "m.map", d)) {
+        EXPECT_EQ(map->blocked.size(), static_cast<std::size_t>(map->width) * map->height);
+      } else {
+        EXPECT_TRUE(d.has_errors());
+      }
+    } else if (which == 1) {
+      if (const std::optional<Scenario> scen = parse_scen(text, "s.scen", d)) {
+        const int n = static_cast<int>(scen->agents.size());
+        if (n > 0 && !select_agents(*scen, good_map(), n, d)) {
+          EXPECT_TRUE(d.has_errors());
+        }
+      } else {
+        EXPECT_TRUE(d.has_errors());
+      }
+    } else {
+      if (const std::optional<LacamResult> r = parse_lacam_result(text, "r.txt", d)) {
+        validate(good_map(), r->starts, r->goals, r->solution);
+        kb::Diagnostics again;
+        const std::optional<LacamResult> back =
+            parse_lacam_result(format_lacam_result(*r), "again.txt", again);
+        ASSERT_TRUE(back) << again.format();
+        EXPECT_EQ(back->solution, r->solution);
+        EXPECT_EQ(back->starts, r->starts);
+      } else {
+        EXPECT_TRUE(d.has_errors());
+      }
+    }
+    for (const kb::Diagnostic& diagnostic : d.all())
+      EXPECT_TRUE(diagnostic.position.known()) << diagnostic.format();
+  }
+}
+
 // --- the real benchmark data ------------------------------------------------------------------------
 
 TEST(MovingaiData, WarehouseMapAndScenarios) {
