@@ -127,7 +127,9 @@ std::optional<GridMap> parse_map(std::string_view text, const std::string& file,
       ++i;
   };
   const auto end_position = [&] {
-    return lines.empty() ? at(1, 1) : at(lines.back().number + (text.ends_with('\n') ? 1 : 0), 1);
+    if (lines.empty()) return at(1, 1);
+    if (text.ends_with('\n')) return at(lines.back().number + 1, 1);
+    return at(lines.back().number, static_cast<std::uint32_t>(lines.back().text.size() + 1));
   };
 
   // The header: `type octile`, then `height H` and `width W` (either order), then `map`.
@@ -146,7 +148,7 @@ std::optional<GridMap> parse_map(std::string_view text, const std::string& file,
                         "expected 'type octile', found '" + shown(lines[i].text) + "'");
       header_ok = false;
     }
-    ++i;
+    if (!f.empty() && f[0].text == "type") ++i;  // else the line may be the height or width: read it as such
   }
   while (i < lines.size()) {
     skip_blank();

@@ -66,6 +66,15 @@ TEST(MovingaiMap, HugeHeaderWithoutRowsAllocatesNothing) {
             "s.map:3:7: error: expected the width as a whole number from 1 to 16384, found '99999'\n");
 }
 
+TEST(MovingaiMap, MissingTypeLineAndMissingLastNewline) {
+  kb::Diagnostics d;
+  EXPECT_FALSE(parse_map("height 2\nwidth 2\nmap\n..\n..", "t.map", d));
+  EXPECT_EQ(d.format(), "t.map:1:1: error: expected 'type octile', found 'height 2'\n");
+  d.clear();
+  EXPECT_FALSE(parse_map("type octile\nheight 3\nwidth 2\nmap\n..\n..", "n.map", d));
+  EXPECT_EQ(d.format(), "n.map:6:3: error: expected 3 rows after 'map', found 2\n");
+}
+
 TEST(MovingaiMap, AcceptsWidthBeforeHeightAndCrLf) {
   kb::Diagnostics d;
   const std::optional<GridMap> map =
