@@ -243,25 +243,19 @@ class ForksPlanningLayer final : public domains::AgentLayers {
   }
 
   kb::FactBase& mental() const { return context_.blackboard.planning_view().mental(); }
-  // The order a goal serves, and the goal of an order: order_goal(Id, Goal) in the mental model.
-  std::optional<kb::Term> order_of(const kb::Term& goal) const {
+  // The order a goal serves, and the goal of an order: order_goal(Id, Goal) in the mental model. Finds
+  // the fact whose argument `known` (0: the order, 1: the goal) is `value` and returns the other one.
+  std::optional<kb::Term> order_goal_other(std::size_t known, const kb::Term& value) const {
     if (const kb::Relation* r = mental().relation({order_goal_, 2})) {
       for (std::uint32_t row : r->rows()) {
         const auto a = r->row(row);
-        if (a[1] == goal) return a[0];
+        if (a[known] == value) return a[1 - known];
       }
     }
     return std::nullopt;
   }
-  std::optional<kb::Term> goal_of(const kb::Term& order) const {
-    if (const kb::Relation* r = mental().relation({order_goal_, 2})) {
-      for (std::uint32_t row : r->rows()) {
-        const auto a = r->row(row);
-        if (a[0] == order) return a[1];
-      }
-    }
-    return std::nullopt;
-  }
+  std::optional<kb::Term> order_of(const kb::Term& goal) const { return order_goal_other(1, goal); }
+  std::optional<kb::Term> goal_of(const kb::Term& order) const { return order_goal_other(0, order); }
 
   domains::AgentContext& context_;
   FloorGeometry geometry_;
