@@ -123,8 +123,9 @@ class OrderOffice {
   virtual Cell agent_cell(std::size_t agent) const = 0;
   virtual Heading agent_heading(std::size_t agent) const = 0;
   virtual bool agent_crashed(std::size_t agent) const = 0;
-  /// Delivers `message` to a forklift: its BBC reads msg(message) next cycle, its upper layers now
-  /// (AgentLayers::receive). How a CC passes its commitments to its own agent.
+  /// Delivers `message` to a forklift's WIF: its BBC reads msg(message) next cycle and passes it up to
+  /// its upper layers after that cycle (AgentLayers::receive). How a CC passes its commitments to its own
+  /// agent.
   virtual void tell_agent(std::size_t agent, const kb::Term& message) = 0;
   /// The forklift's knowledge base as its CC reaches it: world and mental model read only, the social
   /// model (where the CC keeps its commitments) read and write.
