@@ -139,15 +139,13 @@ void ForksAbstraction::perceive(kb::FactBase& world, std::span<const kb::Term> m
         perceived = Cell{static_cast<int>(a[0].as_integer()), static_cast<int>(a[1].as_integer())};
     }
   }
-  std::optional<std::string_view> carried_now;
+  std::optional<kb::Term> carried;  // the goods, a symbol
   if (const kb::Relation* r = world.relation(carrying_one)) {
     for (std::uint32_t id : r->rows()) {
       const auto a = r->row(id);
-      if (a[0].is_symbol()) carried_now = a[0].as_symbol().name();
+      if (a[0].is_symbol()) carried = a[0];
     }
   }
-  std::optional<std::string> carried;
-  if (carried_now) carried = carried_ && *carried_ == *carried_now ? *carried_ : std::string(*carried_now);
   const bool centred = perceived && world.contains(centred_fact);
   const Cell position = perceived.value_or(Cell{});
   const kb::Symbol at = kb::Symbol::intern("at");
@@ -166,13 +164,13 @@ void ForksAbstraction::perceive(kb::FactBase& world, std::span<const kb::Term> m
     const kb::Symbol empty = kb::Symbol::intern("empty");
     if (!first_) {
       if (carried_) {
-        world.retract_fact(carrying, std::array<kb::Term, 2>{me_, kb::Term::symbol(*carried_)});
+        world.retract_fact(carrying, std::array<kb::Term, 2>{me_, *carried_});
       } else {
         world.retract_fact(empty, std::span<const kb::Term>(&me_, 1));
       }
     }
     if (carried) {
-      world.assert_fact(carrying, std::array<kb::Term, 2>{me_, kb::Term::symbol(*carried)});
+      world.assert_fact(carrying, std::array<kb::Term, 2>{me_, *carried});
     } else {
       world.assert_fact(empty, std::span<const kb::Term>(&me_, 1));
     }

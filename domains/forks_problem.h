@@ -73,7 +73,7 @@ class ForksAbstraction {
   std::string forklift_;
   kb::Term me_;
   std::optional<Cell> at_;
-  std::optional<std::string> carried_;
+  std::optional<kb::Term> carried_;  // the goods on the fork, a symbol
   bool first_ = true;
 };
 
