@@ -81,7 +81,7 @@ bool is_contract_net_message(const Message& message) {
   if (!message.content.is_compound()) return false;
   const std::string_view f = message.content.functor().name();
   return f == "task" || f == "refused" || f == "award" || f == "rejected" || f == "done" || f == "failed" ||
-         f == "cancelled" || f == "acknowledged";
+         f == "cancelled" || f == "acknowledged" || f == "working" || f == "extended";
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -397,7 +397,7 @@ void ContractNetManager::acknowledge(const Message& report, const TaskRecord& ta
 void ContractNetManager::handle(const Message& message, double now) {
   const Performative p = message.performative;
   if (p != Performative::propose && p != Performative::refuse && p != Performative::inform_done &&
-      p != Performative::failure) {
+      p != Performative::failure && p != Performative::inform) {
     anomaly(message, "unexpected " + std::string(to_string(p)) + " to the manager", now);
     return;
   }
@@ -410,6 +410,8 @@ void ContractNetManager::handle(const Message& message, double now) {
   TaskRecord& task = at(conversation.task);
   if (p == Performative::propose || p == Performative::refuse) {
     handle_answer(message, task, conversation, now);
+  } else if (p == Performative::inform) {
+    handle_renewal(message, task, conversation, now);
   } else {
     handle_report(message, task, conversation, now);
   }
@@ -477,6 +479,30 @@ void ContractNetManager::handle_answer(const Message& message, TaskRecord& task,
     if (policy_.record_bids) record(task, ContractEvent::Kind::refusal, message.sender, "", now);
   }
   if (policy_.close_when_all_answered && task.answers == task.invited.size()) close_round(task, now);
+}
+
+void ContractNetManager::handle_renewal(const Message& message, TaskRecord& task,
+                                        const Conversation& conversation, double now) {
+  const auto id = content_task(message.content, "working", 1);
+  if (!id || *id != task.id) {
+    anomaly(message, shape_error("working(Id)", message.content, task.id), now);
+    return;
+  }
+  if (task.state != TaskState::awarded || task.awards.back().round != conversation.round ||
+      task.awards.back().contractor != message.sender) {
+    // A renewal crossing the contract's end (a time-out, a cancel): the contractor hears cancel or
+    // already did.
+    anomaly(message,
+            "working from " + message.sender + ", who holds no current contract for task \"" + task.id + "\"",
+            now);
+    return;
+  }
+  Award& award = task.awards.back();
+  award.deadline = std::max(award.deadline, now + task.completion_timeout);
+  ++counters_.renewals;
+  Message extended = make_reply(message, Performative::inform, name_, compound("extended", {task.id_term}));
+  extended.reply_by = award.deadline;
+  send(std::move(extended), now);
 }
 
 void ContractNetManager::handle_report(const Message& message, TaskRecord& task,
@@ -679,6 +705,7 @@ ContractNetContractor::ContractNetContractor(std::string name, Transport& transp
   check_seconds(policy_.report_interval, "ContractorPolicy", "report_interval", false);
   check_count(policy_.max_reports, "ContractorPolicy", "max_reports");
   check_seconds(policy_.forget_after, "ContractorPolicy", "forget_after", true);
+  check_seconds(policy_.renew_interval, "ContractorPolicy", "renew_interval", true);
   transport_.register_agent(name_);
 }
 
@@ -758,6 +785,7 @@ void ContractNetContractor::handle(const Message& message, double now) {
       contract.state = ContractState::awarded;
       contract.deadline = message.reply_by;
       contract.awarded_at = now;
+      contract.last_renewal_at = now;
       ++counters_.awards;
       if (on_award_) on_award_(contract, now);
       return;
@@ -791,6 +819,21 @@ void ContractNetContractor::handle(const Message& message, double now) {
           return;
       }
     case Performative::inform: {
+      if (message.content.is_compound() && message.content.functor().name() == "extended") {
+        const auto id = content_task(message.content, "extended", 1);
+        if (!id || *id != contract.task_id) {
+          anomaly(message, shape_error("extended(Id)", message.content, contract.task_id), now);
+          return;
+        }
+        if (contract.state != ContractState::awarded) return;  // crossed the report: nothing to extend
+        if (!message.reply_by || !std::isfinite(*message.reply_by)) {
+          anomaly(message, "extended(Id) without a reply-by", now);
+          return;
+        }
+        ++counters_.extensions;
+        contract.deadline = std::max(contract.deadline.value_or(*message.reply_by), *message.reply_by);
+        return;
+      }
       const auto id = content_task(message.content, "acknowledged", 1);
       if (!id || *id != contract.task_id) {
         anomaly(message, shape_error("acknowledged(Id)", message.content, contract.task_id), now);
@@ -808,6 +851,18 @@ void ContractNetContractor::handle(const Message& message, double now) {
     default:
       return;
   }
+}
+
+void ContractNetContractor::send_renewal(Contract& contract, double now) {
+  Message renewal;
+  renewal.performative = Performative::inform;
+  renewal.sender = name_;
+  renewal.receivers.push_back(contract.manager);
+  renewal.conversation_id = contract.conversation_id;
+  renewal.content = compound("working", {kb::Term::string(contract.task_id)});
+  contract.last_renewal_at = now;
+  ++counters_.renewals_sent;
+  transport_.send(std::move(renewal), now);
 }
 
 void ContractNetContractor::send_report(Contract& contract, double now) {
@@ -846,6 +901,9 @@ void ContractNetContractor::step(double now) {
           c.state = ContractState::expired;
           ++counters_.expirations;
           if (on_expire_) on_expire_(c, now);
+        } else if (policy_.renew_interval > 0.0 && now >= c.last_renewal_at + policy_.renew_interval &&
+                   (!working_ || working_(c, now))) {
+          send_renewal(c, now);
         }
         break;
       case ContractState::reported_done:

@@ -22,6 +22,14 @@
 //   failure           failed(Id, "reason")       retransmitted until acknowledged
 //   cancel            cancelled(Id, "reason")
 //   inform            acknowledged(Id)           the manager's receipt of inform-done or failure
+//   inform            working(Id)                the contractor still works on it (a lease renewal)
+//   inform            extended(Id)               reply-by: the completion deadline, moved on
+//
+// The renewal is this toolkit's addition to the protocol: a contract's deadline bounds how long a silent
+// (crashed) contractor holds a task, and a task may take longer than that. A contractor with
+// ContractorPolicy::renew_interval set says working(Id) that often while it holds the contract; the
+// manager moves the deadline to completion_timeout after the renewal and says so. A crashed contractor
+// says nothing, and loses the task completion_timeout after its last renewal.
 //
 // docs/cooperation.md has the state machines as tables. Every task ends in exactly one of done or
 // failed (with a reason); history() records the way there.
@@ -187,6 +195,7 @@ struct ManagerCounters {
   std::uint64_t awards = 0;
   std::uint64_t failure_reports = 0;
   std::uint64_t timeouts = 0;
+  std::uint64_t renewals = 0;  ///< working(Id) from a current contractor: its deadline moved on
   std::uint64_t done = 0;
   std::uint64_t failed = 0;
   std::uint64_t anomalies = 0;
@@ -271,6 +280,7 @@ class ContractNetManager {
 
   void handle_answer(const Message& message, TaskRecord& task, const Conversation& conversation, double now);
   void handle_report(const Message& message, TaskRecord& task, const Conversation& conversation, double now);
+  void handle_renewal(const Message& message, TaskRecord& task, const Conversation& conversation, double now);
   TaskRecord& at(std::size_t sequence) { return tasks_[sequence - first_sequence_]; }
   void forget_final(double now);
 
@@ -333,6 +343,9 @@ struct ContractorPolicy {
   double offer_lifetime = 10.0;  ///< an unanswered bid lapses this long after the cfp's reply_by
   double report_interval = 1.0;  ///< a report is repeated this often until acknowledged
   int max_reports = 30;          ///< reports sent (first one included) before giving up
+  /// While the agent holds a contract, working(Id) is sent this often and the manager moves the deadline
+  /// on (see the header comment); 0: never, so a contract ends at the award's deadline.
+  double renew_interval = 0.0;
   /// A contract in a final state is forgotten (as forget_finished does) between forget_after and twice
   /// that after it ended, so a contractor that works for days stays bounded; 0 keeps them all.
   double forget_after = 600.0;
@@ -353,6 +366,7 @@ struct Contract {
   double awarded_at = 0.0;
   int reports_sent = 0;
   double last_report_at = 0.0;
+  double last_renewal_at = 0.0;  ///< the award, or the last working(Id) sent
   std::string failure_reason;
   std::string proposal_tag;  ///< reply_with of the bid
   bool seen_final = false;   ///< in a final state at the last sweep of ContractorPolicy::forget_after
@@ -368,7 +382,9 @@ struct ContractorCounters {
   std::uint64_t lapsed_offers = 0;
   std::uint64_t cancellations = 0;
   std::uint64_t expirations = 0;
-  std::uint64_t reports_sent = 0;  ///< inform-done and failure, repeats included
+  std::uint64_t reports_sent = 0;   ///< inform-done and failure, repeats included
+  std::uint64_t renewals_sent = 0;  ///< working(Id)
+  std::uint64_t extensions = 0;     ///< extended(Id) from the manager: the deadline moved on
   std::uint64_t anomalies = 0;
 };
 
@@ -422,11 +438,18 @@ class ContractNetContractor {
   void on_expire(std::function<void(const Contract&, double now)> callback) {
     on_expire_ = std::move(callback);
   }
+  /// With ContractorPolicy::renew_interval: a contract is renewed only while this says the agent still
+  /// works on it (its plans hold the task), so a task the agent dropped, or never heard of, goes back to
+  /// the manager at the deadline. Without one, every held contract is renewed.
+  void renew_while(std::function<bool(const Contract&, double now)> working) {
+    working_ = std::move(working);
+  }
 
  private:
   Contract* held(std::string_view task_id);
   bool report(std::string_view task_id, bool done, std::string_view reason, double now);
   void send_report(Contract& contract, double now);
+  void send_renewal(Contract& contract, double now);
   void anomaly(const Message& message, std::string what, double now);
 
   std::string name_;
@@ -438,6 +461,7 @@ class ContractNetContractor {
   ContractorCounters counters_;
   double next_sweep_ = -1.0;  // when update() next forgets the contracts final since the last sweep
   std::function<void(const Contract&, double)> on_award_, on_cancel_, on_expire_;
+  std::function<bool(const Contract&, double)> working_;
   std::vector<Delivery> inbox_;
 };
 

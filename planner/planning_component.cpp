@@ -105,6 +105,13 @@ void PlanningComponent::wait_or_give_up(GoalRecord& record) {
   record.request = 0;
   // Held (hold_goals): the failure does not count, but the next attempt still waits at least one delay.
   if (held_ && record.attempts > 1) --record.attempts;
+  if (!held_ && record.attempts >= options_.max_attempts && options_.keep_goal &&
+      options_.keep_goal(record.goal, view_)) {
+    ++statistics_.goals_kept;
+    record.attempts = options_.max_attempts - 1;  // the next failure asks again
+    record.retry_at = now_ + options_.replan_delay_seconds * options_.max_attempts;
+    return;
+  }
   if (!held_ && record.attempts >= options_.max_attempts) {
     end(record, GoalState::failed,
         "gave up after " + std::to_string(record.attempts) + " attempt" + (record.attempts == 1 ? "" : "s") +

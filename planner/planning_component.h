@@ -44,6 +44,11 @@ struct PlanningOptions {
   /// conflict.
   double replan_delay_seconds = 5.0;
   std::string agent = "agent";  ///< names the agent's plans (`plan_<agent>_<n>`)
+  /// A goal this returns true for is not given up when its attempts run out: the agent is committed to
+  /// it in a way it cannot undo alone (it holds what the goal is about, say), so giving it up would
+  /// strand the goal. It goes on being planned with the last attempt's delay. Empty: every goal may be
+  /// given up.
+  std::function<bool(const kb::Term& goal, kb::PlanningView view)> keep_goal;
 };
 
 enum class GoalState : std::uint8_t { running, done, failed, withdrawn };
@@ -80,6 +85,7 @@ struct PlanningStatistics {
   std::uint64_t goals_failed = 0;
   std::uint64_t done_after_replanning = 0;  ///< goals done by a plan made after one failed: local planning
   std::uint64_t joint_plans = 0;            ///< make_way calls carried out
+  std::uint64_t goals_kept = 0;             ///< times a goal out of attempts was kept (keep_goal)
   std::uint64_t patterns = 0;               ///< compiled patterns added to the library
   std::uint64_t patterns_retired = 0;       ///< of those, retired again when their plan ended
   double planning_seconds = 0.0;

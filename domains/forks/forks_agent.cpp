@@ -166,7 +166,19 @@ class ForksPlanningLayer final : public domains::AgentLayers {
  private:
   static PlanningOptions with_agent(PlanningOptions o, const std::string& id) {
     o.agent = id;
+    // A forklift with the box of its order on its forks does not give the order up: no other forklift
+    // could take the box from it, so the order would be lost (the dock offers boxes on shelves and
+    // trucks only). It plans the delivery again, however long the way stays blocked.
+    if (!o.keep_goal) o.keep_goal = carries_goods_of;
     return o;
+  }
+
+  // treat_order(F, Goods, From, To) while the world model holds carrying(F, Goods).
+  static bool carries_goods_of(const kb::Term& goal, kb::PlanningView view) {
+    if (!goal.is_compound() || goal.functor().name() != "treat_order" || goal.arity() != 4) return false;
+    static const kb::Symbol carrying = kb::Symbol::intern("carrying");
+    const auto a = goal.arguments();
+    return view.world().contains(carrying, std::array<kb::Term, 2>{a[0], a[1]});
   }
 
   std::optional<Problem> problem(const kb::Term& goal, kb::PlanningView view, kb::Diagnostics& diagnostics) {

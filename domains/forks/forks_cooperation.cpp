@@ -92,6 +92,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
       c->on_award([this, a](const Contract& contract, double now) { awarded(a, contract, now); });
       c->on_cancel([this, a](const Contract& contract, double) { taken_back(a, contract); });
       c->on_expire([this, a](const Contract& contract, double) { taken_back(a, contract); });
+      c->renew_while([this, a](const Contract& contract, double) { return works_on(a, contract.task_id); });
       contractors_.push_back(std::move(c));
     }
     manager_.on_final([this](const TaskRecord& task) {
@@ -104,6 +105,9 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   void step(double now) override {
     manager_.update(now);
     for (std::size_t a = 0; a < contractors_.size(); ++a) {
+      // A crashed forklift's CC is silent: it answers no cfp and renews no contract, so the dock gives
+      // its order to another completion_timeout after its last renewal.
+      if (office_.agent_crashed(a)) continue;
       others_.clear();
       contractors_[a]->update(now, &others_);
       for (const Delivery& d : others_)
@@ -226,6 +230,11 @@ class ContractNetAllocation final : public domains::OrderAllocation {
 
   void awarded(std::size_t agent, const Contract& contract, double now) {
     const std::size_t i = index_of(contract.task_id);
+    // The manager ended the last contract (its forklift fell silent: it crashed, and its CC with it, so
+    // no on_expire took the order back): the order is the new contractor's.
+    if (i < announced_.size() && office_.order(i).state == domains::OrderState::assigned &&
+        office_.order(i).forklift != office_.agent_id(agent))
+      office_.take_back(i);
     if (i < announced_.size() && office_.assign(i, agent)) return;
     // Ready when announced, the order may not be now: other orders took its box or the room for it.
     const std::string wait = i < announced_.size() ? office_.waiting_for(i) : std::string();
@@ -233,6 +242,14 @@ class ContractNetAllocation final : public domains::OrderAllocation {
                                         wait.empty() ? "the order could not be given to me"
                                                      : "the order cannot move now: it waits for " + wait,
                                         now);
+  }
+
+  // True while the forklift's mental model holds order_goal(Id, Goal): its planning layer took the order
+  // on (the award's order message reached it) and has not let it go.
+  bool works_on(std::size_t agent, std::string_view order) {
+    static const kb::PredicateKey order_goal{kb::Symbol::intern("order_goal"), 2};
+    const kb::Relation* r = office_.agent_cooperation_view(agent).mental().relation(order_goal);
+    return r != nullptr && !r->rows_with_first(kb::Term::symbol(order)).empty();
   }
 
   void taken_back(std::size_t agent, const Contract& contract) {

@@ -2,9 +2,10 @@
 // The cooperation component of the FORKS forklifts: the dock announces every order with the contract
 // net (cooperation/contract_net.h) and each forklift's CC bids the cost its planner estimates for it,
 // given its commitments (section 3: "the possibility and the cost of locally solving a specific
-// subproblem"). The winner gets the order as the message order(Id, Goods, From, To); when its PBC gives
-// up, its CC reports failure and the order is announced again (to the others); a forklift that stays
-// silent past the deadline loses the order the same way. `interrap run --agents cooperative` uses it.
+// subproblem"). The winner gets the order as the message order(Id, Goods, From, To) and renews its
+// contract while it works on it; when its PBC gives up, its CC reports failure and the order is announced
+// again (to the others); a forklift that stays silent past the deadline (it crashed) loses the order the
+// same way. `interrap run --agents cooperative` uses it.
 
 #include <memory>
 
@@ -23,16 +24,18 @@ struct ForksCooperationOptions {
                                           .seed = 1};
   // Times fit both worlds: a grid step is 1 s, so a cfp, its answers and the award take three steps.
   cooperation::ManagerPolicy manager{.bidding_time = 3.0,
-                                     .completion_timeout = 600.0,
+                                     .completion_timeout = 120.0,
                                      .reannounce_delay = 2.0,
                                      .max_rounds_without_proposals = 50,
-                                     .max_awards = 3,
+                                     .max_awards = 6,
                                      .reannounce_on_failure = true,
                                      .close_when_all_answered = true,
                                      .exclude_previous_contractors = true,
                                      .accept_late_done = true,
                                      .record_bids = false};
-  cooperation::ContractorPolicy contractor;
+  // A forklift renews its contract every 20 s while it works on the order (working(Id)): one held up
+  // for long keeps it, one that crashed loses it 120 s after its last renewal.
+  cooperation::ContractorPolicy contractor{.renew_interval = 20.0};
 };
 
 /// The contract-net allocation of a run's orders (RunOptions::allocation).

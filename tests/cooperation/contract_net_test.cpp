@@ -483,6 +483,60 @@ TEST(ContractNetTest, ASilentContractorLosesTheContractAndTheTaskMovesOn) {
   EXPECT_EQ(kb::to_string(crashed_inbox[0]->content), "cancelled(\"o1\", \"no report by the deadline 5.2\")");
 }
 
+TEST(ContractNetTest, RenewalsKeepALongTaskAndACrashEndsThem) {
+  Net net(ManagerPolicy{.completion_timeout = 5.0});
+  auto& a = net.add(
+      "a", [](const CallForProposals&) { return std::optional<double>(1.0); },
+      ContractorPolicy{.renew_interval = 2.0});
+  net.add_cost("b", 2.0);
+  net.manager.announce("o1", order(1), 0.0);
+  net.run_until(0.3);
+  const TaskRecord* t = net.manager.task("o1");
+  ASSERT_EQ(t->current_award()->contractor, "a");
+  // Three times the completion timeout: a renews every 2 s, so it keeps the task on both sides.
+  net.run_until(15.0);
+  EXPECT_TRUE(a.holds("o1"));
+  EXPECT_EQ(t->state, TaskState::awarded);
+  EXPECT_EQ(t->awards.size(), 1u);
+  EXPECT_EQ(net.manager.counters().timeouts, 0u);
+  EXPECT_EQ(a.counters().renewals_sent, 7u);  // at 2.2, 4.2, ..., 14.2
+  EXPECT_EQ(net.manager.counters().renewals, 7u);
+  EXPECT_EQ(a.counters().extensions, 7u);
+  // The manager's deadline and the contractor's agree: 5 s after the last renewal (14.2, received at
+  // 14.3 after the transport's latency).
+  EXPECT_NEAR(t->current_award()->deadline, 19.3, 1e-9);
+  ASSERT_TRUE(a.contracts().at("o1#1").deadline.has_value());
+  EXPECT_NEAR(*a.contracts().at("o1#1").deadline, 19.3, 1e-9);
+  EXPECT_TRUE(net.anomalies().empty());
+  // a crashes: no more renewals, and the task moves on at the last deadline.
+  net.crashed.insert("a");
+  net.run_until(19.3);
+  EXPECT_EQ(t->awards.size(), 1u);
+  net.run_until(19.8);
+  EXPECT_EQ(net.manager.counters().timeouts, 1u);
+  ASSERT_EQ(t->state, TaskState::awarded);
+  EXPECT_EQ(t->current_award()->contractor, "b");
+}
+
+TEST(ContractNetTest, ARenewalFromWhoHoldsNoContractIsAnAnomaly) {
+  Net net(ManagerPolicy{.completion_timeout = 5.0});
+  net.add_cost("a", 1.0);
+  net.manager.announce("o1", order(1), 0.0);
+  net.run_until(0.3);
+  const double deadline = net.manager.task("o1")->current_award()->deadline;
+  net.peer_send(Performative::inform, "dispatcher", "o1#1", c1("working", id("o1")));
+  net.peer_send(Performative::inform, "dispatcher", "o1#1", c1("working", order(1)));
+  net.tick();
+  EXPECT_EQ(net.manager.task("o1")->current_award()->deadline, deadline);
+  EXPECT_EQ(net.manager.counters().renewals, 0u);
+  const std::vector<std::string> anomalies = net.anomalies();
+  ASSERT_EQ(anomalies.size(), 2u);
+  EXPECT_NE(anomalies[0].find("working from peer, who holds no current contract for task \"o1\""),
+            std::string::npos)
+      << anomalies[0];
+  EXPECT_NE(anomalies[1].find("working(Id)"), std::string::npos) << anomalies[1];
+}
+
 TEST(ContractNetTest, AContractorExpiresItsOwnContractAtTheDeadline) {
   Net net;  // the peer plays a manager that never cancels
   auto& a = net.add_cost("a", 1.0);

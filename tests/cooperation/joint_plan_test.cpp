@@ -162,7 +162,10 @@ TEST_P(CrowdedDock, CooperativeAgentsLeaveNoDeadlockUnresolved) {
   const domains::RunSummary summary = simulation.run();
   EXPECT_GT(counter(summary, "deadlocks"), 0.0);
   EXPECT_EQ(counter(summary, "deadlocks_unresolved"), 0.0) << summary.to_json();
-  EXPECT_GE(counter(summary, "joint_plans"), counter(summary, "deadlocks"));
+  // Every deadlock got a joint plan, or ended before one was agreed (its forklifts got free).
+  EXPECT_GE(counter(summary, "joint_plans") + counter(summary, "deadlocks_resolved_without_plan"),
+            counter(summary, "deadlocks"))
+      << summary.to_json();
   EXPECT_GT(counter(summary, "joint_plans_carried_out"), 0.0);
   EXPECT_GT(summary.orders_done, summary.orders_total / 2);
 }
