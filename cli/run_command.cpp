@@ -85,6 +85,33 @@ void print_summary(const domains::RunSummary& s, std::ostream& out) {
   rows.emplace_back("collisions",
                     std::to_string(s.collisions) +
                         (s.world == domains::WorldKind::grid ? " (blocked moves)" : " (contacts)"));
+  {
+    // Who caused the contacts, the largest shares first (ties in scenario order).
+    std::vector<std::size_t> order(s.robot_collisions.size());
+    for (std::size_t i = 0; i < order.size(); ++i)
+      order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return s.robot_collisions[a].caused > s.robot_collisions[b].caused;
+    });
+    std::string shares;
+    for (std::size_t i : order) {
+      if (s.robot_collisions[i].caused == 0) continue;
+      std::snprintf(text, sizeof text, "%s%s %.0f%%", shares.empty() ? "" : ", ",
+                    s.robot_collisions[i].id.c_str(), 100.0 * s.collision_share(i));
+      shares += text;
+    }
+    if (!shares.empty()) rows.emplace_back("collisions caused", shares);
+  }
+  if (!s.motion_query_seconds.empty()) {
+    double replans = 0;
+    for (const auto& [name, value] : s.counters) {
+      if (name == "motion_replans") replans = value;
+    }
+    std::snprintf(text, sizeof text, "%zu queries, median %.3f ms, 95th percentile %.3f ms, %.0f replans",
+                  s.motion_query_seconds.size(), s.motion_query_quantile(0.5) * 1e3,
+                  s.motion_query_quantile(0.95) * 1e3, replans);
+    rows.emplace_back("motion (OMPL)", text);
+  }
   std::snprintf(text, sizeof text, "%.1f s (%llu steps)", s.sim_seconds,
                 static_cast<unsigned long long>(s.steps));
   rows.emplace_back("sim time", text);
@@ -129,6 +156,8 @@ void print_summary(const domains::RunSummary& s, std::ostream& out) {
         {"replans", "replans"},
         {"goals_failed", "goals failed"},
         {"planning_seconds", "seconds"}}},
+      {"motion",
+       {{"motion_queries", "queries"}, {"motion_replans", "replans"}, {"motion_fallbacks", "field routes"}}},
   };
   auto counter_text = [&text](std::string_view label, const std::string& name, double value) {
     std::snprintf(text, sizeof text, name == "planning_seconds" ? "%.*s %.3f" : "%.*s %.0f",

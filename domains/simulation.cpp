@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
@@ -109,6 +110,20 @@ std::string number(double v) {
 
 }  // namespace
 
+double RunSummary::motion_query_quantile(double q) const {
+  if (motion_query_seconds.empty()) return 0.0;
+  const auto n = motion_query_seconds.size();
+  const auto rank = static_cast<std::size_t>(std::ceil(std::clamp(q, 0.0, 1.0) * static_cast<double>(n)));
+  return motion_query_seconds[std::clamp<std::size_t>(rank, 1, n) - 1];
+}
+
+double RunSummary::collision_share(std::size_t i) const {
+  std::uint64_t total = 0;
+  for (const RobotCollisionRecord& r : robot_collisions)
+    total += r.caused;
+  return total && i < robot_collisions.size() ? static_cast<double>(robot_collisions[i].caused) / total : 0.0;
+}
+
 std::string RunSummary::to_json() const {
   std::string out =
       "{\"scenario\":" + json_escape(scenario) + ",\"world\":\"" + std::string(to_string(world)) + "\"";
@@ -130,6 +145,7 @@ std::string RunSummary::to_json() const {
     out += std::string(i ? "," : "") + "{\"id\":" + json_escape(r.id) +
            ",\"collisions_caused\":" + std::to_string(r.caused) +
            ",\"collisions_caused_static\":" + std::to_string(r.caused_static) +
+           ",\"collision_share\":" + number(collision_share(i)) +
            ",\"collisions_suffered\":" + std::to_string(r.suffered) +
            ",\"max_pushing_seconds\":" + number(r.max_pushing_seconds) + "}";
   }
@@ -165,6 +181,10 @@ std::string RunSummary::to_json() const {
       ",\"cooperative_planning\":" + number(counter("paths.cooperative_planning")) +
       "},\"deadlocks_unresolved\":" + number(counter("deadlocks_unresolved")) +
       ",\"messages_per_order\":" + number(orders_total ? static_cast<double>(messages) / orders_total : 0.0);
+  out += ",\"motion\":{\"queries\":" + std::to_string(motion_query_seconds.size()) +
+         ",\"replans\":" + number(counter("motion_replans")) +
+         ",\"median_ms\":" + number(motion_query_quantile(0.5) * 1000.0) +
+         ",\"p95_ms\":" + number(motion_query_quantile(0.95) * 1000.0) + "}";
   out += ",\"counters\":{";
   for (std::size_t i = 0; i < counters.size(); ++i)
     out += (i ? "," : "") + json_escape(counters[i].first) + ":" + number(counters[i].second);
@@ -801,8 +821,11 @@ struct Simulation::Impl final : OrderOffice {
       if (a->layers) {
         const auto c = a->layers->counters();
         all.insert(all.end(), c.begin(), c.end());
+        const auto q = a->layers->motion_query_seconds();
+        s.motion_query_seconds.insert(s.motion_query_seconds.end(), q.begin(), q.end());
       }
     }
+    std::sort(s.motion_query_seconds.begin(), s.motion_query_seconds.end());
     for (const auto& [name, value] : all) {
       if (name == "cc_messages") s.messages += static_cast<std::uint64_t>(value);
     }

@@ -48,6 +48,9 @@ class AgentLayers {
   virtual void receive(const kb::Term& message) { (void)message; }
   /// Counters the run summary reports, by name (`plans`, `replans`, ...), summed over the agents.
   virtual std::vector<std::pair<std::string, double>> counters() const { return {}; }
+  /// The wall time in seconds of each motion query the layers made, for the summary's distribution;
+  /// never written to a trace.
+  virtual std::vector<double> motion_query_seconds() const { return {}; }
 };
 
 /// The dock after one world step, for progress displays, pictures and replays (RunOptions::observer).
@@ -249,6 +252,12 @@ struct RunSummary {
   std::uint64_t uncaused_collisions = 0;
   /// The upper layers' counters (AgentLayers::counters), summed over the agents, in first-seen order.
   std::vector<std::pair<std::string, double>> counters;
+  /// Every motion query's wall time in seconds (AgentLayers::motion_query_seconds), sorted.
+  std::vector<double> motion_query_seconds;
+  /// The q-quantile (0..1, nearest rank) of motion_query_seconds in seconds; 0 without queries.
+  double motion_query_quantile(double q) const;
+  /// Robot i's share (0..1) of the collisions a robot caused; 0 when none was caused.
+  double collision_share(std::size_t i) const;
   /// Collections of compound terms (RunOptions::collect_terms_after): run, terms they freed, and
   /// collections that were due but could not run. They depend on what the process did before the run
   /// (its terms are process-wide), so they are not in to_json(), which two runs of a scenario must

@@ -6,6 +6,7 @@
 #include <ompl/base/spaces/DubinsStateSpace.h>
 #include <ompl/base/spaces/ReedsSheppStateSpace.h>
 #include <ompl/base/spaces/SE2StateSpace.h>
+#include <ompl/datastructures/NearestNeighborsLinear.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/planners/informedtrees/BITstar.h>
 #include <ompl/geometric/planners/kpiece/KPIECE1.h>
@@ -95,6 +96,63 @@ void seed_ompl(std::uint32_t seed) {
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
   ompl::RNG::setSeed(seed == 0 ? 1 : seed);  // OMPL refuses 0
   ompl::msg::setLogLevel(level);
+}
+
+// A uniform sampler of SE2 states (and Dubins and Reeds-Shepp states, which are SE2 states) whose
+// generator is seeded by the query: OMPL's default samplers take their seeds from the process-wide
+// generator, which depends on everything made before.
+class SeededSE2Sampler final : public ob::StateSampler {
+ public:
+  SeededSE2Sampler(const ob::StateSpace* space, std::uint32_t seed) : ob::StateSampler(space) {
+    rng_.setLocalSeed(seed);
+    bounds_ = space->as<ob::SE2StateSpace>()->getBounds();
+  }
+  void sampleUniform(ob::State* state) override {
+    auto* s = state->as<ob::SE2StateSpace::StateType>();
+    s->setXY(rng_.uniformReal(bounds_.low[0], bounds_.high[0]),
+             rng_.uniformReal(bounds_.low[1], bounds_.high[1]));
+    s->setYaw(rng_.uniformReal(-std::numbers::pi, std::numbers::pi));
+  }
+  void sampleUniformNear(ob::State* state, const ob::State* near, double distance) override {
+    auto* s = state->as<ob::SE2StateSpace::StateType>();
+    const auto* n = near->as<ob::SE2StateSpace::StateType>();
+    s->setXY(std::clamp(n->getX() + rng_.uniformReal(-distance, distance), bounds_.low[0], bounds_.high[0]),
+             std::clamp(n->getY() + rng_.uniformReal(-distance, distance), bounds_.low[1], bounds_.high[1]));
+    s->setYaw(std::remainder(n->getYaw() + rng_.uniformReal(-distance, distance), 2 * std::numbers::pi));
+  }
+  void sampleGaussian(ob::State* state, const ob::State* mean, double stdDev) override {
+    auto* s = state->as<ob::SE2StateSpace::StateType>();
+    const auto* m = mean->as<ob::SE2StateSpace::StateType>();
+    s->setXY(std::clamp(rng_.gaussian(m->getX(), stdDev), bounds_.low[0], bounds_.high[0]),
+             std::clamp(rng_.gaussian(m->getY(), stdDev), bounds_.low[1], bounds_.high[1]));
+    s->setYaw(std::remainder(rng_.gaussian(m->getYaw(), stdDev), 2 * std::numbers::pi));
+  }
+
+ private:
+  ob::RealVectorBounds bounds_{2};
+};
+
+// RRTConnect with its own generator seeded and trees searched linearly (see MotionOptions::local_seed).
+class SeededRRTConnect final : public og::RRTConnect {
+ public:
+  SeededRRTConnect(const ob::SpaceInformationPtr& si, std::uint32_t seed) : og::RRTConnect(si) {
+    rng_.setLocalSeed(seed);
+    tStart_ = std::make_shared<ompl::NearestNeighborsLinear<Motion*>>();
+    tGoal_ = std::make_shared<ompl::NearestNeighborsLinear<Motion*>>();
+  }
+};
+
+class SeededSimplifier final : public og::PathSimplifier {
+ public:
+  SeededSimplifier(const ob::SpaceInformationPtr& si, std::uint32_t seed) : og::PathSimplifier(si) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
+// A termination condition that fires after `n` evaluations: RRTConnect evaluates it once per iteration.
+ob::PlannerTerminationCondition iteration_condition(std::uint32_t n) {
+  auto count = std::make_shared<std::uint32_t>(0);
+  return ob::PlannerTerminationCondition([count, n] { return ++*count > n; });
 }
 
 }  // namespace
@@ -400,14 +458,17 @@ bool add_segment(const ob::State* a, const ob::State* b, int depth, const Footpr
 
 }  // namespace
 
-bool simplify_path(og::PathGeometric& path, const ob::PlannerTerminationCondition& ptc) {
+bool simplify_path(og::PathGeometric& path, const ob::PlannerTerminationCondition& ptc,
+                   std::optional<std::uint32_t> local_seed) {
   if (path.getStateCount() < 3) return false;
   bool changed = spread_headings(path);
   changed = greedy_reduce(path) || changed;
-  og::PathSimplifier simplifier(path.getSpaceInformation());
+  std::unique_ptr<og::PathSimplifier> simplifier =
+      local_seed ? std::make_unique<SeededSimplifier>(path.getSpaceInformation(), *local_seed)
+                 : std::make_unique<og::PathSimplifier>(path.getSpaceInformation());
   for (int round = 0; round < kSimplifyRounds && !ptc && path.getStateCount() > 2; ++round) {
-    bool improved = simplifier.shortcutPath(path);
-    improved = simplifier.reduceVertices(path) || improved;
+    bool improved = simplifier->shortcutPath(path);
+    improved = simplifier->reduceVertices(path) || improved;
     changed = changed || improved;
     if (!improved) break;
   }
@@ -604,11 +665,21 @@ MotionResult MotionPlanner::plan(const Pose& start, const Pose& goal, const Moti
     return result;
   }
   setup->setStartAndGoalStates(start_state, goal_state);
-  setup->setPlanner(make_planner(options.planner, si));
+  if (options.local_seed && options.planner == "RRTConnect") {
+    // Each sampler of the query gets its own seed, in the order the planner allocates them.
+    auto next = std::make_shared<std::uint32_t>(*options.local_seed);
+    si->getStateSpace()->setStateSamplerAllocator([next](const ob::StateSpace* space) {
+      return std::make_shared<SeededSE2Sampler>(space, (*next)++ * 2654435761u + 1u);
+    });
+    setup->setPlanner(std::make_shared<SeededRRTConnect>(si, *options.local_seed ^ 0x9e3779b9u));
+  } else {
+    setup->setPlanner(make_planner(options.planner, si));
+  }
 
   ob::PlannerStatus status;
   try {
-    status = setup->solve(ob::timedPlannerTerminationCondition(options.time_limit));
+    status = setup->solve(options.max_iterations ? iteration_condition(*options.max_iterations)
+                                                 : ob::timedPlannerTerminationCondition(options.time_limit));
   } catch (const std::exception&) {
     result.status = MotionStatus::crash;
     return result;
@@ -645,7 +716,10 @@ MotionResult MotionPlanner::plan(const Pose& start, const Pose& goal, const Moti
   }
   if (options.simplify) {
     const ompl::time::point begin = ompl::time::now();
-    simplify_path(path, ob::timedPlannerTerminationCondition(options.simplify_time_limit));
+    simplify_path(path,
+                  options.max_iterations ? ob::plannerNonTerminatingCondition()
+                                         : ob::timedPlannerTerminationCondition(options.simplify_time_limit),
+                  options.local_seed);
     result.simplification_seconds = ompl::time::seconds(ompl::time::now() - begin);
   }
   result.path = poses_of(path);

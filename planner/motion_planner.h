@@ -169,6 +169,16 @@ struct MotionOptions {
   /// When set, ompl::RNG::setSeed(seed) before anything random is made, so that a planner which stops
   /// at its first solution returns the same path every time. Seeds OMPL's process-wide generator.
   std::optional<std::uint32_t> seed;
+  /// When set, this query draws every random number from generators of its own seeded from it
+  /// (ompl::RNG::setLocalSeed): the state samplers, RRTConnect's and the simplifier's generators; its
+  /// trees are searched linearly (OMPL's GNAT picks pivots with a generator of its own). The same query
+  /// with the same local seed gives the same path in any process, whatever ran before. Only for
+  /// RRTConnect; other planners keep the process-wide generator.
+  std::optional<std::uint32_t> local_seed;
+  /// When set, the planner stops after this many iterations (RRTConnect: samples) instead of after
+  /// time_limit, and simplification after its rounds, never by the clock: a run's paths then do not
+  /// depend on the machine's speed.
+  std::optional<std::uint32_t> max_iterations;
 };
 
 /// What plan() achieved; modelled on ompl::base::PlannerStatus.
@@ -219,7 +229,9 @@ double planar_length(std::span<const Pose> poses);
 /// Shortens `path` in place while every motion of it stays valid, stopping early when `ptc` fires:
 /// greedy removal of vertices, then OMPL's random shortcuts and vertex reduction, then greedy removal
 /// again. No B-spline smoothing: landmarks want few vertices. Returns true when the path changed.
-bool simplify_path(ompl::geometric::PathGeometric& path, const ompl::base::PlannerTerminationCondition& ptc);
+/// `local_seed` seeds the generator of OMPL's shortcuts (MotionOptions::local_seed).
+bool simplify_path(ompl::geometric::PathGeometric& path, const ompl::base::PlannerTerminationCondition& ptc,
+                   std::optional<std::uint32_t> local_seed = std::nullopt);
 
 /// The landmarks of `path`: its vertices as poses; where the straight segment between two of them is
 /// not segment_free, the motion between them is split at its middle state (at most

@@ -1,6 +1,8 @@
 #include "domains/forks/forks_agent.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -63,6 +65,80 @@ std::optional<std::vector<domains::Cell>> forks_landmarks(FloorGeometry& geometr
   if (!route && !added.empty()) route = grid_route(geometry, from, to);
   if (!route) return std::nullopt;
   return route.landmarks;
+}
+
+namespace {
+
+// kKheperaMotionIterations: RRTConnect iterations a KHEPERA motion query may take. The crowded dock's
+// longest queries (through two one-cell aisles) need a few hundred; a query that finds nothing in this
+// many falls back to the field route (counted as motion_fallbacks).
+constexpr std::uint32_t kKheperaMotionIterations = 20'000;
+// kKheperaFootprintMargin: the OMPL footprint is the KHEPERA's disc (planner::Footprint's default, 55 mm
+// across) widened by this much (5 mm): the line-following walk_ahead wanders a few millimetres off the
+// guiding line.
+constexpr double kKheperaFootprintMargin = 0.005;
+
+bool in_line(Cell a, Cell b, Cell c) {
+  return (a.x == b.x && b.x == c.x) || (a.y == b.y && b.y == c.y);
+}
+
+}  // namespace
+
+planner::MotionOptions khepera_motion_options(double cell_size, std::uint32_t local_seed) {
+  planner::MotionOptions o;
+  o.planner = "RRTConnect";
+  // A differential drive turns on the spot, so it has no turning radius to respect: SE2 with straight
+  // motions is its configuration space (Dubins and Reeds-Shepp curves would forbid turns it can make).
+  o.space = planner::MotionSpace::se2;
+  o.footprint = planner::Footprint::circle(planner::Footprint{}.half_size + kKheperaFootprintMargin);
+  (void)cell_size;
+  o.local_seed = local_seed;
+  o.max_iterations = kKheperaMotionIterations;
+  return o;
+}
+
+std::optional<std::vector<Cell>> landmark_fields(const FloorGeometry& geometry, Cell from, Cell to,
+                                                 std::span<const planner::Pose> path) {
+  const double cs = geometry.cell_size();
+  std::vector<Cell> snapped{from};
+  for (std::size_t i = 1; i + 1 < path.size(); ++i) {
+    const Cell c{static_cast<int>(std::floor(path[i].x / cs)), static_cast<int>(std::floor(path[i].y / cs))};
+    if (geometry.walkable(c) && !(c == snapped.back())) snapped.push_back(c);
+  }
+  if (!(snapped.back() == to)) snapped.push_back(to);
+  std::vector<Cell> out{from};
+  for (std::size_t i = 1; i < snapped.size(); ++i) {
+    const Cell a = out.back(), b = snapped[i];
+    if (a == b) continue;
+    if (planner::straight_walkable(geometry, a, b)) {
+      out.push_back(b);
+      continue;
+    }
+    const Cell corners[2] = {{b.x, a.y}, {a.x, b.y}};
+    bool joined = false;
+    for (const Cell& c : corners) {
+      if (planner::straight_walkable(geometry, a, c) && planner::straight_walkable(geometry, c, b)) {
+        out.push_back(c);
+        out.push_back(b);
+        joined = true;
+        break;
+      }
+    }
+    if (joined) continue;
+    const GridRoute route = grid_route(geometry, a, b);
+    if (!route) return std::nullopt;
+    out.insert(out.end(), route.landmarks.begin() + 1, route.landmarks.end());
+  }
+  // Drop landmarks that lie in line between their neighbours, and repeats.
+  std::vector<Cell> lean;
+  for (const Cell& c : out) {
+    if (!lean.empty() && lean.back() == c) continue;
+    while (lean.size() >= 2 && in_line(lean[lean.size() - 2], lean.back(), c) &&
+           planner::straight_walkable(geometry, lean[lean.size() - 2], c))
+      lean.pop_back();
+    lean.push_back(c);
+  }
+  return lean;
 }
 
 namespace {
@@ -160,8 +236,13 @@ class ForksPlanningLayer final : public domains::AgentLayers {
             {"paths.local_planning", static_cast<double>(s.done_after_replanning)},
             {"joint_plans_carried_out", static_cast<double>(s.joint_plans)},
             {"goals_failed", static_cast<double>(s.goals_failed)},
-            {"planning_seconds", s.planning_seconds}};
+            {"planning_seconds", s.planning_seconds},
+            {"motion_queries", static_cast<double>(motion_query_seconds_.size())},
+            {"motion_replans", static_cast<double>(motion_replans_)},
+            {"motion_fallbacks", static_cast<double>(motion_fallbacks_)}};
   }
+
+  std::vector<double> motion_query_seconds() const override { return motion_query_seconds_; }
 
  private:
   static PlanningOptions with_agent(PlanningOptions o, const std::string& id) {
@@ -231,7 +312,9 @@ class ForksPlanningLayer final : public domains::AgentLayers {
       }
       if (me && heading) avoid.push_back(domains::step(*me, *heading));
     }
-    const auto landmarks = forks_landmarks(geometry_, *from, *to, avoid);
+    const auto landmarks = context_.world == WorldKind::khepera
+                               ? khepera_landmarks(*from, *to, avoid)
+                               : forks_landmarks(geometry_, *from, *to, avoid);
     if (!landmarks) {
       error = "no route from " + domains::location_name(*from) + " to " + domains::location_name(*to);
       return std::nullopt;
@@ -240,6 +323,63 @@ class ForksPlanningLayer final : public domains::AgentLayers {
     for (const domains::Cell& c : *landmarks)
       out.push_back({kb::Term::integer(c.x), kb::Term::integer(c.y)});
     return out;
+  }
+
+  // A KHEPERA move: an OMPL query for the robot's footprint from the centre of field `from` (where the
+  // robot believes it is) to the centre of `to`, among the static obstacles and the robots it knows
+  // about (`avoid`, blocked as whole fields), then without those robots when no path avoids them (they
+  // may move on). Its simplified path becomes field landmarks (landmark_fields).
+  std::optional<std::vector<Cell>> khepera_landmarks(Cell from, Cell to, std::span<const Cell> avoid) {
+    const bool replanning = std::any_of(pbc_.goals().begin(), pbc_.goals().end(), [](const GoalRecord& g) {
+      return g.state == GoalState::running && g.request == 0 && g.attempts > 1;
+    });
+    if (replanning) ++motion_replans_;
+    const double theta = heading_theta();
+    const planner::Pose start = motion_.pose_of(from, theta), goal = motion_.pose_of(to, theta);
+    FloorGeometry& g = motion_.geometry();
+    std::vector<ObstacleId> added;
+    for (const Cell& c : avoid) {
+      if (c == from || c == to || !g.walkable(c)) continue;
+      added.push_back(g.block_cell(c));
+    }
+    for (int pass = 0; pass < 2; ++pass) {
+      if (pass == 1) {
+        if (added.empty()) break;
+        for (ObstacleId id : added)
+          g.remove_obstacle(id);
+        added.clear();
+      }
+      const planner::MotionOptions options = khepera_motion_options(
+          g.cell_size(),
+          static_cast<std::uint32_t>(context_.index * 1'000'003u + motion_query_seconds_.size() + 1));
+      const auto began = std::chrono::steady_clock::now();
+      const planner::MotionResult result = motion_.plan(start, goal, options);
+      motion_query_seconds_.push_back(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count());
+      if (!result) continue;
+      std::optional<std::vector<Cell>> fields = landmark_fields(g, from, to, result.landmarks);
+      for (ObstacleId id : added)
+        g.remove_obstacle(id);
+      if (fields) return fields;
+      break;
+    }
+    for (ObstacleId id : added)
+      g.remove_obstacle(id);
+    ++motion_fallbacks_;
+    return forks_landmarks(geometry_, from, to, avoid);
+  }
+
+  // The heading the agent believes it has, in radians counter-clockwise from east (east when unknown).
+  double heading_theta() const {
+    const kb::FactBase& world = context_.blackboard.planning_view().world();
+    if (const kb::Relation* r = world.relation({kb::Symbol::intern("heading"), 1})) {
+      for (std::uint32_t id : r->rows()) {
+        const auto a = r->row(id);
+        if (!a[0].is_symbol()) continue;
+        if (const auto h = domains::parse_heading(a[0].as_symbol().name())) return heading_angle(*h);
+      }
+    }
+    return 0.0;
   }
 
   kb::FactBase& mental() const { return context_.blackboard.planning_view().mental(); }
@@ -259,6 +399,10 @@ class ForksPlanningLayer final : public domains::AgentLayers {
 
   domains::AgentContext& context_;
   FloorGeometry geometry_;
+  planner::MotionPlanner motion_{dock_floor_map(context_.scenario)};
+  std::vector<double> motion_query_seconds_;  // wall time of each OMPL query, for the summary only
+  std::uint64_t motion_replans_ = 0;
+  std::uint64_t motion_fallbacks_ = 0;
   PlanningComponent pbc_;
   const Domain& domain_;
   const kb::Symbol order_goal_ = kb::Symbol::intern("order_goal");

@@ -36,6 +36,20 @@ struct ForksPlanLibrary {
 std::optional<std::vector<Cell>> forks_landmarks(planner::FloorGeometry& geometry, Cell from, Cell to,
                                                  std::span<const Cell> avoid);
 
+/// The fields a KHEPERA robot drives through to follow an OMPL path from `from` to `to`: `path` is the
+/// simplified path's landmarks in metres; each is snapped to the field it lies in, and where two
+/// consecutive fields do not share a row or column with only walkable fields between them (the robot's
+/// walk_ahead follows the guiding lines between field centres) the corner that keeps both legs walkable
+/// is put between them, or else the shortest grid route between the two. The result starts with `from`,
+/// ends with `to`, has no landmark in line between its neighbours, and consecutive landmarks share a row
+/// or column with nothing static between them. Nothing when no such sequence exists.
+std::optional<std::vector<Cell>> landmark_fields(const planner::FloorGeometry& geometry, Cell from, Cell to,
+                                                 std::span<const planner::Pose> path);
+
+/// The OMPL query of a KHEPERA `move` (MotionOptions for the robot's footprint, deterministic).
+/// kKheperaMotionIterations bounds each query by RRTConnect iterations, not time.
+planner::MotionOptions khepera_motion_options(double cell_size, std::uint32_t local_seed);
+
 /// Builds the planning layer of each agent of a run. `library` must outlive the run.
 AgentLayersFactory forks_planning_layers(const ForksPlanLibrary& library,
                                          planner::PlanningOptions options = {});
