@@ -4,7 +4,9 @@
 #include <cmath>
 #include <numbers>
 
+#include "domains/forks/dock_floor.h"
 #include "domains/primitives.h"
+#include "planner/floor_geometry.h"
 
 namespace interrap::domains::khepera {
 
@@ -31,6 +33,7 @@ struct Names {
   kb::Symbol distance_to_nearest = kb::Symbol::intern("distance_to_nearest");
   kb::Symbol collision_imminent = kb::Symbol::intern("collision_imminent");
   kb::Symbol stalled = kb::Symbol::intern("stalled");
+  kb::Symbol stretch_blocked = kb::Symbol::intern("stretch_blocked");
   kb::Symbol proximity = kb::Symbol::intern("proximity");
   kb::Symbol floor = kb::Symbol::intern("floor");
   kb::Symbol on_line = kb::Symbol::intern("on_line");
@@ -81,11 +84,120 @@ kb::Term millimetres(double metres) {
   return kb::Term::real(std::round(metres * 1000.0) / 1000.0);
 }
 
+// The distance along the ray from (ox, oy) in direction (dx, dy) to the box, within `range`; `range`
+// when the ray misses it (slab method).
+double ray_to_box(double ox, double oy, double dx, double dy, const planner::FloorBox& b, double range) {
+  double near = 0.0, far = range;
+  const double o[2] = {ox, oy}, d[2] = {dx, dy}, lo[2] = {b.min_x, b.min_y}, hi[2] = {b.max_x, b.max_y};
+  for (int a = 0; a < 2; ++a) {
+    if (std::abs(d[a]) < 1e-12) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return range;
+      continue;
+    }
+    double t0 = (lo[a] - o[a]) / d[a], t1 = (hi[a] - o[a]) / d[a];
+    if (t0 > t1) std::swap(t0, t1);
+    near = std::max(near, t0);
+    far = std::min(far, t1);
+    if (near > far) return range;
+  }
+  return near;
+}
+
+// The IR sensors that look towards each direction relative to the heading (front, right, back, left).
+constexpr std::array<std::array<std::size_t, 4>, 4> kSensorsTowards{{
+    {1, 2, 3, 4},  // ahead
+    {4, 5, 5, 5},  // right
+    {6, 7, 7, 7},  // behind
+    {0, 1, 0, 0},  // left
+}};
+
+// Sensed obstacles in the stretch guard: boxes this wide (5 mm) at the points the sensors see.
+constexpr double kSensedPointSize = 0.005;
+// The stretch guard's footprint is this much narrower (1 mm) than the robot, so that the map's faces
+// a robot on its guiding line passes at 22 mm do not count and a robot touching nothing is free.
+constexpr double kGuardClearance = 0.001;
+
 }  // namespace
 
 KheperaInterface::KheperaInterface(KheperaWorld& world, std::size_t robot)
-    : world_(world), robot_(robot), hardware_(world.hardware(robot)) {
+    : world_(world),
+      robot_(robot),
+      hardware_(world.hardware(robot)),
+      map_(std::make_unique<planner::FloorGeometry>(dock_floor_map(world.scenario()))) {
   (void)names();  // intern every name now, not in the first cycle
+}
+
+KheperaInterface::~KheperaInterface() = default;
+KheperaInterface::KheperaInterface(KheperaInterface&&) noexcept = default;
+
+std::array<int, kProximitySensorCount> KheperaInterface::map_readings() const {
+  std::array<int, kProximitySensorCount> out{};
+  const Pose p = world_.pose(robot_);
+  const double c = std::cos(p.theta), s = std::sin(p.theta);
+  const double cs = world_.scenario().cell_size;
+  const Cell here = world_.cell_of(robot_);
+  // Every cell within two of the robot's that is no floor: a wall, shelf, truck bay, or off the dock.
+  std::array<planner::FloorBox, 25> boxes;
+  std::size_t n = 0;
+  for (int dy = -2; dy <= 2; ++dy) {
+    for (int dx = -2; dx <= 2; ++dx) {
+      const Cell k{here.x + dx, here.y + dy};
+      if (world_.walkable(k)) continue;
+      boxes[n++] = planner::FloorBox{k.x * cs, k.y * cs, (k.x + 1) * cs, (k.y + 1) * cs};
+    }
+  }
+  if (n == 0) return out;
+  const SensorFan& fan = sensor_fan();
+  for (std::size_t i = 0; i < kProximitySensorCount; ++i) {
+    const SensorMount& m = kProximitySensors[i];
+    const double ox = p.x + c * m.x - s * m.y, oy = p.y + s * m.x + c * m.y;
+    double distance = 0.0;
+    for (const SensorRay& r : fan[i]) {
+      const double dx = c * r.dx - s * r.dy, dy = s * r.dx + c * r.dy;
+      double t = kProximityRange;
+      for (std::size_t b = 0; b < n; ++b)
+        t = std::min(t, ray_to_box(ox, oy, dx, dy, boxes[b], kProximityRange));
+      distance += r.weight * t;
+    }
+    out[i] = static_cast<int>(std::lround(proximity_response(distance)));
+  }
+  return out;
+}
+
+bool KheperaInterface::stretch_blocked(const Pose& pose, Cell target,
+                                       const std::array<int, kProximitySensorCount>& readings,
+                                       const std::array<int, kProximitySensorCount>& expected) {
+  const double c = std::cos(pose.theta), s = std::sin(pose.theta);
+  // The points the sensors see that the map does not explain, from the strongest reading of each.
+  const SensorFan& fan = sensor_fan();
+  std::vector<planner::ObstacleId> sensed;
+  for (std::size_t i = 0; i < kProximitySensorCount; ++i) {
+    if (readings[i] - expected[i] <= kUnexplainedReading) continue;
+    const SensorMount& m = kProximitySensors[i];
+    const double d = kProximityRange * (1.0 - readings[i] / kProximityMaximum);
+    const SensorRay& axis = fan[i][kRaysPerSensor / 2];
+    const double px = pose.x + c * m.x - s * m.y + d * (c * axis.dx - s * axis.dy);
+    const double py = pose.y + s * m.x + c * m.y + d * (s * axis.dx + c * axis.dy);
+    const double h = kSensedPointSize / 2;
+    sensed.push_back(map_->add_obstacle(planner::FloorBox{px - h, py - h, px + h, py + h}));
+  }
+  // The rectangle the footprint sweeps from the pose to the target's centre, with square ends.
+  const auto centre = world_.centre_of(target);
+  const double ex = centre[0] - pose.x, ey = centre[1] - pose.y;
+  const double length = std::hypot(ex, ey);
+  const double radius = kRobotRadius - kGuardClearance;
+  const double angle = length > 1e-6 ? std::atan2(ey, ex) : pose.theta;
+  auto box = std::make_shared<fcl::Boxd>(length + 2 * radius, 2 * radius, planner::kBoxHeight);
+  fcl::CollisionObjectd swept(box);
+  fcl::Transform3d tf = fcl::Transform3d::Identity();
+  tf.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  tf.translation() = Eigen::Vector3d(pose.x + ex / 2, pose.y + ey / 2, 0.0);
+  swept.setTransform(tf);
+  swept.computeAABB();
+  const bool blocked = map_->collides(swept);
+  for (planner::ObstacleId id : sensed)
+    map_->remove_obstacle(id);
+  return blocked;
 }
 
 std::span<const reactor::PrimitiveSignature> KheperaInterface::primitives() const {
@@ -136,8 +248,13 @@ reactor::ActionStatus KheperaInterface::execute(kb::Symbol name, std::span<const
     return ActionStatus::failure;  // not a primitive of this interface
   }
   if (turn_) finish_turn(ActionStatus::failure);
-  hardware_.set_speed(left, right);
+  drive(left, right);
   return ActionStatus::success;
+}
+
+void KheperaInterface::drive(int left, int right) {
+  commanded_ = WheelSpeeds{left, right};
+  hardware_.set_speed(left, right);
 }
 
 void KheperaInterface::step() {
@@ -151,12 +268,12 @@ void KheperaInterface::step() {
 void KheperaInterface::control_turn() {
   const double error = std::remainder(turn_->target - world_.theta(robot_), 2 * kPi);
   if (std::abs(error) <= kTurnTolerance) {
-    hardware_.set_speed(0, 0);
+    drive(0, 0);
     finish_turn(reactor::ActionStatus::success);
     return;
   }
   if (world_.time() - turn_->started > kTurnTimeout) {
-    hardware_.set_speed(0, 0);
+    drive(0, 0);
     finish_turn(reactor::ActionStatus::failure);
     return;
   }
@@ -165,7 +282,7 @@ void KheperaInterface::control_turn() {
   const double wheel = omega * kWheelBase / 2 / kSpeedUnit;
   int u = static_cast<int>(std::lround(std::clamp(wheel, -double{kTurnSpeed}, double{kTurnSpeed})));
   if (u == 0) u = error > 0 ? 1 : -1;
-  hardware_.set_speed(-u, u);
+  drive(-u, u);
 }
 
 void KheperaInterface::finish_turn(reactor::ActionStatus status) {
@@ -185,14 +302,34 @@ void KheperaInterface::perceive(kb::FactBase& world) {
   now.written = true;
   now.cell = world_.cell_of(robot_);
   now.heading = world_.heading_of(robot_);
-  now.object_in_front = world_.object_in_front(robot_);
-  for (Heading h : kHeadings)
-    now.free[static_cast<std::size_t>(h)] = world_.free(robot_, h);
-  const double d = world_.distance_to_nearest(robot_);
-  if (std::isfinite(d)) now.distance = std::round(d * 1000.0) / 1000.0;
-  now.collision_imminent = world_.collision_imminent(robot_);
-  now.stalled = world_.stalled(robot_);
+  // What the robot's own sensors tell, against the static map it knows at the pose it believes.
   now.proximity = hardware_.read_proximity_sensors();
+  const std::array<int, kProximitySensorCount> expected = map_readings();
+  auto unexplained = [&](std::size_t towards) {
+    for (std::size_t k : kSensorsTowards[towards]) {
+      if (now.proximity[k] - expected[k] > kUnexplainedReading) return true;
+    }
+    return false;
+  };
+  now.object_in_front = unexplained(0);
+  for (Heading h : kHeadings) {
+    // 0 ahead, 1 right, 2 behind, 3 left of the heading.
+    const auto towards =
+        static_cast<std::size_t>((static_cast<int>(h) - static_cast<int>(now.heading) + 4) % 4);
+    now.free[static_cast<std::size_t>(h)] =
+        world_.walkable(domains::step(now.cell, h)) && !unexplained(towards);
+  }
+  const int strongest = *std::max_element(now.proximity.begin(), now.proximity.end());
+  if (strongest > 0)
+    now.distance = std::round(kProximityRange * (1.0 - strongest / kProximityMaximum) * 1000.0) / 1000.0;
+  {
+    const bool forward = commanded_.left + commanded_.right > 0;
+    bool close = false;
+    for (std::size_t k : kSensorsTowards[0])
+      close = close || now.proximity[k] >= kImminentReading;
+    now.collision_imminent = forward && close;
+  }
+  now.stalled = world_.stalled(robot_);
   now.floor = hardware_.read_floor_sensors();
   now.on_line = std::any_of(now.floor.begin(), now.floor.end(), [](int v) { return v < kLineThreshold; });
   if (const auto& goods = world_.dock().carried(robot_)) {
@@ -214,6 +351,10 @@ void KheperaInterface::perceive(kb::FactBase& world) {
     now.ahead_of_centre = static_cast<int>(std::lround(along * 1000.0));
     now.centred = std::abs(world_.x(robot_) - centre[0]) < kCentredTolerance &&
                   std::abs(world_.y(robot_) - centre[1]) < kCentredTolerance;
+    // The stretch walk_ahead drives next: to this field's centre while approaching it, else to the
+    // centre of the field ahead.
+    const Cell target = now.ahead_of_centre < 0 ? now.cell : domains::step(now.cell, now.heading);
+    now.stretch_blocked = stretch_blocked(world_.pose(robot_), target, now.proximity, expected);
   }
 
   const bool had = last_.written;
@@ -259,6 +400,7 @@ void KheperaInterface::perceive(kb::FactBase& world) {
   }
   write_flag(world, n.collision_imminent, now.collision_imminent);
   write_flag(world, n.stalled, now.stalled);
+  write_flag(world, n.stretch_blocked, now.stretch_blocked);
   for (std::size_t i = 0; i < kProximitySensorCount; ++i) {
     const kb::Term sensor = kb::Term::integer(static_cast<std::int64_t>(i));
     write_value<2>(world, n.proximity, {sensor, kb::Term::integer(last_.proximity[i])}, had,

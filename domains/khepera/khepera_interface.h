@@ -9,15 +9,24 @@
 //
 //   my_pos(X, Y)            the cell the robot's centre is in (integers; x east, y north from (0, 0)).
 //   heading(D)              the nearest of north, east, south, west to the robot's heading (a symbol).
-//   object_in_front         another robot or a carried box is in the corridor of the robot's width that
-//                           reaches one cell ahead of its front (FCL collision query).
-//   free(D)                 one fact for each direction D whose neighbouring cell is inside the dock, no
-//                           wall, shelf or truck bay, and holds no robot's centre.
-//   distance_to_nearest(M)  metres (a real, rounded to the millimetre) from the robot's footprint to the
-//                           nearest wall, shelf, truck, other robot or carried box (FCL distance query);
-//                           absent when there is nothing at all.
-//   collision_imminent      the footprint swept along the arc of the commanded wheel speeds for the next
-//                           0.2 s meets something (FCL collision queries against the swept capsules).
+//   object_in_front         a front IR sensor (1 to 4) reads more than the static map explains
+//                           (sensed_readings(): kUnexplainedReading over what the walls, shelves and
+//                           truck bays the robot knows would give at its believed pose): something that
+//                           is not on the map, another robot or the box it carries, within the sensors'
+//                           5 cm.
+//   free(D)                 one fact for each direction D whose neighbouring cell is inside the dock and
+//                           no wall, shelf or truck bay on the robot's map, and in which the IR sensors
+//                           looking that way (front 1-4, right 4-5, back 6-7, left 0-1) see nothing
+//                           unexplained.
+//   distance_to_nearest(M)  metres (a real, rounded to the millimetre) to the nearest thing an IR sensor
+//                           sees, read back from its strongest reading; absent when no sensor sees
+//                           anything.
+//   collision_imminent      the wheels drive forward and a front IR sensor (1 to 4) reads at least
+//                           kImminentReading (about 15 mm from the sensor): whatever it is, map or not.
+//   stretch_blocked         the robot's footprint swept from its pose to the centre of the field ahead
+//                           meets its world model (FCL against the static map plus a small box at every
+//                           point the IR sensors see that the map does not explain): the guard of
+//                           walk_ahead.
 //   stalled                 the motors stall: for the last KheperaWorld::kStallSeconds the wheels drove the
 //                           robot (or its box) into something it touches, a wall, shelf, truck or robot.
 //                           What a real KHEPERA's motor controllers report as a position error that does
@@ -41,6 +50,7 @@
 
 #include <array>
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -48,6 +58,7 @@
 #include <vector>
 
 #include "domains/khepera/khepera_world.h"
+#include "planner/floor_geometry.h"
 #include "reactor/world_interface.h"
 
 namespace interrap::domains::khepera {
@@ -68,10 +79,21 @@ inline constexpr double kTurnTimeout = 3.0;
 /// the gripper (35 mm reach) then reaches a shelf or truck on the next cell. Modelling choice.
 inline constexpr double kCentredTolerance = 0.012;
 
+/// A reading that exceeds what the static map explains by more than this (about 3 mm nearer than the
+/// map's nearest surface) is something not on the map: ten times the sensors' noise at mid range (1% of
+/// the value, [Webots]). Modelling choice.
+inline constexpr int kUnexplainedReading = 40;
+/// A front reading of at least this (15 mm from the sensor on [Webots]'s linear table) with the wheels
+/// driving forward is a collision to come: a robot driving at the cruise speed covers it in a BBC period
+/// less a margin. Modelling choice.
+inline constexpr int kImminentReading = 700;
+
 /// The world interface of one robot. Holds references to the world; the world must outlive it.
 class KheperaInterface : public reactor::WorldInterface {
  public:
   KheperaInterface(KheperaWorld& world, std::size_t robot);
+  ~KheperaInterface() override;
+  KheperaInterface(KheperaInterface&&) noexcept;
 
   std::span<const reactor::PrimitiveSignature> primitives() const override;
   /// go, right_curve, left_curve, stop, read_sensors, grasp_box, put_box finish at once (success or
@@ -86,6 +108,11 @@ class KheperaInterface : public reactor::WorldInterface {
   /// bring the heading to its target by the end of the next period) and records finished turns for
   /// poll_status. A turn under way when the robot crashed fails.
   void step();
+
+  /// The readings the static map (walls, shelves, truck bays of the scenario; what the robot is told
+  /// of its dock) gives the eight IR sensors at the robot's believed pose, noise-free: the same ray fan
+  /// and lookup table as the sensors.
+  std::array<int, kProximitySensorCount> map_readings() const;
 
   KheperaHardware& hardware() { return hardware_; }
   std::size_t robot() const { return robot_; }
@@ -107,6 +134,7 @@ class KheperaInterface : public reactor::WorldInterface {
     std::optional<double> distance;
     bool collision_imminent = false;
     bool stalled = false;
+    bool stretch_blocked = false;
     std::array<int, kProximitySensorCount> proximity{};
     std::array<int, kFloorSensorCount> floor{};
     bool on_line = false;
@@ -117,15 +145,24 @@ class KheperaInterface : public reactor::WorldInterface {
   };
 
   void control_turn();
+  // Sets the wheel speeds and remembers them: the robot knows what it commands.
+  void drive(int left, int right);
+  // stretch_blocked: the footprint from `pose` to the centre of the field ahead against the static map
+  // plus the points the sensors see unexplained.
+  bool stretch_blocked(const Pose& pose, Cell ahead, const std::array<int, kProximitySensorCount>& readings,
+                       const std::array<int, kProximitySensorCount>& expected);
   void finish_turn(reactor::ActionStatus status);
 
   KheperaWorld& world_;
   std::size_t robot_;
   KheperaHardware& hardware_;
   int cruise_speed_ = kDefaultCruiseSpeed;
+  WheelSpeeds commanded_;
   std::optional<Turn> turn_;
   std::vector<std::pair<kb::Symbol, reactor::ActionStatus>> statuses_;
   Perceived last_;
+  // The static map as FCL boxes, for the stretch guard; sensed points are added and removed per check.
+  std::unique_ptr<planner::FloorGeometry> map_;
   // The goods last seen carried and their symbol, so a cycle interns a name only when it changes.
   std::string carried_name_;
   kb::Term carried_symbol_;

@@ -78,6 +78,19 @@ const RayFan& fan() {
 
 }  // namespace
 
+const SensorFan& sensor_fan() {
+  static const SensorFan f = [] {
+    SensorFan out{};
+    const RayFan& rays = fan();
+    for (std::size_t k = 0; k < kProximitySensorCount; ++k) {
+      for (int r = 0; r < kRaysPerSensor; ++r)
+        out[k][r] = SensorRay{rays.directions[k][r][0], rays.directions[k][r][1], rays.weights[r]};
+    }
+    return out;
+  }();
+  return f;
+}
+
 Twist twist_of(WheelSpeeds speeds) {
   const double left = speeds.left * kSpeedUnit;
   const double right = speeds.right * kSpeedUnit;

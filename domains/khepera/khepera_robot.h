@@ -118,6 +118,16 @@ inline constexpr double kProximityGaussianWidth = 1.0;
 /// The noise-free response of a proximity sensor to an obstacle at `distance` metres ([Webots] table).
 double proximity_response(double distance);
 
+/// One ray of a sensor's fan: its direction in the robot frame and its weight in the sensor's average.
+struct SensorRay {
+  double dx = 0.0;
+  double dy = 0.0;
+  double weight = 0.0;
+};
+/// The rays sense_proximity casts, per sensor.
+using SensorFan = std::array<std::array<SensorRay, kRaysPerSensor>, kProximitySensorCount>;
+const SensorFan& sensor_fan();
+
 // --- Floor sensors -----------------------------------------------------------------------------------
 
 inline constexpr std::size_t kFloorSensorCount = 2;

@@ -640,9 +640,12 @@ TEST(KheperaInterfaceTest, PerceiveWritesTheGridNamesAndOnlyWhatChanged) {
   EXPECT_FALSE(has("object_in_front", {}));
   EXPECT_FALSE(has("collision_imminent", {}));
   EXPECT_TRUE(has("speed", {kb::Term::integer(0), kb::Term::integer(0)}));
-  // The shelf's face is 5 cm from the centre: 22.5 mm from the footprint.
-  EXPECT_TRUE(has("distance_to_nearest", {kb::Term::real(0.023)}) ||
-              has("distance_to_nearest", {kb::Term::real(0.022)}));
+  // The shelf's face is 5 cm from the centre, 25.5 mm from the left sensor (0): its reading, read back.
+  const kb::Relation* nearest = facts.relation(kb::PredicateKey{sym("distance_to_nearest"), 1});
+  ASSERT_NE(nearest, nullptr);
+  ASSERT_EQ(nearest->size(), 1u);
+  EXPECT_NEAR(nearest->row(nearest->rows()[0])[0].as_number(), 0.0255, 0.002);
+  EXPECT_FALSE(has("stretch_blocked", {}));  // the field ahead is free
   const kb::Relation* proximity = facts.relation(kb::PredicateKey{sym("proximity"), 2});
   ASSERT_NE(proximity, nullptr);
   EXPECT_EQ(proximity->size(), kProximitySensorCount);
@@ -673,7 +676,7 @@ TEST(KheperaInterfaceTest, PerceiveWritesTheGridNamesAndOnlyWhatChanged) {
   EXPECT_EQ(facts.relation(kb::PredicateKey{sym("my_pos"), 2})->size(), 1u);
   EXPECT_EQ(facts.relation(kb::PredicateKey{sym("floor"), 2})->size(), 1u);
   EXPECT_EQ(facts.relation(kb::PredicateKey{sym("proximity"), 2})->size(), kProximitySensorCount);
-  EXPECT_EQ(facts.relation(kb::PredicateKey{sym("distance_to_nearest"), 1})->size(), 1u);
+  EXPECT_LE(facts.relation(kb::PredicateKey{sym("distance_to_nearest"), 1})->size(), 1u);
   EXPECT_TRUE(has("free", {kb::Term::symbol("north")}));  // the shelf is now to the north-west
 
   // A fact the world model lost is written again.
@@ -709,18 +712,62 @@ TEST(KheperaInterfaceTest, ObjectInFrontAndCollisionImminentAreFacts) {
   KheperaWorld world(s);
   KheperaInterface wif(world, 0);
   kb::FactBase facts;
-  wif.execute(sym("go"), std::array{kb::Term::integer(30)});  // 24 cm/s: 48 mm in 0.2 s, gap 45 mm
+  wif.execute(sym("go"), std::array{kb::Term::integer(30)});
   wif.perceive(facts);
-  EXPECT_TRUE(facts.contains(sym("object_in_front"), {}));
-  EXPECT_TRUE(facts.contains(sym("collision_imminent"), {}));
+  // The front sensors see robot 1, 45.5 mm away, which no shelf or wall on the map explains.
+  EXPECT_TRUE(facts.contains(sym("object_in_front"), {}))
+      << world.hardware(0).read_proximity_sensors()[2] << " " << wif.map_readings()[2];
+  EXPECT_TRUE(facts.contains(sym("stretch_blocked"), {}));
+  EXPECT_FALSE(facts.contains(sym("collision_imminent"), {}));  // not yet within 15 mm
   EXPECT_FALSE(facts.contains(sym("free"), std::array{kb::Term::symbol("east")}));
+  EXPECT_TRUE(facts.contains(sym("free"), std::array{kb::Term::symbol("west")}));
+  world.set_pose(1, Pose{0.42, 0.55, 0.0});  // 15.5 mm from the front sensors
+  world.step_physics();                      // robot 0 drives 2.4 mm closer; the sensors sample anew
+  facts.begin_cycle();
+  wif.perceive(facts);
+  EXPECT_TRUE(facts.contains(sym("collision_imminent"), {}));
   wif.execute(sym("stop"), {});
+  facts.begin_cycle();
+  wif.perceive(facts);
+  EXPECT_FALSE(facts.contains(sym("collision_imminent"), {}));  // standing still
+  EXPECT_TRUE(facts.contains(sym("object_in_front"), {}));
   world.set_pose(1, Pose{0.85, 0.55, 0.0});
+  world.step_physics();
   facts.begin_cycle();
   wif.perceive(facts);
   EXPECT_FALSE(facts.contains(sym("object_in_front"), {}));
-  EXPECT_FALSE(facts.contains(sym("collision_imminent"), {}));
+  EXPECT_FALSE(facts.contains(sym("stretch_blocked"), {}));
   EXPECT_TRUE(facts.contains(sym("free"), std::array{kb::Term::symbol("east")}));
+}
+
+// A wall ahead is on the robot's map: it is no object in front, only a collision to come when close,
+// and it blocks the stretch to the field ahead, which is the wall's.
+TEST(KheperaInterfaceTest, WhatTheMapExplainsIsNoObjectInFront) {
+  Scenario s = dock(10, 10);
+  add_wall_column(s, 5);
+  add_robot(s, Cell{4, 5});
+  KheperaWorld world(s);
+  KheperaInterface wif(world, 0);
+  kb::FactBase facts;
+  world.set_pose(0, Pose{0.44, 0.55, 0.0});  // 10 mm short of the centre: the wall 33 mm from ds2
+  wif.perceive(facts);
+  const auto expected = wif.map_readings();
+  const auto readings = world.hardware(0).read_proximity_sensors();
+  EXPECT_NEAR(expected[2], readings[2], 25) << "map " << expected[2] << ", sensor " << readings[2];
+  EXPECT_NEAR(expected[2], 1023 * (1 - 0.034 / 0.05), 15);
+  EXPECT_EQ(expected[6], 0);
+  EXPECT_FALSE(facts.contains(sym("object_in_front"), {}));
+  EXPECT_FALSE(facts.contains(sym("free"), std::array{kb::Term::symbol("east")}));
+  EXPECT_TRUE(facts.contains(sym("free"), std::array{kb::Term::symbol("north")}));
+  EXPECT_FALSE(facts.contains(sym("stretch_blocked"), {}));  // to this field's centre: free
+  wif.execute(sym("go"), std::array{kb::Term::integer(10)});
+  world.set_pose(0, Pose{0.468, 0.55, 0.0});
+  world.step_physics();
+  facts.begin_cycle();
+  wif.perceive(facts);
+  EXPECT_FALSE(facts.contains(sym("object_in_front"), {}));
+  EXPECT_TRUE(facts.contains(sym("collision_imminent"), {}));
+  EXPECT_TRUE(facts.contains(sym("stretch_blocked"), {}));  // past the centre: the wall's field
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include <ompl/util/RandomNumbers.h>
 #include "domains/forks/dock_floor.h"
 #include "domains/forks/forks_agent.h"
 #include "domains/forks/forks_cooperation.h"
@@ -634,6 +635,184 @@ TEST(ForksCompilation, ACompiledMotionSubplanDrivesAKheperaRobotToItsGoal) {
   EXPECT_TRUE(blackboard.behaviour_view().world().contains(
       kb::Term::compound("at", {kb::Term::symbol("f1"), kb::Term::symbol("l_8_9")})));
   EXPECT_EQ(world.robot_static_collisions(), 0u);
+}
+
+// --- KHEPERA moves as OMPL queries (issue 18) -------------------------------------------------------
+
+// The OMPL landmarks of a KHEPERA move, as the planning layer makes them.
+std::vector<domains::Cell> khepera_fields(MotionPlanner& planner, domains::Cell from, domains::Cell to,
+                                          std::uint32_t seed) {
+  const MotionResult r = planner.plan(planner.pose_of(from), planner.pose_of(to),
+                                      domains::khepera_motion_options(planner.geometry().cell_size(), seed));
+  EXPECT_TRUE(r) << r.status.name();
+  if (!r) return {};
+  const auto fields = domains::landmark_fields(planner.geometry(), from, to, r.landmarks);
+  EXPECT_TRUE(fields);
+  return fields.value_or(std::vector<domains::Cell>{});
+}
+
+TEST(KheperaMotion, LandmarkFieldsFollowTheOmplPathInStraightWalkableLegs) {
+  const domains::Scenario s = load_scenario("crowded.yaml");
+  MotionPlanner planner(domains::dock_floor_map(s));
+  // From the south corridor through the one-cell aisles to the north corridor, and across the dock.
+  const std::vector<std::pair<domains::Cell, domains::Cell>> queries{
+      {{2, 1}, {12, 12}}, {{4, 1}, {7, 9}}, {{22, 2}, {1, 12}}, {{13, 7}, {2, 5}}};
+  for (const auto& [from, to] : queries) {
+    const std::vector<domains::Cell> fields = khepera_fields(planner, from, to, 3);
+    ASSERT_GE(fields.size(), 2u);
+    EXPECT_EQ(fields.front(), from);
+    EXPECT_EQ(fields.back(), to);
+    for (std::size_t i = 1; i < fields.size(); ++i) {
+      EXPECT_TRUE(straight_walkable(planner.geometry(), fields[i - 1], fields[i]))
+          << domains::location_name(fields[i - 1]) << " to " << domains::location_name(fields[i]);
+      EXPECT_FALSE(fields[i - 1] == fields[i]);
+      if (i >= 2) {
+        const auto& a = fields[i - 2];
+        const auto& b = fields[i - 1];
+        const auto& c = fields[i];
+        EXPECT_FALSE((a.x == b.x && b.x == c.x) || (a.y == b.y && b.y == c.y)) << "a landmark in line";
+      }
+    }
+  }
+}
+
+TEST(KheperaMotion, ALocalSeedGivesTheSameLandmarksWhateverRanBefore) {
+  const domains::Scenario s = load_scenario("crowded.yaml");
+  MotionPlanner planner(domains::dock_floor_map(s));
+  const MotionOptions options = domains::khepera_motion_options(s.cell_size, 42);
+  const MotionResult first = planner.plan(planner.pose_of({2, 1}), planner.pose_of({13, 12}), options);
+  ASSERT_TRUE(first);
+  // Other queries draw from their own generators; OMPL's process-wide one is drawn from in between.
+  for (std::uint32_t seed = 1; seed < 6; ++seed)
+    planner.plan(planner.pose_of({22, 2}), planner.pose_of({1, 12}),
+                 domains::khepera_motion_options(s.cell_size, seed));
+  ompl::RNG other;
+  (void)other.uniform01();
+  const MotionResult again = planner.plan(planner.pose_of({2, 1}), planner.pose_of({13, 12}), options);
+  ASSERT_TRUE(again);
+  ASSERT_EQ(first.raw_path.size(), again.raw_path.size());
+  for (std::size_t i = 0; i < first.raw_path.size(); ++i) {
+    EXPECT_EQ(first.raw_path[i].x, again.raw_path[i].x);
+    EXPECT_EQ(first.raw_path[i].y, again.raw_path[i].y);
+  }
+  ASSERT_EQ(first.landmarks.size(), again.landmarks.size());
+  for (std::size_t i = 0; i < first.landmarks.size(); ++i) {
+    EXPECT_EQ(first.landmarks[i].x, again.landmarks[i].x);
+    EXPECT_EQ(first.landmarks[i].y, again.landmarks[i].y);
+  }
+}
+
+TEST(KheperaMotion, TheCompiledMotionContainsTheOmplLandmarksAndDrivesTheRobotThere) {
+  domains::Scenario s = load_scenario("crowded.yaml");
+  s.forklifts.resize(1);  // f1 at (2, 1), heading east
+  kb::Diagnostics d;
+  const auto library = ForksPlanLibrary::load(d);
+  ASSERT_TRUE(library) << d.format();
+  const std::string problem_text = R"((define (problem drive) (:domain forks)
+    (:objects f1 - forklift l_2_1 l_7_9 - location)
+    (:htn :parameters () :ordered-subtasks (and (t1 (go_to f1 l_7_9))))
+    (:init (at f1 l_2_1) (empty f1))))";
+  const auto problem = parse_problem(problem_text, "drive.hddl", library->domain, d);
+  ASSERT_TRUE(problem) << d.format();
+  const PlanResult result = solve(library->domain, *problem);
+  ASSERT_TRUE(result);
+  MotionPlanner planner(domains::dock_floor_map(s));
+  std::vector<domains::Cell> landmarks;
+  CompileOptions options;
+  options.motion = [&](std::span<const kb::Term> args,
+                       std::string&) -> std::optional<std::vector<std::vector<kb::Term>>> {
+    landmarks = khepera_fields(planner, *domains::parse_location(args[0].as_symbol().name()),
+                               *domains::parse_location(args[1].as_symbol().name()), 11);
+    std::vector<std::vector<kb::Term>> out;
+    for (const auto& c : landmarks)
+      out.push_back({kb::Term::integer(c.x), kb::Term::integer(c.y)});
+    return out;
+  };
+  auto compiled = compile_plan(library->domain, *problem, result, library->bindings, d, options);
+  ASSERT_TRUE(compiled) << d.format();
+  ASSERT_GE(landmarks.size(), 3u);  // at least one turn: (7, 9) is in the cross aisle
+  const std::string text = reactor::format_patterns(compiled->patterns);
+  std::string expected = "activate([";
+  for (std::size_t i = 0; i < landmarks.size(); ++i)
+    expected += (i ? ", " : "") + std::string("goto_landmark(") + std::to_string(landmarks[i].x) + ", " +
+                std::to_string(landmarks[i].y) + ")";
+  expected += "])";
+  EXPECT_NE(text.find(expected), std::string::npos) << expected << "\nnot in\n" << text;
+
+  reactor::PatternLibrary patterns;
+  ASSERT_TRUE(domains::load_forklift_library(domains::WorldKind::khepera, patterns, d, true)) << d.format();
+  ASSERT_TRUE(patterns.extend(std::move(compiled->patterns), d)) << d.format();
+  domains::khepera::KheperaWorld world(s);
+  PlanningKhepera wif(world, s);
+  kb::Blackboard blackboard;
+  reactor::BehaviourComponent bbc(patterns, blackboard.behaviour_view(), wif,
+                                  std::make_unique<reactor::StaticPrioritySelection>());
+  ASSERT_TRUE(bbc.request_activation(kb::Term::symbol(compiled->root), 1));
+  std::optional<reactor::RequestOutcome> outcome;
+  for (int cycle = 0; cycle < 3000 && !outcome; ++cycle) {
+    bbc.run_cycle();
+    for (const auto& o : bbc.take_request_outcomes())
+      outcome = o;
+    world.step();
+    wif.step();
+  }
+  ASSERT_TRUE(outcome) << "the plan did not end within 300 s of simulated time";
+  EXPECT_EQ(outcome->outcome, reactor::Outcome::success) << outcome->reason;
+  EXPECT_EQ(world.cell_of(0), (domains::Cell{7, 9}));
+  EXPECT_EQ(world.robot_static_collisions(), 0u);
+}
+
+// A KHEPERA run of the crowded dock plans its moves with OMPL, counts them, and is a pure function of
+// its seed: two runs give byte-identical traces.
+TEST(KheperaMotion, ACrowdedKheperaRunMakesOmplQueriesAndRepeatsItsTraceExactly) {
+  domains::Scenario s = load_scenario("crowded.yaml");
+  s.seed = 3;
+  auto run = [&](reactor::TraceSink* trace) {
+    kb::Diagnostics d;
+    reactor::PatternLibrary library;
+    EXPECT_TRUE(domains::load_forklift_library(domains::WorldKind::khepera, library, d, true)) << d.format();
+    static const std::optional<ForksPlanLibrary> plans = [] {
+      kb::Diagnostics e;
+      return ForksPlanLibrary::load(e);
+    }();
+    domains::RunOptions options;
+    options.world = domains::WorldKind::khepera;
+    options.trace = trace;
+    options.steps = 3000;  // 300 s of the dock
+    options.layers = forks_planning_layers(*plans);
+    options.allocation = domains::contract_net_allocation();
+    domains::Simulation simulation(s, library, options);
+    return simulation.run();
+  };
+  reactor::MemoryTraceSink a, b;
+  const domains::RunSummary ra = run(&a);
+  const domains::RunSummary rb = run(&b);
+  EXPECT_GE(counter(ra, "motion_queries"), 24.0);
+  EXPECT_EQ(counter(ra, "motion_fallbacks"), 0.0);
+  EXPECT_EQ(ra.motion_query_seconds.size(), static_cast<std::size_t>(counter(ra, "motion_queries")));
+  EXPECT_GE(ra.orders_done, 4u);
+  ASSERT_FALSE(a.lines.empty());
+  EXPECT_EQ(a.lines, b.lines);
+  EXPECT_EQ(ra.orders_done, rb.orders_done);
+  EXPECT_EQ(ra.collisions, rb.collisions);
+  EXPECT_NE(ra.to_json().find("\"motion\":{\"queries\":"), std::string::npos);
+}
+
+TEST(RunSummaryFigures, QuantilesAreNearestRankAndSharesAddUp) {
+  domains::RunSummary s;
+  EXPECT_EQ(s.motion_query_quantile(0.5), 0.0);
+  for (int i = 1; i <= 20; ++i)
+    s.motion_query_seconds.push_back(i * 1e-4);
+  EXPECT_DOUBLE_EQ(s.motion_query_quantile(0.5), 10e-4);
+  EXPECT_DOUBLE_EQ(s.motion_query_quantile(0.95), 19e-4);
+  EXPECT_DOUBLE_EQ(s.motion_query_quantile(1.0), 20e-4);
+  s.robot_collisions.resize(3);
+  s.robot_collisions[0].caused = 3;
+  s.robot_collisions[2].caused = 1;
+  EXPECT_DOUBLE_EQ(s.collision_share(0), 0.75);
+  EXPECT_DOUBLE_EQ(s.collision_share(1), 0.0);
+  EXPECT_DOUBLE_EQ(s.collision_share(2), 0.25);
+  EXPECT_NE(s.to_json().find("\"collision_share\":0.750"), std::string::npos);
 }
 
 }  // namespace
