@@ -9,6 +9,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -44,6 +45,7 @@ struct RunCommandOptions {
   std::vector<std::string> faults;
   std::vector<std::string> patterns;
   std::string params;
+  std::string selection;  // --selection static|dynamic; empty: the tuned file beside the scenario decides
   std::optional<std::uint64_t> steps;
   std::optional<std::uint64_t> seed;
   std::string trace;
@@ -57,6 +59,16 @@ struct RunCommandOptions {
 };
 
 // The summary as a table of two aligned columns (it reads as markdown too), then the failed orders.
+// The tuned selection parameters shipped beside a scenario for a world: SCENARIO-STEM.WORLD.params.yaml
+// in the scenario's folder (interrap tune -o wrote it); empty when there is none or no scenario file.
+std::string tuned_params_beside(const std::string& scenario, domains::WorldKind world) {
+  if (scenario.empty()) return {};
+  std::filesystem::path p(scenario);
+  p.replace_filename(p.stem().string() + "." + std::string(domains::to_string(world)) + ".params.yaml");
+  std::error_code error;
+  return std::filesystem::is_regular_file(p, error) ? p.string() : std::string();
+}
+
 void print_summary(const domains::RunSummary& s, std::ostream& out) {
   char text[256];
   std::vector<std::pair<std::string, std::string>> rows;
@@ -68,6 +80,7 @@ void print_summary(const domains::RunSummary& s, std::ostream& out) {
   if (s.orders_impossible > 0)
     orders += " (" + std::to_string(s.orders_impossible) + " of them no fleet could do)";
   rows.emplace_back("orders", orders);
+  if (!s.selection.empty()) rows.emplace_back("selection", s.selection);
   double order_seconds = 0.0;
   std::size_t done = 0;
   for (const auto& o : s.orders) {
@@ -100,7 +113,7 @@ void print_summary(const domains::RunSummary& s, std::ostream& out) {
                     s.robot_collisions[i].id.c_str(), 100.0 * s.collision_share(i));
       shares += text;
     }
-    if (!shares.empty()) rows.emplace_back("collisions caused", shares);
+    if (!shares.empty()) rows.emplace_back("collision share", shares);
   }
   if (!s.motion_query_seconds.empty()) {
     double replans = 0;
@@ -296,10 +309,19 @@ int run(const RunCommandOptions& options) {
   run_options.trace = trace.get();
   run_options.stop = &stop_requested;
   run_options.faults = std::move(faults);
-  if (!options.params.empty()) {
-    // The tuned priorities (interrap tune -o): every agent selects with dynamic priorities.
+  // The tuned priorities: --params FILE, else the file shipped beside the scenario for this world
+  // (tuned_params_beside). Dynamic selection is the default where such a file exists.
+  std::string params = options.params;
+  if (params.empty() && options.selection != "static") params = tuned_params_beside(options.scenario, world);
+  const bool dynamic = options.selection == "dynamic" || (options.selection.empty() && !params.empty());
+  if (options.selection == "static" && !options.params.empty()) {
+    std::cerr << "error: --params sets dynamic priorities; it cannot go with --selection static\n";
+    return kExitUsage;
+  }
+  if (dynamic) {
+    // Every agent selects with dynamic priorities: tuned ones when there is a file, else the defaults.
     auto prototype = std::make_shared<reactor::DynamicPrioritySelection>();
-    if (!read_selection_params(options.params, *prototype, diagnostics)) {
+    if (!params.empty() && !read_selection_params(params, *prototype, diagnostics)) {
       std::cerr << diagnostics.format();
       return kExitUsage;
     }
@@ -315,7 +337,10 @@ int run(const RunCommandOptions& options) {
   stop_requested.store(false);
   auto previous = std::signal(SIGINT, on_interrupt);
   domains::Simulation simulation(*scenario, library, run_options);
-  const domains::RunSummary summary = simulation.run();
+  domains::RunSummary summary = simulation.run();
+  summary.selection =
+      dynamic ? "dynamic" + (params.empty() ? std::string(" (default parameters)") : " (" + params + ")")
+              : "static";
   std::signal(SIGINT, previous);
   progress.finish();
   if (recording) {
@@ -387,6 +412,12 @@ void add_run_command(CLI::App& app, int& exit_code) {
       "with it");
   run_app->add_option("--params", options->params,
                       "Select patterns with dynamic priorities set from this file (interrap tune -o)");
+  run_app
+      ->add_option("--selection", options->selection,
+                   "Pattern selection: static (Maslow classes) or dynamic (degree of satisfaction). "
+                   "Default: dynamic with the tuned parameters shipped beside the scenario "
+                   "(SCENARIO.WORLD.params.yaml) when there are any, else static")
+      ->check(CLI::IsMember({"static", "dynamic"}));
   run_app->add_option("--steps", options->steps, "Stop after this many world steps")
       ->check(whole_number_at_least(1));
   run_app->add_option("--seed", options->seed, "Seed for the world's noise (overrides the scenario's)");

@@ -181,6 +181,7 @@ std::string RunSummary::to_json() const {
       ",\"cooperative_planning\":" + number(counter("paths.cooperative_planning")) +
       "},\"deadlocks_unresolved\":" + number(counter("deadlocks_unresolved")) +
       ",\"messages_per_order\":" + number(orders_total ? static_cast<double>(messages) / orders_total : 0.0);
+  if (!selection.empty()) out += ",\"selection\":" + json_escape(selection);
   out += ",\"motion\":{\"queries\":" + std::to_string(motion_query_seconds.size()) +
          ",\"replans\":" + number(counter("motion_replans")) +
          ",\"median_ms\":" + number(motion_query_quantile(0.5) * 1000.0) +

@@ -252,6 +252,9 @@ struct RunSummary {
   std::uint64_t uncaused_collisions = 0;
   /// The upper layers' counters (AgentLayers::counters), summed over the agents, in first-seen order.
   std::vector<std::pair<std::string, double>> counters;
+  /// How patterns were selected, as the caller set it (`interrap run`: "static", or "dynamic" and the
+  /// parameter file); empty: not said.
+  std::string selection;
   /// Every motion query's wall time in seconds (AgentLayers::motion_query_seconds), sorted.
   std::vector<double> motion_query_seconds;
   /// The q-quantile (0..1, nearest rank) of motion_query_seconds in seconds; 0 without queries.

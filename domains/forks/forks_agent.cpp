@@ -7,6 +7,8 @@
 #include <tuple>
 #include <utility>
 
+#include <ompl/util/Console.h>
+
 #include "domains/embedded.h"
 #include "domains/forks/dock_floor.h"
 #include "domains/forks_problem.h"
@@ -165,7 +167,12 @@ class ForksPlanningLayer final : public domains::AgentLayers {
             },
             [this](std::span<const kb::Term> args, std::string& error) { return motion(args, error); },
             with_agent(std::move(options), context.id)),
-        domain_(library.domain) {}
+        domain_(library.domain) {
+    // OMPL reports every query at its info and debug levels; a run with hundreds of queries says
+    // only what went wrong.
+    if (context.world == WorldKind::khepera && ompl::msg::getLogLevel() < ompl::msg::LOG_WARN)
+      ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+  }
 
   void after_cycle(double now) override {
     pbc_.step(now);
