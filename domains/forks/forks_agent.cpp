@@ -86,14 +86,13 @@ bool in_line(Cell a, Cell b, Cell c) {
 
 }  // namespace
 
-planner::MotionOptions khepera_motion_options(double cell_size, std::uint32_t local_seed) {
+planner::MotionOptions khepera_motion_options(std::uint32_t local_seed) {
   planner::MotionOptions o;
   o.planner = "RRTConnect";
   // A differential drive turns on the spot, so it has no turning radius to respect: SE2 with straight
   // motions is its configuration space (Dubins and Reeds-Shepp curves would forbid turns it can make).
   o.space = planner::MotionSpace::se2;
   o.footprint = planner::Footprint::circle(planner::Footprint{}.half_size + kKheperaFootprintMargin);
-  (void)cell_size;
   o.local_seed = local_seed;
   o.max_iterations = kKheperaMotionIterations;
   return o;
@@ -356,8 +355,8 @@ class ForksPlanningLayer final : public domains::AgentLayers {
           g.remove_obstacle(id);
         added.clear();
       }
+      // The agent's index and the number of its query: a run's queries have seeds of their own.
       const planner::MotionOptions options = khepera_motion_options(
-          g.cell_size(),
           static_cast<std::uint32_t>(context_.index * 1'000'003u + motion_query_seconds_.size() + 1));
       const auto began = std::chrono::steady_clock::now();
       const planner::MotionResult result = motion_.plan(start, goal, options);

@@ -46,9 +46,9 @@ std::optional<std::vector<Cell>> forks_landmarks(planner::FloorGeometry& geometr
 std::optional<std::vector<Cell>> landmark_fields(const planner::FloorGeometry& geometry, Cell from, Cell to,
                                                  std::span<const planner::Pose> path);
 
-/// The OMPL query of a KHEPERA `move` (MotionOptions for the robot's footprint, deterministic).
-/// kKheperaMotionIterations bounds each query by RRTConnect iterations, not time.
-planner::MotionOptions khepera_motion_options(double cell_size, std::uint32_t local_seed);
+/// The options of a KHEPERA `move`'s OMPL query: RRTConnect on SE2 for the robot's disc, its random
+/// numbers from `local_seed`, stopped after a fixed number of iterations (never by the clock).
+planner::MotionOptions khepera_motion_options(std::uint32_t local_seed);
 
 /// Builds the planning layer of each agent of a run. `library` must outlive the run.
 AgentLayersFactory forks_planning_layers(const ForksPlanLibrary& library,

@@ -642,8 +642,8 @@ TEST(ForksCompilation, ACompiledMotionSubplanDrivesAKheperaRobotToItsGoal) {
 // The OMPL landmarks of a KHEPERA move, as the planning layer makes them.
 std::vector<domains::Cell> khepera_fields(MotionPlanner& planner, domains::Cell from, domains::Cell to,
                                           std::uint32_t seed) {
-  const MotionResult r = planner.plan(planner.pose_of(from), planner.pose_of(to),
-                                      domains::khepera_motion_options(planner.geometry().cell_size(), seed));
+  const MotionResult r =
+      planner.plan(planner.pose_of(from), planner.pose_of(to), domains::khepera_motion_options(seed));
   EXPECT_TRUE(r) << r.status.name();
   if (!r) return {};
   const auto fields = domains::landmark_fields(planner.geometry(), from, to, r.landmarks);
@@ -679,13 +679,12 @@ TEST(KheperaMotion, LandmarkFieldsFollowTheOmplPathInStraightWalkableLegs) {
 TEST(KheperaMotion, ALocalSeedGivesTheSameLandmarksWhateverRanBefore) {
   const domains::Scenario s = load_scenario("crowded.yaml");
   MotionPlanner planner(domains::dock_floor_map(s));
-  const MotionOptions options = domains::khepera_motion_options(s.cell_size, 42);
+  const MotionOptions options = domains::khepera_motion_options(42);
   const MotionResult first = planner.plan(planner.pose_of({2, 1}), planner.pose_of({13, 12}), options);
   ASSERT_TRUE(first);
   // Other queries draw from their own generators; OMPL's process-wide one is drawn from in between.
   for (std::uint32_t seed = 1; seed < 6; ++seed)
-    planner.plan(planner.pose_of({22, 2}), planner.pose_of({1, 12}),
-                 domains::khepera_motion_options(s.cell_size, seed));
+    planner.plan(planner.pose_of({22, 2}), planner.pose_of({1, 12}), domains::khepera_motion_options(seed));
   ompl::RNG other;
   (void)other.uniform01();
   const MotionResult again = planner.plan(planner.pose_of({2, 1}), planner.pose_of({13, 12}), options);
