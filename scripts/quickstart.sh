@@ -13,7 +13,8 @@ set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 jobs=${INTERRAP_JOBS:-$(nproc)}
 
-# The Debian 12 packages the build needs. libompl-dev links Boost serialization, filesystem and system
+# The Debian 12 packages the build needs. mosquitto is the MQTT broker the MQTT tests and benchmarks
+# start on a free loopback port (cooperation/mqtt/, docs/distribution.md). libompl-dev links Boost serialization, filesystem and system
 # through its CMake config without depending on their -dev packages, hence the three boost entries.
 packages=(
   build-essential cmake ninja-build pkg-config
@@ -21,6 +22,7 @@ packages=(
   libfcl-dev libccd-dev libeigen3-dev libnlopt-cxx-dev libbox2d-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libfmt-dev
+  libmosquitto-dev mosquitto
 )
 # What the test mode needs on top: a headless browser for the replay page's test (cli_browser_test,
 # which skips without it).

@@ -97,3 +97,7 @@ interrap_add_test(compiled_query_test SOURCES kb/compiled_query_test.cpp LIBS in
 interrap_add_test(cli_tune_test SOURCES cli/tune_test.cpp LIBS interrap::reactor)
 add_dependencies(cli_tune_test interrap)
 interrap_add_test(movingai_test SOURCES domains/movingai_test.cpp LIBS interrap::warehouse)
+# MqttTransport against a real mosquitto each test starts on a free loopback port (cooperation/mqtt/);
+# skips only where no broker can start, and fails then under CI=true.
+interrap_add_test(mqtt_transport_test SOURCES cooperation/mqtt_transport_test.cpp
+  LIBS interrap::mqtt PkgConfig::MOSQUITTO)

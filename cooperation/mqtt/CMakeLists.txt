@@ -3,7 +3,8 @@
 # consumer of interrap::cooperation find libmosquitto too.
 find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
-  pkg_check_modules(MOSQUITTO QUIET IMPORTED_TARGET libmosquitto>=2.0)
+  # GLOBAL: the tests and benchmarks call libmosquitto directly too.
+  pkg_check_modules(MOSQUITTO QUIET IMPORTED_TARGET GLOBAL libmosquitto>=2.0)
 endif()
 if(NOT MOSQUITTO_FOUND)
   message(FATAL_ERROR "interrap needs libmosquitto 2.0: install the Debian packages 'libmosquitto-dev' and "
