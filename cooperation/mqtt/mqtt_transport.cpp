@@ -159,6 +159,9 @@ void MqttTransport::register_agent(std::string_view agent) {
   if (client->handle == nullptr) throw MqttError("agent " + client->name + ": cannot create an MQTT client");
   mosquitto* h = client->handle;
   mosquitto_int_option(h, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V5);
+  // Without it Nagle's algorithm holds a small publish until the previous one is acknowledged: a
+  // request and its reply took 90 ms instead of well under one (bench/coop/mqtt_bench).
+  mosquitto_int_option(h, MOSQ_OPT_TCP_NODELAY, 1);
   mosquitto_reconnect_delay_set(h, options_.reconnect_delay_min, options_.reconnect_delay_max, true);
   const std::string password = options_.password(agent);
   mosquitto_username_pw_set(h, client->name.c_str(), password.c_str());
