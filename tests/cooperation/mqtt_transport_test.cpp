@@ -425,14 +425,16 @@ TEST_F(MqttTransportTest, NamesThatAreNoTopicLevelAreRefused) {
   EXPECT_FALSE(MqttTransport::valid_agent_name(""));
   EXPECT_TRUE(MqttTransport::valid_agent_name("f_12-b"));
   t.register_agent("alice");
-  t.send(numbered(1, "alice", {"b+", "bob"}), 1.0);
-  t.send(numbered(2, "carol", {"bob"}), 1.0);  // carol is not hosted here
+  t.send(numbered(1, "alice", {"b+", "bob"}), 1.0);  // bob has no session on this broker: PUBACK 0x10
+  t.send(numbered(2, "carol", {"bob"}), 1.0);        // carol is not hosted here
   t.send(numbered(3, "alice", {}), 1.0);
+  ASSERT_TRUE(t.flush(5s));
   EXPECT_EQ(t.counters().sent, 4u);
-  EXPECT_EQ(t.counters().undeliverable, 3u);
-  ASSERT_EQ(t.undeliverable().size(), 3u);
-  EXPECT_EQ(t.undeliverable()[0].receiver(), "b+");
-  EXPECT_EQ(t.undeliverable()[1]->sender, "carol");
+  EXPECT_EQ(t.counters().undeliverable, 4u);
+  std::multiset<std::string> copies;
+  for (const Delivery& d : t.undeliverable())
+    copies.insert(d->sender + "->" + std::string(d.receiver()));
+  EXPECT_EQ(copies, (std::multiset<std::string>{"alice->", "alice->b+", "alice->bob", "carol->bob"}));
 }
 
 TEST_F(MqttTransportTest, ACopyToNobodyIsUndeliverable) {
