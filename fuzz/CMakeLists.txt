@@ -28,4 +28,6 @@ if(TARGET interrap_planner)
   interrap_add_fuzzer(hddl_domain MAX_LEN 16384 LIBS interrap::planner)
   interrap_add_fuzzer(hddl_problem MAX_LEN 8192 LIBS interrap::planner)
   interrap_add_fuzzer(ipc_plan MAX_LEN 8192 LIBS interrap::planner)
+  # What an MqttTransport reads from the network (cooperation/mqtt/).
+  interrap_add_fuzzer(message MAX_LEN 8192 LIBS interrap::cooperation)
 endif()
