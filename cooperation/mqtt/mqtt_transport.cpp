@@ -19,6 +19,13 @@ constexpr const char* kEpochProperty = "interrap-epoch";
 constexpr const char* kSequenceProperty = "interrap-seq";
 constexpr const char* kSentAtProperty = "interrap-sent-at";
 
+// How many copies from one sender may arrive ahead of a missing one before the missing one is given up
+// (the broker lost it in a crash, or it went to an earlier session of this agent) and the seen
+// sequence numbers compacted: bounds the memory of duplicate detection per sender. QoS 1 from one
+// sender on one topic arrives in order but for the copies sent again after a reconnection, at most
+// the client's in-flight window (20 in libmosquitto) ahead, so 1,024 is far above any reordering.
+constexpr std::size_t kDuplicateWindow = 1024;
+
 // Room for the topic, the properties and the fixed header on top of the payload, in the maximum packet
 // size this client announces to the broker (the broker then drops larger packets for it).
 constexpr std::size_t kPacketOverhead = 1024;
@@ -451,6 +458,10 @@ void MqttTransport::handle_arrival(Event& e) {
     if (sequence <= seen.contiguous || !seen.above.insert(sequence).second) {
       reject(&MqttCounters::duplicates, "duplicate: seq " + e.sequence + " on " + e.topic);
       return;
+    }
+    while (seen.above.size() > kDuplicateWindow) {
+      seen.contiguous = *seen.above.begin();
+      seen.above.erase(seen.above.begin());
     }
     while (!seen.above.empty() && *seen.above.begin() == seen.contiguous + 1) {
       seen.above.erase(seen.above.begin());

@@ -528,6 +528,36 @@ TEST_F(MqttTransportTest, NoMessageLostWhenTheBrokerIsKilledWhileSending) {
   EXPECT_GE(bob->mqtt_counters().connections, 2u);
 }
 
+// An agent shut down while the broker is away does not hang: libmosquitto's reconnecting thread ends.
+TEST_F(MqttTransportTest, ShutsDownWhileTheBrokerIsAway) {
+  auto alice = agent("alice");
+  broker_->kill();
+  ASSERT_TRUE(alice->wait_until([&] { return !alice->connected("alice"); }, 10s));
+  alice->send(numbered(1), 1.0);
+  const auto start = std::chrono::steady_clock::now();
+  alice.reset();
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 5s);
+}
+
+// Copies ahead of one that never comes (here seq 1) are all delivered, and the memory of what was seen
+// stays bounded: past the window of 1,024 the gap is given up, and old numbers count as duplicates.
+TEST_F(MqttTransportTest, AGapInSequenceNumbersIsGivenUpAfterTheWindow) {
+  auto bob = agent("bob");
+  RawClient mallory(broker_->port(), "mallory", kPasswords.at("mallory"));
+  const std::string text = to_string(numbered(1, "mallory"));
+  constexpr int kAhead = 1100;
+  for (int seq = 2; seq <= kAhead + 1; ++seq)
+    ASSERT_EQ(mallory.publish("interrap/mallory/to/bob", text,
+                              {{"interrap-epoch", "e1"}, {"interrap-seq", std::to_string(seq)}}),
+              0);
+  ASSERT_TRUE(await(*bob, "bob", kAhead));
+  EXPECT_EQ(
+      mallory.publish("interrap/mallory/to/bob", text, {{"interrap-epoch", "e1"}, {"interrap-seq", "1"}}), 0);
+  ASSERT_TRUE(await_arrivals(*bob, kAhead + 1));
+  EXPECT_EQ(bob->receive("bob", 1.0).size(), static_cast<std::size_t>(kAhead));
+  EXPECT_EQ(bob->mqtt_counters().duplicates, 1u);
+}
+
 // The contract net over the broker, one transport per agent as in one process per agent: the order is
 // awarded to the cheapest bidder and reported done.
 TEST_F(MqttTransportTest, ContractNetAllocatesAnOrderOverTheBroker) {
