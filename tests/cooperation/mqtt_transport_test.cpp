@@ -143,6 +143,30 @@ class RawClient {
   std::vector<std::string> received_;
 };
 
+// No broker needed: options that cannot work are refused at construction, naming the field.
+TEST(MqttOptionsTest, UnusableOptionsAreRefusedWithTheField) {
+  auto message = [](MqttOptions o) {
+    try {
+      MqttTransport t(std::move(o));
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  MqttOptions good;
+  good.password = [](std::string_view) { return std::string("x"); };
+  EXPECT_EQ(message(MqttOptions{}), "MqttOptions.password must give each agent's password");
+  MqttOptions wildcard = good;
+  wildcard.topic_prefix = "fleet/#";
+  EXPECT_EQ(message(wildcard),
+            "MqttOptions.topic_prefix must be non-empty, without wildcards and without a leading or trailing "
+            "'/', got \"fleet/#\"");
+  MqttOptions port = good;
+  port.port = 70000;
+  EXPECT_EQ(message(port), "MqttOptions.port must be in 1..65535, got 70000");
+  EXPECT_EQ(message(good), "accepted");
+}
+
 class MqttTransportTest : public ::testing::Test {
  protected:
   void SetUp() override {
