@@ -30,6 +30,9 @@ void add_compile_command(CLI::App& app, int& exit_code);
 /// `interrap bench [NAMES...]`: run the benchmark programs of bench/ and write a report.
 void add_bench_command(CLI::App& app, int& exit_code);
 
+/// `interrap mapf MAP SCEN --agents N`: a fleet of INTERRAP agents on a movingai grid.
+void add_mapf_command(CLI::App& app, int& exit_code);
+
 /// `interrap tune [SCENARIO]`: tune the dynamic selection priorities with NLopt.
 void add_tune_command(CLI::App& app, int& exit_code);
 

@@ -32,6 +32,7 @@ Commands:
   compile D P       compile a plan into procedure patterns (*.pob)
   bench [NAMES...]  run the benchmark programs of bench/ and write a markdown and a JSON report
   tune [SCENARIO]   tune the degree-of-satisfaction priorities of pattern selection with NLopt
+  mapf MAP SCEN     run a fleet of INTERRAP agents on a movingai map and scenario (--agents N)
 
 Run 'interrap <command> --help' for the options of a command.
 
@@ -88,6 +89,7 @@ int main(int argc, char** argv) {
   interrap::cli::add_compile_command(app, exit_code);
   interrap::cli::add_bench_command(app, exit_code);
   interrap::cli::add_tune_command(app, exit_code);
+  interrap::cli::add_mapf_command(app, exit_code);
 
   // Without arguments, interrap runs its main job: the built-in loading dock.
   std::vector<std::string> arguments(argv + 1, argv + argc);

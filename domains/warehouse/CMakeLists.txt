@@ -1,5 +1,9 @@
-# The warehouse application's library: movingai map and scenario readers, the MAPF solution validator
-# and LaCAM3's result format. It uses only the toolkit's public headers. Headers are included as
-# "warehouse/...", the same path from the source tree as from an installed toolkit.
-interrap_add_layer(warehouse SOURCES movingai.cpp validator.cpp lacam_result.cpp DEPENDS interrap::kb)
+# The warehouse application's library: movingai map and scenario readers, the MAPF solution validator,
+# LaCAM3's result format and the fleet of INTERRAP agents. It uses only the toolkit's public headers.
+# Headers are included as "warehouse/...", the same path from the source tree as from an installed
+# toolkit.
+find_package(Threads REQUIRED)
+interrap_add_layer(warehouse
+  SOURCES movingai.cpp validator.cpp lacam_result.cpp route_planner.cpp worker_pool.cpp fleet.cpp
+  DEPENDS interrap::kb interrap::reactor Threads::Threads)
 target_include_directories(interrap_warehouse PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/domains>)

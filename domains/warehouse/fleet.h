@@ -1,0 +1,62 @@
+#pragma once
+// A fleet of INTERRAP agents on a movingai warehouse grid, one agent a scenario row (docs/warehouse.md).
+//
+// Each agent has the toolkit's layers: a world interface (its drive: move one 4-connected cell or wait,
+// one step per time unit), a BBC (reactor::BehaviourComponent over a two-pattern library) that runs the
+// move the layers above ask for, a PBC that plans its route by space-time A* against the routes it has
+// been told about (route_planner.h), and a CC that negotiates with the other agents by messages only.
+// The negotiation is synchronous decentralised prioritised planning (Cap, Novak, Kleiner, Selecky:
+// "Prioritized planning algorithms for trajectory coordination of multiple mobile robots", IEEE T-ASE
+// 2015): in rounds, every agent whose route meets a route of a higher-priority agent it heard of replans
+// and announces its new route; it ends when a round changes nothing. An agent whose PBC finds no route
+// announces that it failed, and the fleet starts again with the failed agents first (restarts).
+//
+// A run is a pure function of the map, the agents and the options apart from `threads`: the result is
+// byte-identical for any number of threads.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "warehouse/movingai.h"
+#include "warehouse/validator.h"
+
+namespace interrap::warehouse {
+
+/// kDefaultMaxRestarts: how many times the negotiation may start again with new priorities before the
+/// fleet gives up. A restart costs about one negotiation; 100 bounds a hopeless instance at seconds.
+inline constexpr int kDefaultMaxRestarts = 100;
+
+struct FleetOptions {
+  unsigned threads = 1;  ///< worker threads, counting the caller
+  int max_restarts = kDefaultMaxRestarts;
+};
+
+/// What the agents did, for the summary.
+struct FleetStatistics {
+  std::uint64_t rounds = 0;  ///< negotiation rounds, over all restarts
+  std::uint64_t restarts = 0;
+  std::uint64_t replans = 0;        ///< routes planned by the PBCs
+  std::uint64_t failed_plans = 0;   ///< searches that found no route
+  std::uint64_t announcements = 0;  ///< route announcements sent (each a broadcast)
+  std::uint64_t deliveries = 0;     ///< copies of messages received by agents
+  std::uint64_t expansions = 0;     ///< space-time states the PBCs expanded
+  std::uint64_t bbc_cycles = 0;     ///< BBC cycles run while moving
+  std::uint64_t moves = 0;          ///< primitives the WIFs executed (moves and waits)
+  std::uint64_t collisions = 0;     ///< vertex or swap conflicts the world observed while executing
+  double negotiation_ms = 0;
+  double execution_ms = 0;
+};
+
+struct FleetRun {
+  bool solved = false;  ///< every agent reached its goal with no collision
+  Plan plan;            ///< plan[t][i], as the world observed it
+  FleetStatistics statistics;
+  std::string failure;  ///< why not solved, in words
+};
+
+/// Runs the agents from `starts` to `goals` (the same length, distinct free cells of `map`).
+FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
+                      const FleetOptions& options);
+
+}  // namespace interrap::warehouse

@@ -1,0 +1,87 @@
+#pragma once
+// The route planning of one warehouse agent (its PBC's search): space-time A* on the 4-connected grid
+// against the routes of higher-priority agents it has been told about (Silver, "Cooperative
+// Pathfinding", AIIDE 2005: a reservation table in space and time, true-distance heuristic from a
+// breadth-first search back from the goal). All working memory lives in a RouteScratch that a worker
+// thread lends to one agent at a time and that keeps its buffers between searches: no allocation per
+// search once warm.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "warehouse/movingai.h"
+
+namespace interrap::warehouse {
+
+/// A cell index, GridMap::index of (x, y).
+using CellIndex = std::uint32_t;
+/// A route: the agent's cell at t = 0, 1, ..., T; after T it stays at route.back().
+using Route = std::vector<CellIndex>;
+
+/// kUnreachable: the distance of a cell from which the goal cannot be reached.
+inline constexpr std::uint16_t kUnreachable = 0xffff;
+
+/// The map as the agents know it: free cells and their 4-neighbours, shared read-only by every agent.
+struct FloorGraph {
+  explicit FloorGraph(const GridMap& map);
+  int width = 0;
+  int height = 0;
+  std::uint32_t cells = 0;
+  /// neighbours[4 * c + k]: the k-th neighbour of c (north, east, south, west), or kNone.
+  std::vector<CellIndex> neighbours;
+  std::vector<std::uint8_t> free;
+  static constexpr CellIndex kNone = 0xffffffff;
+};
+
+/// Distances of every cell to `goal` (breadth-first search); kUnreachable where no path exists. Writes
+/// into `distances`, resized to the cells of the graph.
+void distances_to(const FloorGraph& graph, CellIndex goal, std::vector<std::uint16_t>& distances);
+
+/// kMaxExpansions: a search that expands this many space-time states gives up (the agent then asks the
+/// fleet for a higher priority). A route of the 161 x 63 warehouse with 400 agents expands a few
+/// thousand; 2 million bounds one failed search at about 100 ms.
+inline constexpr std::size_t kMaxExpansions = 200'000;
+
+/// Reservations of higher-priority routes, and the search's own buffers.
+class RouteScratch {
+ public:
+  /// Forgets every reservation (O(1): stamps).
+  void begin(const FloorGraph& graph);
+  /// Reserves `route` of a higher-priority agent: its cells in time, its moves (for swaps), and its last
+  /// cell from its arrival on for ever.
+  void reserve(std::span<const CellIndex> route);
+  /// A route from `start` to `goal` avoiding every reservation, arriving at `goal` for good, shortest in
+  /// arrival time; empty when none is found within kMaxExpansions. `distances` are distances_to(goal).
+  Route plan(const FloorGraph& graph, CellIndex start, CellIndex goal,
+             std::span<const std::uint16_t> distances);
+  /// States expanded by the last plan.
+  std::size_t expansions() const { return expansions_; }
+
+ private:
+  struct Node {
+    CellIndex cell;
+    std::uint32_t time;
+    std::uint32_t parent;
+  };
+  bool occupied(std::uint32_t t, CellIndex c) const;
+  void grow_rows(std::uint32_t rows);
+
+  std::uint32_t cells_ = 0;
+  std::uint32_t rows_ = 0;                     ///< rows of the time tables
+  std::uint32_t horizon_ = 0;                  ///< the last time any reservation names, plus one
+  std::uint32_t stamp_ = 0;                    ///< the current reservation generation
+  std::uint32_t search_ = 0;                   ///< the current search generation
+  std::vector<std::uint32_t> reserved_stamp_;  ///< [t * cells + c]
+  std::vector<std::uint8_t> moves_out_;        ///< directions moved out of c at t by reserved routes
+  std::vector<std::uint32_t> parked_stamp_;    ///< [c]: a reserved route ends at c ...
+  std::vector<std::uint32_t> parked_from_;     ///< ... and stays there from this time on
+  std::vector<std::uint32_t> last_visit_;      ///< [c]: last reserved time at c (valid with visit_stamp_)
+  std::vector<std::uint32_t> visit_stamp_;
+  std::vector<std::uint32_t> closed_;  ///< [t * cells + c]: search_ when generated
+  std::vector<std::vector<std::uint32_t>> buckets_;
+  std::vector<Node> nodes_;
+  std::size_t expansions_ = 0;
+};
+
+}  // namespace interrap::warehouse
