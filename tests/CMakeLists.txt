@@ -97,3 +97,7 @@ interrap_add_test(compiled_query_test SOURCES kb/compiled_query_test.cpp LIBS in
 interrap_add_test(cli_tune_test SOURCES cli/tune_test.cpp LIBS interrap::reactor)
 add_dependencies(cli_tune_test interrap)
 interrap_add_test(movingai_test SOURCES domains/movingai_test.cpp LIBS interrap::warehouse)
+# The warehouse fleet (issue 19): one-shot runs checked by the independent validator, and the CLI.
+interrap_add_test(fleet_test SOURCES mapf/fleet_test.cpp LIBS interrap::warehouse)
+interrap_add_test(mapf_cli_test SOURCES mapf/mapf_cli_test.cpp LIBS interrap::warehouse)
+add_dependencies(mapf_cli_test interrap)

@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 
 namespace interrap::warehouse {
 
@@ -150,16 +151,16 @@ Route RouteScratch::plan(const FloorGraph& graph, CellIndex start, CellIndex goa
   // No route arrives for good before the goal's last reserved visit: a lower bound of every state's cost
   // besides t + distance, which keeps the search from spreading over the whole floor while it waits.
   const std::uint32_t earliest_arrival = goal_visited ? must_arrive_after + 1 : 0;
-  const std::uint32_t f0 = std::max<std::uint32_t>(distances[start], earliest_arrival);
+  std::size_t f = std::numeric_limits<std::size_t>::max();
   auto push = [&](CellIndex cell, std::uint32_t time, std::uint32_t parent) {
-    const std::uint32_t f = std::max(time + distances[cell], earliest_arrival) - f0;
-    if (f >= buckets_.size()) buckets_.resize(f + 1);
-    buckets_[f].push_back(static_cast<std::uint32_t>(nodes_.size()));
+    const std::uint32_t key = std::max(time + distances[cell], earliest_arrival);
+    if (key >= buckets_.size()) buckets_.resize(key + 1);
+    buckets_[key].push_back(static_cast<std::uint32_t>(nodes_.size()));
+    if (key < f) f = key;
     nodes_.push_back(Node{cell, time, parent});
   };
   closed_[start] = search_;
   push(start, 0, 0xffffffff);
-  std::size_t f = 0;
   while (true) {
     while (f < buckets_.size() && buckets_[f].empty())
       ++f;

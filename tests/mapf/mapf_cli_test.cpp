@@ -1,0 +1,168 @@
+// `interrap mapf` as a user meets it: diagnostics with file:line:col and exit 2 for bad files and flags,
+// the summary table, the LaCAM3 result file that the validator accepts, the JSON summary.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "warehouse/lacam_result.h"
+#include "warehouse/movingai.h"
+#include "warehouse/validator.h"
+
+namespace {
+
+const std::string kTestsDir = std::string(INTERRAP_SOURCE_DIR) + "/tests/mapf";
+const std::string kWarehouseDir = std::string(INTERRAP_DATA_DIR) + "/mapf";
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string temp_file(const std::string& what) {
+  return ::testing::TempDir() + "mapf_" + std::to_string(getpid()) + "_" +
+         ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + what;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Runs `interrap mapf ARGS` in tests/mapf, so that diagnostics name the files as given.
+CliRun mapf(const std::string& args) {
+  const std::string err_file = temp_file("stderr.txt");
+  const std::string command =
+      "cd " + kTestsDir + " && " + std::string(INTERRAP_CLI) + " mapf " + args + " 2>" + err_file;
+  CliRun r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buffer{};
+  std::size_t n;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    r.out.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = slurp(err_file);
+  return r;
+}
+
+TEST(MapfCli, UnknownCellIsAPositionedErrorAndExit2) {
+  const CliRun r = mapf("bad_cell.map good.scen --agents 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, slurp(kTestsDir + "/bad_cell.map.expected"));
+  EXPECT_EQ(r.out, "");
+}
+
+TEST(MapfCli, RowsOutsideTheMapAndWrongRowLengthsAreErrors) {
+  const CliRun rows = mapf("bad_rows.map good.scen --agents 1");
+  EXPECT_EQ(rows.exit_code, 2);
+  EXPECT_EQ(rows.err, slurp(kTestsDir + "/bad_rows.map.expected"));
+  const CliRun extra = mapf("extra_rows.map good.scen --agents 1");
+  EXPECT_EQ(extra.exit_code, 2);
+  EXPECT_EQ(extra.err, slurp(kTestsDir + "/extra_rows.map.expected"));
+}
+
+TEST(MapfCli, StartOnAnObstacleAndGoalOutsideTheMapAreErrors) {
+  const CliRun r = mapf("good.map bad_agents.scen --agents 5");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, slurp(kTestsDir + "/bad_agents.scen.expected"));
+}
+
+TEST(MapfCli, MoreAgentsThanTheFileHasIsAnError) {
+  const CliRun r = mapf("good.map good.scen --agents 4");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "good.scen:1:1: error: expected at most 3 agents (the rows of the file), asked for 4\n");
+}
+
+TEST(MapfCli, MissingFileIsOneDiagnostic) {
+  const CliRun r = mapf("nothing_here.map good.scen --agents 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("nothing_here.map"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("error: "), std::string::npos) << r.err;
+}
+
+TEST(MapfCli, BadFlagsSayWhatTheyWant) {
+  const CliRun zero = mapf("good.map good.scen --agents 0");
+  EXPECT_EQ(zero.exit_code, 2);
+  EXPECT_EQ(zero.err,
+            "interrap: error: --agents: expected a whole number from 1 to 18446744073709551615, got '0' "
+            "(interrap mapf --help lists the options)\n");
+  const CliRun word = mapf("good.map good.scen --agents many");
+  EXPECT_EQ(word.exit_code, 2);
+  EXPECT_NE(word.err.find("--agents: expected a whole number from 1"), std::string::npos) << word.err;
+  const CliRun threads = mapf("good.map good.scen --agents 1 --threads 0");
+  EXPECT_EQ(threads.exit_code, 2);
+  EXPECT_NE(threads.err.find("--threads"), std::string::npos) << threads.err;
+  const CliRun missing = mapf("good.map good.scen");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("--agents is required"), std::string::npos) << missing.err;
+}
+
+TEST(MapfCli, SolvesGoodScenarioWritesResultAndSummary) {
+  const std::string out = temp_file("result.txt");
+  const std::string json = temp_file("summary.json");
+  const CliRun r = mapf("good.map good.scen --agents 3 --out " + out + " --summary-json " + json);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| solved | yes |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| conflicts (validator) | 0 |"), std::string::npos) << r.out;
+  interrap::kb::Diagnostics d;
+  auto result = interrap::warehouse::load_lacam_result(out, d);
+  ASSERT_TRUE(result) << d.format();
+  EXPECT_EQ(result->agents, 3);
+  EXPECT_EQ(result->map_file, "good.map");
+  EXPECT_TRUE(result->solved);
+  // The fleet's figures on good.map (tests/domains/movingai_test.cpp draws it): agent 1 steps aside into
+  // (3, 3) and back to let agent 0 pass, two steps over its shortest path.
+  EXPECT_EQ(result->soc_lb, 19);
+  EXPECT_EQ(result->soc, 21);
+  auto map = interrap::warehouse::load_map(kTestsDir + "/good.map", d);
+  ASSERT_TRUE(map);
+  const auto v = interrap::warehouse::validate(*map, result->starts, result->goals, result->solution);
+  EXPECT_TRUE(v.valid());
+  EXPECT_EQ(v.sum_of_costs, result->soc);
+  const std::string summary = slurp(json);
+  EXPECT_NE(summary.find("\"solved\": true"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"conflicts\": 0"), std::string::npos) << summary;
+}
+
+TEST(MapfCli, LifelongModeIsRefusedUntilBuilt) {
+  const CliRun r = mapf("good.map good.scen --agents 1 --lifelong --steps 10 --seed 1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err,
+            "interrap mapf: error: --lifelong is not built yet; only the one-shot mode runs "
+            "(docs/warehouse.md)\n");
+}
+
+TEST(MapfCli, WarehouseResultFileIsByteIdenticalForOneAndTwoThreads) {
+  const std::string map = kWarehouseDir + "/warehouse-10-20-10-2-1.map";
+  if (!std::filesystem::exists(map)) GTEST_SKIP() << "no movingai data at " << kWarehouseDir;
+  const std::string scen = kWarehouseDir + "/warehouse-10-20-10-2-1-even-5.scen";
+  const std::string one = temp_file("one.txt");
+  const std::string two = temp_file("two.txt");
+  ASSERT_EQ(mapf(map + " " + scen + " --agents 200 --threads 1 --out " + one).exit_code, 0);
+  ASSERT_EQ(mapf(map + " " + scen + " --agents 200 --threads 2 --out " + two).exit_code, 0);
+  // comp_time is the wall time; every other line must be the same.
+  auto without_time = [](const std::string& text) {
+    std::istringstream in(text);
+    std::string line, kept;
+    while (std::getline(in, line)) {
+      if (!line.starts_with("comp_time=")) kept += line + "\n";
+    }
+    return kept;
+  };
+  const std::string a = without_time(slurp(one));
+  EXPECT_GT(a.size(), 1000u);
+  EXPECT_EQ(a, without_time(slurp(two)));
+}
+
+}  // namespace
