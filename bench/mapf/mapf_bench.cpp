@@ -1,0 +1,83 @@
+// The warehouse fleet on movingai's warehouse-10-20-10-2-1 (161 x 63), scenario even-1: one one-shot run
+// (negotiation, then execution) of 100, 200, 400 and 1,000 INTERRAP agents, with one and two threads.
+//
+//   build/release/bench/mapf/mapf_bench --benchmark_min_time=1
+//
+// The time is one whole run (the process start and the files are not in it). Counters per run:
+// per_step (the run divided by its makespan: what one time step of the fleet costs, planning
+// included), per_agent_step (divided by makespan x agents), execution_per_agent_step (the BBC cycles
+// and the world's moves alone), soc_ratio (sum of costs over its lower bound), restarts and solved.
+// Needs ../shared/data/mapf (INTERRAP_DATA_DIR); without it every benchmark skips with a message.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "warehouse/fleet.h"
+#include "warehouse/movingai.h"
+#include "warehouse/validator.h"
+
+namespace {
+
+using namespace interrap::warehouse;
+
+const std::string kDir = std::string(INTERRAP_DATA_DIR) + "/mapf";
+
+struct Instance {
+  GridMap map;
+  std::vector<Cell> starts;
+  std::vector<Cell> goals;
+};
+
+std::optional<Instance> load(int agents) {
+  interrap::kb::Diagnostics d;
+  auto map = load_map(kDir + "/warehouse-10-20-10-2-1.map", d);
+  auto scen = load_scen(kDir + "/warehouse-10-20-10-2-1-even-1.scen", d);
+  if (!map || !scen) return std::nullopt;
+  auto rows = select_agents(*scen, *map, agents, d);
+  if (!rows) return std::nullopt;
+  return Instance{std::move(*map), starts_of(*rows), goals_of(*rows)};
+}
+
+void BM_FleetOneShot(benchmark::State& state) {
+  const int agents = static_cast<int>(state.range(0));
+  const std::optional<Instance> instance = load(agents);
+  if (!instance) {
+    state.SkipWithError(("no movingai data at " + kDir).c_str());
+    return;
+  }
+  FleetOptions options;
+  options.threads = static_cast<unsigned>(state.range(1));
+  FleetRun run;
+  for (auto _ : state) {
+    run = run_one_shot(instance->map, instance->starts, instance->goals, options);
+    benchmark::DoNotOptimize(run.plan.data());
+  }
+  const Validation v = validate(instance->map, instance->starts, instance->goals, run.plan);
+  const double steps = static_cast<double>(std::max<long>(1, v.makespan));
+  state.counters["makespan"] = static_cast<double>(v.makespan);
+  state.counters["soc_ratio"] = static_cast<double>(v.sum_of_costs) / static_cast<double>(v.sum_of_costs_lb);
+  state.counters["restarts"] = static_cast<double>(run.statistics.restarts);
+  state.counters["solved"] = run.solved && v.valid() ? 1 : 0;
+  state.counters["negotiation_ms"] = run.statistics.negotiation_ms;
+  state.counters["execution_ms"] = run.statistics.execution_ms;
+  // Seconds per step and per agent-step, from the whole run's wall time of one iteration.
+  state.counters["per_step"] =
+      benchmark::Counter(steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["per_agent_step"] = benchmark::Counter(
+      steps * agents, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["execution_per_agent_step"] = run.statistics.execution_ms * 1e-3 / (steps * agents);
+}
+
+BENCHMARK(BM_FleetOneShot)
+    ->ArgNames({"agents", "threads"})
+    ->ArgsProduct({{100, 200, 400, 1000}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1)
+    ->Repetitions(3);
+
+}  // namespace
+
+BENCHMARK_MAIN();
