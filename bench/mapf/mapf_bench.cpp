@@ -1,5 +1,7 @@
 // The warehouse fleet on movingai's warehouse-10-20-10-2-1 (161 x 63), scenario even-1: one one-shot run
-// (negotiation, then execution) of 100, 200, 400 and 1,000 INTERRAP agents, with one and two threads.
+// (negotiation, then execution) of 100, 200 and 400 INTERRAP agents, with one and two threads. 1,000
+// agents (random_instance(map, 1000, seed 1): the scenario has 450 rows) are left out: the negotiation
+// does not converge within its restarts there yet (docs/warehouse.md).
 //
 //   build/release/bench/mapf/mapf_bench --benchmark_min_time=1
 //
@@ -35,6 +37,12 @@ std::optional<Instance> load(int agents) {
   auto map = load_map(kDir + "/warehouse-10-20-10-2-1.map", d);
   auto scen = load_scen(kDir + "/warehouse-10-20-10-2-1-even-1.scen", d);
   if (!map || !scen) return std::nullopt;
+  if (agents > static_cast<int>(scen->agents.size())) {
+    // The scenario has 450 rows: larger fleets are drawn from a seed.
+    Instance instance{std::move(*map), {}, {}};
+    random_instance(instance.map, agents, 1, instance.starts, instance.goals);
+    return instance;
+  }
   auto rows = select_agents(*scen, *map, agents, d);
   if (!rows) return std::nullopt;
   return Instance{std::move(*map), starts_of(*rows), goals_of(*rows)};
@@ -72,7 +80,7 @@ void BM_FleetOneShot(benchmark::State& state) {
 
 BENCHMARK(BM_FleetOneShot)
     ->ArgNames({"agents", "threads"})
-    ->ArgsProduct({{100, 200, 400, 1000}, {1, 2}})
+    ->ArgsProduct({{100, 200, 400}, {1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1)

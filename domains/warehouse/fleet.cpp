@@ -5,6 +5,7 @@
 #include <cassert>
 #include <chrono>
 #include <memory>
+#include <random>
 #include <span>
 
 #include "kb/blackboard.h"
@@ -236,6 +237,52 @@ const reactor::PatternLibrary& drive_library() {
 
 }  // namespace
 
+void random_instance(const GridMap& map, int agents, std::uint64_t seed, std::vector<Cell>& starts,
+                     std::vector<Cell>& goals) {
+  const FloorGraph graph(map);
+  // The largest region, by a flood fill from every free cell not yet reached.
+  std::vector<std::uint32_t> region(graph.cells, 0);
+  std::vector<CellIndex> largest;
+  std::vector<CellIndex> frontier;
+  std::uint32_t label = 0;
+  for (CellIndex c = 0; c < graph.cells; ++c) {
+    if (graph.free[c] == 0 || region[c] != 0) continue;
+    ++label;
+    frontier.assign(1, c);
+    region[c] = label;
+    for (std::size_t head = 0; head < frontier.size(); ++head) {
+      for (int k = 0; k < 4; ++k) {
+        const CellIndex n = graph.neighbours[4 * static_cast<std::size_t>(frontier[head]) + k];
+        if (n != FloorGraph::kNone && region[n] == 0) {
+          region[n] = label;
+          frontier.push_back(n);
+        }
+      }
+    }
+    if (frontier.size() > largest.size()) largest = frontier;
+  }
+  std::sort(largest.begin(), largest.end());
+  std::mt19937_64 generator(seed);
+  // A Fisher-Yates shuffle written out, so the draw is the same with any standard library.
+  auto shuffled = [&] {
+    std::vector<CellIndex> cells = largest;
+    for (std::size_t i = cells.size(); i > 1; --i) {
+      const std::size_t j = static_cast<std::size_t>(generator() % i);
+      std::swap(cells[i - 1], cells[j]);
+    }
+    return cells;
+  };
+  const std::vector<CellIndex> from = shuffled();
+  const std::vector<CellIndex> to = shuffled();
+  const std::size_t n = std::min(from.size(), static_cast<std::size_t>(std::max(0, agents)));
+  starts.clear();
+  goals.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    starts.push_back(Cell{static_cast<int>(from[i] % graph.width), static_cast<int>(from[i] / graph.width)});
+    goals.push_back(Cell{static_cast<int>(to[i] % graph.width), static_cast<int>(to[i] / graph.width)});
+  }
+}
+
 FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
                       const FleetOptions& options) {
   assert(starts.size() == goals.size());
@@ -266,6 +313,13 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
       return run;
     }
   }
+
+  // Room for routes up to twice the longest trip, the most the tables need on a crowded floor.
+  std::uint16_t longest = 0;
+  for (const auto& agent : agents)
+    longest = std::max(longest, agent->distance());
+  pool.run(
+      scratch.size(), [&](std::size_t w, unsigned) { scratch[w].prepare(graph, 2u * longest + 64u); }, 1);
 
   // The first priorities: the shortest trip first, so that an agent soon at its goal parks there and the
   // others plan around it, rather than finding its goal crossed by long trips until late (ties: the

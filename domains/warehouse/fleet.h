@@ -55,6 +55,12 @@ struct FleetRun {
   std::string failure;  ///< why not solved, in words
 };
 
+/// `agents` distinct starts and distinct goals drawn from the free cells of the largest 4-connected
+/// region of `map` by a seeded generator (std::mt19937_64): instances larger than a scenario file.
+/// Fewer when the region has fewer cells.
+void random_instance(const GridMap& map, int agents, std::uint64_t seed, std::vector<Cell>& starts,
+                     std::vector<Cell>& goals);
+
 /// Runs the agents from `starts` to `goals` (the same length, distinct free cells of `map`).
 FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
                       const FleetOptions& options);

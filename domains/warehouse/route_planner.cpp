@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cstdint>
+
+#include <sys/mman.h>
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
@@ -73,6 +76,34 @@ void RouteScratch::begin(const FloorGraph& graph) {
   horizon_ = 0;
 }
 
+namespace {
+
+// Asks for transparent huge pages over the whole 2 MiB pages inside a vector's storage.
+template <typename T>
+void advise_huge_pages(std::vector<T>& v) {
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
+  const std::uintptr_t end = begin + v.capacity() * sizeof(T);
+  const std::uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t last = end & ~(kHuge - 1);
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+}
+
+}  // namespace
+
+void RouteScratch::prepare(const FloorGraph& graph, std::uint32_t rows) {
+  begin(graph);
+  const std::size_t entries = static_cast<std::size_t>(rows) * cells_;
+  if (reserved_stamp_.capacity() < entries) {
+    reserved_stamp_.reserve(entries);
+    moves_out_.reserve(entries);
+    closed_.reserve(entries + cells_);
+    advise_huge_pages(reserved_stamp_);
+    advise_huge_pages(moves_out_);
+    advise_huge_pages(closed_);
+  }
+}
+
 void RouteScratch::grow_rows(std::uint32_t rows) {
   if (rows <= rows_) return;
   rows = std::max(rows, rows_ + rows_ / 2);
@@ -122,7 +153,7 @@ void RouteScratch::reserve(std::span<const CellIndex> route) {
   horizon_ = std::max(horizon_, last + 1);
 }
 
-bool RouteScratch::occupied(std::uint32_t t, CellIndex c) const {
+__attribute__((always_inline)) inline bool RouteScratch::occupied(std::uint32_t t, CellIndex c) const {
   if (t < horizon_ && reserved_stamp_[static_cast<std::size_t>(t) * cells_ + c] == stamp_) return true;
   return parked_stamp_[c] == stamp_ && t >= parked_from_[c];
 }

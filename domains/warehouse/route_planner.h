@@ -48,6 +48,10 @@ class RouteScratch {
  public:
   /// Forgets every reservation (O(1): stamps).
   void begin(const FloorGraph& graph);
+  /// Sets the tables up for routes of up to `rows` time steps at once, in huge pages where the kernel
+  /// has them: growing them a row at a time costs a page fault per 4 KiB, which on a VM was a third of
+  /// a 100-agent run.
+  void prepare(const FloorGraph& graph, std::uint32_t rows);
   /// Reserves `route` of a higher-priority agent: its cells in time, its moves (for swaps), and its last
   /// cell from its arrival on for ever.
   void reserve(std::span<const CellIndex> route);
