@@ -85,6 +85,12 @@ class FloorDrive final : public reactor::WorldInterface {
 
 constexpr std::uint32_t kNoMessage = 0xffffffff;
 
+// kWave: each round lets this many more agents, in priority order, plan their first route. All at
+// once (synchronous prioritised planning as published) made every agent plan about five times at 400
+// agents, each time against routes about to change; in waves the higher-priority routes have mostly
+// settled when an agent first plans, and 32 agents a round still keep every core busy.
+constexpr std::size_t kWave = 32;
+
 // A route announcement on the fleet's broadcast channel.
 struct Announcement {
   std::uint32_t sender = 0;
@@ -134,11 +140,19 @@ class WarehouseAgent {
   // CC, one negotiation round: hear the announcements of the last round, decide whether the route
   // meets a higher-priority agent's, and if so have the PBC plan a new one against every route heard
   // of a higher-priority agent.
+  // Agents ranked `active` or lower only listen: their turn to plan has not come yet.
   void negotiate(std::span<const std::uint32_t> news, const std::vector<Announcement>& board,
                  std::span<const std::uint32_t> rank, std::span<const std::uint32_t> order,
-                 const FloorGraph& graph, RouteScratch& scratch) {
+                 std::uint32_t active, const FloorGraph& graph, RouteScratch& scratch) {
     said = Said::nothing;
     const std::uint32_t mine = rank[index_];
+    if (mine >= active) {
+      for (const std::uint32_t id : news) {
+        ++deliveries;
+        if (board[id].sender != index_) known_[board[id].sender] = id;
+      }
+      return;
+    }
     bool conflict = route_.empty();
     for (const std::uint32_t id : news) {
       const Announcement& heard = board[id];
@@ -339,10 +353,12 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   std::vector<std::uint32_t> fresh;
   std::vector<std::uint32_t> failed;
   bool converged = false;
+  std::uint32_t active = 0;
   while (!converged) {
     ++stats.rounds;
+    active = static_cast<std::uint32_t>(std::min<std::size_t>(n, active + kWave));
     pool.run(n, [&](std::size_t i, unsigned worker) {
-      agents[i]->negotiate(news, board, rank, order, graph, scratch[worker]);
+      agents[i]->negotiate(news, board, rank, order, active, graph, scratch[worker]);
     });
     fresh.clear();
     failed.clear();
@@ -372,7 +388,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
         agent->recheck_all();
       continue;
     }
-    converged = news.empty();
+    converged = news.empty() && active == n;
   }
   for (const auto& agent : agents) {
     stats.replans += agent->replans;
