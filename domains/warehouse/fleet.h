@@ -2,13 +2,14 @@
 // A fleet of INTERRAP agents on a movingai warehouse grid, one agent a scenario row (docs/warehouse.md).
 //
 // Each agent has the toolkit's layers: a world interface (its drive: move one 4-connected cell or wait,
-// one step per time unit), a BBC (reactor::BehaviourComponent over a two-pattern library) that runs the
+// one step per time unit), a BBC (reactor::BehaviourComponent over a one-pattern library) that runs the
 // move the layers above ask for, a PBC that plans its route by space-time A* against the routes it has
 // been told about (route_planner.h), and a CC that negotiates with the other agents by messages only.
 // The negotiation is synchronous decentralised prioritised planning (Cap, Novak, Kleiner, Selecky:
 // "Prioritized planning algorithms for trajectory coordination of multiple mobile robots", IEEE T-ASE
 // 2015): in rounds, every agent whose route meets a route of a higher-priority agent it heard of replans
-// and announces its new route; it ends when a round changes nothing. An agent whose PBC finds no route
+// and announces its new route; it ends when a round changes nothing. Agents join in waves of 32, in
+// priority order, one wave a round. An agent whose PBC finds no route
 // announces that it failed, and the fleet starts again with the failed agents first (restarts).
 //
 // A run is a pure function of the map, the agents and the options apart from `threads`: the result is
