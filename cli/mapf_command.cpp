@@ -1,4 +1,4 @@
-// interrap mapf MAP SCEN --agents N [--threads T] [--out RESULT] [--summary-json FILE]
+// interrap mapf MAP SCEN --agents N [--threads T] [--out RESULT] [--summary-json FILE] [--svg FILE]
 //
 // A fleet of INTERRAP agents on a movingai grid (domains/warehouse/fleet.h, docs/warehouse.md): the
 // first N rows of the scenario are the agents; the result file is LaCAM3's format.
@@ -20,6 +20,7 @@
 #include "warehouse/fleet.h"
 #include "warehouse/lacam_result.h"
 #include "warehouse/movingai.h"
+#include "warehouse/replay_svg.h"
 #include "warehouse/validator.h"
 
 namespace interrap::cli {
@@ -39,6 +40,7 @@ struct MapfOptions {
   unsigned threads = 1;
   std::string out;
   std::string summary_json;
+  std::string svg;
   bool lifelong = false;
   std::uint64_t steps = 0;
   std::uint64_t seed = 0;
@@ -89,6 +91,14 @@ int run_mapf(const MapfOptions& options) {
     }
   }
   const double result_ms = ms_since_start();
+  if (!options.svg.empty()) {
+    std::ofstream out(options.svg, std::ios::binary);
+    out << warehouse::replay_svg(*map, goals, run.plan);
+    if (!out) {
+      std::cerr << "interrap mapf: error: cannot write the replay '" << options.svg << "'\n";
+      return kExitUsage;
+    }
+  }
   const auto& s = run.statistics;
   const double ratio = validation.sum_of_costs_lb > 0
                            ? static_cast<double>(validation.sum_of_costs) / validation.sum_of_costs_lb
@@ -174,6 +184,7 @@ void add_mapf_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   mapf->add_option("--out", options->out, "Write the result in LaCAM3's format");
   mapf->add_option("--summary-json", options->summary_json, "Write the summary as JSON");
+  mapf->add_option("--svg", options->svg, "Write an SVG replay (plays in a browser), 0.1 s a time step");
   mapf->add_flag("--lifelong", options->lifelong, "Lifelong mode: tasks arrive over time (not built yet)");
   mapf->add_option("--steps", options->steps, "Lifelong mode: time steps to run")
       ->check(whole_number_at_least(1));

@@ -5,5 +5,6 @@
 find_package(Threads REQUIRED)
 interrap_add_layer(warehouse
   SOURCES movingai.cpp validator.cpp lacam_result.cpp route_planner.cpp worker_pool.cpp fleet.cpp
+          replay_svg.cpp
   DEPENDS interrap::kb interrap::reactor Threads::Threads)
 target_include_directories(interrap_warehouse PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/domains>)

@@ -135,6 +135,26 @@ TEST(MapfCli, SolvesGoodScenarioWritesResultAndSummary) {
   EXPECT_NE(summary.find("\"conflicts\": 0"), std::string::npos) << summary;
 }
 
+TEST(MapfCli, SvgReplayHasTheMapAndOneAnimatedDotPerAgent) {
+  const std::string svg = temp_file("replay.svg");
+  const CliRun r = mapf("good.map good.scen --agents 3 --svg " + svg);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = slurp(svg);
+  EXPECT_TRUE(text.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"48\" height=\"32\""))
+      << text.substr(0, 200);
+  std::size_t dots = 0;
+  for (std::size_t at = text.find("<circle"); at != std::string::npos; at = text.find("<circle", at + 1))
+    ++dots;
+  EXPECT_EQ(dots, 3u);
+  // Agent 0 goes from (0, 0) down to (0, 2), then east to (5, 2): x centres 4, 12, ... at 8 pixels a cell.
+  EXPECT_NE(text.find("<circle id=\"a0\" cx=\"4\" cy=\"4\""), std::string::npos) << text;
+  EXPECT_NE(text.find("attributeName=\"cx\" dur=\"1.1s\" values=\"4;4;4;12;20;28;36;44;44;44;44\""),
+            std::string::npos)
+      << text;
+  // good.map's blocked cells: the run (1, 1)-(2, 1) is one rectangle.
+  EXPECT_NE(text.find("<rect x=\"8\" y=\"8\" width=\"16\" height=\"8\"/>"), std::string::npos) << text;
+}
+
 TEST(MapfCli, LifelongModeIsRefusedUntilBuilt) {
   const CliRun r = mapf("good.map good.scen --agents 1 --lifelong --steps 10 --seed 1");
   EXPECT_EQ(r.exit_code, 2);
