@@ -88,8 +88,9 @@ constexpr std::uint32_t kNoMessage = 0xffffffff;
 // kWave: each round lets this many more agents, in priority order, plan their first route. All at
 // once (synchronous prioritised planning as published) made every agent plan about five times at 400
 // agents, each time against routes about to change; in waves the higher-priority routes have mostly
-// settled when an agent first plans, and 32 agents a round still keep every core busy.
-constexpr std::size_t kWave = 32;
+// settled when an agent first plans. Measured over even-1..5 at 400 agents, one thread: 32 a wave
+// took 8.6 s in all, 16 6.3 s, 8 4.5 s, 4 3.6 s; 4 still gives both workers two searches a round.
+constexpr std::size_t kWave = 4;
 
 // A route announcement on the fleet's broadcast channel.
 struct Announcement {

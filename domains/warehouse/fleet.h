@@ -8,7 +8,7 @@
 // The negotiation is synchronous decentralised prioritised planning (Cap, Novak, Kleiner, Selecky:
 // "Prioritized planning algorithms for trajectory coordination of multiple mobile robots", IEEE T-ASE
 // 2015): in rounds, every agent whose route meets a route of a higher-priority agent it heard of replans
-// and announces its new route; it ends when a round changes nothing. Agents join in waves of 32, in
+// and announces its new route; it ends when a round changes nothing. Agents join in waves of 4, in
 // priority order, one wave a round. An agent whose PBC finds no route
 // announces that it failed, and the fleet starts again with the failed agents first (restarts).
 //
