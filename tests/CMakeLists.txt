@@ -101,3 +101,8 @@ interrap_add_test(movingai_test SOURCES domains/movingai_test.cpp LIBS interrap:
 # skips only where no broker can start, and fails then under CI=true.
 interrap_add_test(mqtt_transport_test SOURCES cooperation/mqtt_transport_test.cpp
   LIBS interrap::mqtt PkgConfig::MOSQUITTO)
+
+# The warehouse fleet (issue 19): one-shot runs checked by the independent validator, and the CLI.
+interrap_add_test(fleet_test SOURCES mapf/fleet_test.cpp LIBS interrap::warehouse)
+interrap_add_test(mapf_cli_test SOURCES mapf/mapf_cli_test.cpp LIBS interrap::warehouse)
+add_dependencies(mapf_cli_test interrap)
