@@ -616,8 +616,6 @@ struct Simulation::Impl final : OrderOffice {
       ++term_collections;
       terms_freed += c.freed;
       term_collection_seconds += c.seconds;
-    } else if (!c.skipped.empty()) {
-      ++term_collections_skipped;
     }
   }
 

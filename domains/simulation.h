@@ -183,8 +183,7 @@ struct RunOptions {
   std::function<void(const StepSnapshot&)> observer;
   /// After a step, the compound terms nothing holds any more are freed (kb::collect_compounds_if_grown)
   /// once this many were made since the last collection (or half of those alive, if that is more), so
-  /// a run of weeks stays bounded; 0: never. Skipped, and counted as such, in a process with more than
-  /// one thread (interrap tune's jobs) and under AddressSanitizer.
+  /// a run of weeks stays bounded; 0: never. Precise (kb/term.h): safe with other threads running.
   std::size_t collect_terms_after = 2048;
 };
 

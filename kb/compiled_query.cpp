@@ -2,6 +2,7 @@
 
 #include <array>
 #include <bit>
+#include <memory>
 #include <new>
 
 namespace interrap::kb {
@@ -78,9 +79,13 @@ bool CompiledQuery::solve_atom(const Step& step, std::size_t next, Bindings& bin
   const std::size_t arity = step.operands.size();
   // Left uninitialised and constructed only as far as the arity: zeroing all of it costs as much as
   // the rest of a typical atom.
-  union Buffer {
+  struct Buffer {
     Buffer() {}
-    Term terms[kMaxCompiledArity];
+    ~Buffer() { std::destroy_n(terms, constructed); }  // a compound term is a counted reference
+    union {
+      Term terms[kMaxCompiledArity];
+    };
+    std::size_t constructed = 0;
   } values;
   std::uint32_t unbound = 0;
   for (std::size_t k = 0; k < arity; ++k) {
@@ -88,6 +93,7 @@ bool CompiledQuery::solve_atom(const Step& step, std::size_t next, Bindings& bin
     const Term& v = value_of(o.term, o.variable, bindings);
     const Term& value = v.is_none() ? o.term : v;
     new (&values.terms[k]) Term(value);
+    values.constructed = k + 1;
     if (!value.is_ground()) ++unbound;
   }
   const std::span<const Term> args(values.terms, arity);

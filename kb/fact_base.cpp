@@ -8,6 +8,13 @@ namespace interrap::kb {
 
 void Journal::clear() {
   changes_.clear();
+  // The terms of the last cycle are given up, so that a collection can free what only they held; a
+  // journal of numbers and symbols skips the loop.
+  if (holds_compounds_) {
+    for (std::size_t i = 0; i < arguments_size_; ++i)
+      arguments_[i] = Term();
+    holds_compounds_ = false;
+  }
   arguments_size_ = 0;
   changed_predicates_.clear();
   changed_relations_.clear();
@@ -18,7 +25,7 @@ Term* Journal::append_arguments(std::size_t n) {
   if (arguments_size_ + n > arguments_capacity_) {
     const std::size_t capacity = std::max<std::size_t>(64, 2 * (arguments_size_ + n));
     auto grown = std::make_unique<Term[]>(capacity);
-    std::copy(arguments_.get(), arguments_.get() + arguments_size_, grown.get());
+    std::move(arguments_.get(), arguments_.get() + arguments_size_, grown.get());
     arguments_ = std::move(grown);
     arguments_capacity_ = capacity;
   }
@@ -28,24 +35,33 @@ Term* Journal::append_arguments(std::size_t n) {
 }
 
 namespace {
-// Facts are short: a copy in place, no call to memmove for a few terms.
-__attribute__((always_inline)) inline void copy_terms(std::span<const Term> from, Term* to) {
-  static_assert(std::is_trivially_copyable_v<Term> && sizeof(Term) == 16);
+// Facts are short: a copy in place, no loop for a few terms. Assignment, not memcpy: a compound
+// argument is a counted reference (kb/term.h), and the slot's previous term gives up its own.
+// Returns whether one of them is a compound term.
+__attribute__((always_inline)) inline bool copy_terms(std::span<const Term> from, Term* to) {
+  static_assert(sizeof(Term) == 16);
+  bool compound = false;
   switch (from.size()) {  // the usual arities unrolled
     case 3:
-      __builtin_memcpy(to + 2, from.data() + 2, sizeof(Term));
+      to[2] = from[2];
+      compound |= from[2].is_compound();
       [[fallthrough]];
     case 2:
-      __builtin_memcpy(to + 1, from.data() + 1, sizeof(Term));
+      to[1] = from[1];
+      compound |= from[1].is_compound();
       [[fallthrough]];
     case 1:
-      __builtin_memcpy(to, from.data(), sizeof(Term));
+      to[0] = from[0];
+      compound |= from[0].is_compound();
       [[fallthrough]];
     case 0:
-      return;
+      return compound;
     default:
-      for (std::size_t i = 0; i < from.size(); ++i)
-        __builtin_memcpy(to + i, from.data() + i, sizeof(Term));
+      for (std::size_t i = 0; i < from.size(); ++i) {
+        to[i] = from[i];
+        compound |= from[i].is_compound();
+      }
+      return compound;
   }
 }
 }  // namespace
@@ -53,7 +69,7 @@ __attribute__((always_inline)) inline void copy_terms(std::span<const Term> from
 void Journal::record(ChangeKind kind, PredicateKey predicate, std::uint32_t relation,
                      std::span<const Term> arguments, bool first_change) {
   changes_.push_back(Change{kind, predicate, static_cast<std::uint32_t>(arguments_size_), relation});
-  copy_terms(arguments, append_arguments(arguments.size()));
+  if (copy_terms(arguments, append_arguments(arguments.size()))) holds_compounds_ = true;
   if (first_change) {
     changed_predicates_.push_back(predicate);
     changed_relations_.push_back(relation);
@@ -68,8 +84,8 @@ void Journal::record_replace(PredicateKey predicate, std::uint32_t relation,
   changes_.push_back(Change{ChangeKind::asserted, predicate,
                             offset + static_cast<std::uint32_t>(old_arguments.size()), relation});
   Term* at = append_arguments(old_arguments.size() + new_arguments.size());
-  copy_terms(old_arguments, at);
-  copy_terms(new_arguments, at + old_arguments.size());
+  const bool old_compound = copy_terms(old_arguments, at);
+  if (copy_terms(new_arguments, at + old_arguments.size()) || old_compound) holds_compounds_ = true;
   if (first_change) {
     changed_predicates_.push_back(predicate);
     changed_relations_.push_back(relation);
@@ -96,7 +112,7 @@ std::int64_t Relation::find_key(const Term& first) const {
 
 void Relation::place_keys(std::size_t capacity) {
   // The rows learn their keys' new slots. The old table is freed, not kept as capacity: its stale
-  // keys would look to the term collector (kb::collect_compounds) like terms still held.
+  // keys would hold their terms (kb/term.h).
   std::vector<KeySlot> keys = std::move(first_keys_);
   first_keys_.assign(capacity, KeySlot{});
   const std::size_t mask = capacity - 1;
@@ -277,6 +293,12 @@ int Relation::replace(std::span<const Term> old_arguments, std::span<const Term>
   return 1;
 }
 
+void Relation::release_freed_row() {
+  const std::uint32_t id = free_rows_.back();
+  for (std::size_t i = 0; i < arity(); ++i)
+    cells_[std::size_t{id} * arity() + i] = Term();
+}
+
 void Relation::vacate(std::size_t slot) {
   // Backward-shift deletion: every later slot of the chain whose home position is not between the
   // hole and itself moves into the hole, until an empty slot ends the chain.
@@ -320,7 +342,7 @@ bool Relation::erase(std::span<const Term> arguments) {
   row_info_[live_[position]].live_position = position;
   live_.pop_back();
   row_info_[id].live_position = kEmpty;
-  free_rows_.push_back(id);
+  free_rows_.push_back(id);  // its cells keep their terms until release_freed_row()
   return true;
 }
 
@@ -409,6 +431,7 @@ bool FactBase::retract_fact(Symbol predicate, std::span<const Term> arguments) {
   if (!r.erase(arguments)) return false;
   --size_;
   record_change(ChangeKind::retracted, r, arguments);
+  r.release_freed_row();
   return true;
 }
 
@@ -424,6 +447,7 @@ bool FactBase::replace_fact(Symbol predicate, std::span<const Term> old_argument
         r.erase(old_arguments)) {
       --size_;
       record_change(ChangeKind::retracted, r, old_arguments);
+      r.release_freed_row();
     }
     return false;
   }

@@ -64,6 +64,7 @@ class Journal {
   std::vector<PredicateKey> changed_predicates_;
   std::vector<std::uint32_t> changed_relations_;
   std::uint64_t epoch_ = 1;
+  bool holds_compounds_ = false;  // an argument recorded since the last clear() is a compound term
 };
 
 /// The facts of one predicate. Row ids are stable while a fact is present; a retracted row's id is
@@ -99,6 +100,9 @@ class alignas(64) Relation {
   friend class FactBase;
   bool insert(std::span<const Term> arguments);
   bool erase(std::span<const Term> arguments);
+  // Gives up the terms of the row erase() freed last (the caller no longer reads them as arguments):
+  // a retracted fact holds no term (kb/term.h).
+  void release_freed_row();
   // 1 replaced, 0 old fact absent, -1 new fact already present (nothing changed).
   int replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments);
   // The table slot holding the fact with these arguments and hash, or -1.

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <memory>
 #include <new>
 #include <stdexcept>
 
@@ -136,6 +137,12 @@ struct ResolvedArguments {
       }
     }
     values = std::span<Term>(out, pattern.size());
+  }
+  ResolvedArguments(const ResolvedArguments&) = delete;
+  ResolvedArguments& operator=(const ResolvedArguments&) = delete;
+  // The inline ones are destroyed by hand: a compound term is a counted reference (kb/term.h).
+  ~ResolvedArguments() {
+    if (heap.empty()) std::destroy(values.begin(), values.end());
   }
 };
 

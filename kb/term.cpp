@@ -1,7 +1,5 @@
 #include "kb/term.h"
 
-#include <dirent.h>
-
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -11,19 +9,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
-
-#if defined(__SANITIZE_ADDRESS__)
-#define INTERRAP_KB_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define INTERRAP_KB_ASAN 1
-#endif
-#endif
 
 namespace interrap::kb {
 namespace {
@@ -153,14 +142,6 @@ class BlockStore {
     return p;
   }
   std::size_t handed_out() const { return handed_out_; }
-  // Adds the [begin, end) byte ranges of the blocks to `out`.
-  void ranges(std::vector<std::pair<std::uintptr_t, std::uintptr_t>>& out) const {
-    for (std::size_t i = 0; i < blocks_.size(); ++i) {
-      const auto begin = reinterpret_cast<std::uintptr_t>(blocks_[i].get());
-      const std::size_t n = i + 1 == blocks_.size() ? block_size_ : block_sizes_[i];
-      out.emplace_back(begin, begin + n * sizeof(T));
-    }
-  }
 
  private:
   std::vector<std::unique_ptr<T[]>> blocks_;
@@ -208,11 +189,42 @@ struct CompoundEntry {
   std::uint32_t arity = 0;  // 0: a free slot (a compound term has at least one argument)
   const Term* arguments = nullptr;
   bool ground = true;
+  // The slot's generation, as in the bits of the Terms of its term: one more at every free.
+  std::uint32_t generation = 0;
   std::uint64_t serial = 0;  // how many compound terms were made before this one
 };
 
-// Hash-consed compound terms: equal functor and arguments give the same id. collect() frees the
-// ones nothing refers to (collect_compounds in kb/term.h); their ids and argument storage are reused.
+// The reference counts of the compound terms, one word per id: the slot's generation in the high 32
+// bits, the count in the low 32. One atomic add checks that a Term's generation is its slot's.
+// Chunks as StableArray's, allocated under the table's lock and never moved.
+class CountArray {
+ public:
+  static constexpr std::size_t kChunkBits = StableArray<int>::kChunkBits;
+  static constexpr std::size_t kChunkSize = std::size_t{1} << kChunkBits;
+
+  ~CountArray() {
+    for (auto& c : chunks_)
+      delete[] c.load(std::memory_order_relaxed);
+  }
+  // Caller holds the table's lock.
+  void make_room(std::size_t id) {
+    auto& chunk = chunks_[id >> kChunkBits];
+    if (chunk.load(std::memory_order_relaxed) == nullptr)
+      chunk.store(new std::atomic<std::uint64_t>[kChunkSize](), std::memory_order_release);
+  }
+  std::atomic<std::uint64_t>& operator[](std::size_t id) const {
+    return chunks_[id >> kChunkBits].load(std::memory_order_acquire)[id & (kChunkSize - 1)];
+  }
+
+ private:
+  std::array<std::atomic<std::atomic<std::uint64_t>*>, StableArray<int>::kMaxChunks> chunks_{};
+};
+
+constexpr std::uint64_t kCountMask = 0xffffffffULL;
+
+// Hash-consed compound terms: equal functor and arguments give the same id. Each has a reference
+// count (CountArray) that Terms keep (kb/term.h); collect() frees the ones whose count is zero, and
+// their ids and argument storage are reused with the next generation.
 class CompoundTable {
  public:
   // kArgumentBlock: arguments are stored contiguously in blocks this large.
@@ -220,10 +232,11 @@ class CompoundTable {
   // Arities up to this have their freed argument storage reused; larger ones are rare and keep it.
   static constexpr std::size_t kReusedArity = 16;
 
-  std::uint32_t intern(Symbol functor, std::span<const Term> arguments) {
+  // The bits of the compound term, with one reference counted for the Term the caller makes of them.
+  std::uint64_t intern(Symbol functor, std::span<const Term> arguments) {
     const std::size_t h = hash(functor, arguments);
     std::lock_guard lock(mutex_);
-    if (const std::uint32_t id = find_locked(h, functor, arguments); id != kAbsent) return id;
+    if (const std::uint32_t id = find_locked(h, functor, arguments); id != kAbsent) return adopt_locked(id);
     Term* stored = nullptr;
     if (arguments.size() <= kReusedArity && !free_arguments_[arguments.size()].empty()) {
       stored = free_arguments_[arguments.size()].back();
@@ -233,29 +246,47 @@ class CompoundTable {
     }
     bool ground = true;
     for (std::size_t i = 0; i < arguments.size(); ++i) {
-      stored[i] = arguments[i];
+      stored[i] = arguments[i];  // a reference to each argument that is a compound term
       if (!arguments[i].is_ground()) ground = false;
     }
-    const CompoundEntry entry{functor, static_cast<std::uint32_t>(arguments.size()), stored, ground, made_++};
+    CompoundEntry entry{functor, static_cast<std::uint32_t>(arguments.size()), stored, ground, 0, made_++};
     std::uint32_t id;
     if (!free_ids_.empty()) {
       id = free_ids_.back();
       free_ids_.pop_back();
+      entry.generation = entries_[id].generation;
       entries_.slot(id) = entry;
     } else {
       id = entries_.push(entry);
+      counts_.make_room(id);
     }
+    counts_[id].store((std::uint64_t{entry.generation} << 32) | 1, std::memory_order_relaxed);
     index_.insert(h, id);
-    return id;
+    return bits_of(id, entry.generation);
   }
   static constexpr std::uint32_t kAbsent = IdIndex::kEmpty;
-  // The id of the compound, or kAbsent when it was never interned.
-  std::uint32_t find(Symbol functor, std::span<const Term> arguments) {
+  // The bits of the compound term with one reference counted, or kAbsent when it is not interned.
+  std::uint64_t find(Symbol functor, std::span<const Term> arguments) {
     const std::size_t h = hash(functor, arguments);
     std::lock_guard lock(mutex_);
-    return find_locked(h, functor, arguments);
+    const std::uint32_t id = find_locked(h, functor, arguments);
+    return id == kAbsent ? kAbsent : adopt_locked(id);
   }
-  const CompoundEntry& entry(std::uint32_t id) const { return entries_[id]; }
+  // The entry of a live compound term's bits; aborts when the slot was freed since they were made.
+  const CompoundEntry& entry(std::uint64_t bits) const {
+    const CompoundEntry& e = entries_[bits & kCountMask];
+    if (e.arity == 0 || e.generation != static_cast<std::uint32_t>(bits >> 32)) freed_term_used();
+    return e;
+  }
+  void retain(std::uint64_t bits) const {
+    const std::uint64_t old = counts_[bits & kCountMask].fetch_add(1, std::memory_order_relaxed);
+    if ((old >> 32) != (bits >> 32)) freed_term_used();
+  }
+  // Release order: what this thread did with the term happens before collect() frees it.
+  void release(std::uint64_t bits) const {
+    const std::uint64_t old = counts_[bits & kCountMask].fetch_sub(1, std::memory_order_release);
+    if ((old >> 32) != (bits >> 32) || (old & kCountMask) == 0) freed_term_used();
+  }
   // Compound terms alive (made and not collected).
   std::size_t size() {
     std::lock_guard lock(mutex_);
@@ -267,10 +298,12 @@ class CompoundTable {
   }
   std::size_t bytes() {
     std::lock_guard lock(mutex_);
-    return arguments_.handed_out() * sizeof(Term) + entries_.size() * sizeof(CompoundEntry) + index_.bytes();
+    return arguments_.handed_out() * sizeof(Term) +
+           entries_.size() * (sizeof(CompoundEntry) + sizeof(std::uint64_t)) + index_.bytes();
   }
-  // The live compound terms made as the `from`th or later, in the order made.
-  std::vector<std::uint32_t> made_since(std::uint64_t from) {
+  // The bits of the live compound terms made as the `from`th or later, in the order made, each with a
+  // reference counted.
+  std::vector<std::uint64_t> made_since(std::uint64_t from) {
     std::lock_guard lock(mutex_);
     std::vector<std::pair<std::uint64_t, std::uint32_t>> found;
     for (std::size_t id = 0; id < entries_.size(); ++id) {
@@ -278,9 +311,9 @@ class CompoundTable {
       if (e.arity > 0 && e.serial >= from) found.emplace_back(e.serial, static_cast<std::uint32_t>(id));
     }
     std::sort(found.begin(), found.end());
-    std::vector<std::uint32_t> out;
+    std::vector<std::uint64_t> out;
     for (const auto& f : found)
-      out.push_back(f.second);
+      out.push_back(adopt_locked(f.second));
     return out;
   }
 
@@ -291,9 +324,20 @@ class CompoundTable {
     return made_ - made_at_last_ >= std::max<std::uint64_t>(min_growth, last_live_ / 2);
   }
 
+  [[noreturn]] static void freed_term_used();
+
  private:
   static std::size_t hash(Symbol functor, std::span<const Term> arguments) {
     return hash_terms(arguments) * 31 + functor.id();
+  }
+  static std::uint64_t bits_of(std::uint32_t id, std::uint32_t generation) {
+    return (std::uint64_t{generation} << 32) | id;
+  }
+  // Counts one more reference to a live id (it may be at zero, not yet collected: the caller holds
+  // the lock collect() takes, so it is not freed under it). Caller holds the lock.
+  std::uint64_t adopt_locked(std::uint32_t id) {
+    counts_[id].fetch_add(1, std::memory_order_relaxed);
+    return bits_of(id, entries_[id].generation);
   }
   // Caller holds the lock.
   std::uint32_t find_locked(std::size_t h, Symbol functor, std::span<const Term> arguments) const {
@@ -303,13 +347,15 @@ class CompoundTable {
              std::equal(arguments.begin(), arguments.end(), e.arguments);
     });
   }
-  void scan(std::uintptr_t begin, std::uintptr_t end, std::vector<std::uint8_t>& marked,
-            std::vector<std::uint32_t>& stack) const;
+  std::uint32_t count(std::uint32_t id) const {
+    return static_cast<std::uint32_t>(counts_[id].load(std::memory_order_acquire) & kCountMask);
+  }
 
   std::mutex mutex_;
   IdIndex index_;
   BlockStore<Term, kArgumentBlock> arguments_;
   StableArray<CompoundEntry> entries_;
+  CountArray counts_;
   std::uint64_t made_ = 0;
   std::vector<std::uint32_t> free_ids_;  // highest first: back() is the lowest
   std::array<std::vector<Term*>, kReusedArity + 1> free_arguments_;
@@ -325,49 +371,6 @@ TextTable& texts() {
 CompoundTable& compounds() {
   static CompoundTable* table = new CompoundTable;
   return *table;
-}
-
-// Threads of this process, from /proc/self/task; 0 when it cannot be read.
-std::size_t thread_count() {
-  DIR* dir = opendir("/proc/self/task");
-  if (dir == nullptr) return 0;
-  std::size_t n = 0;
-  while (const dirent* e = readdir(dir)) {
-    if (e->d_name[0] != '.') ++n;
-  }
-  closedir(dir);
-  return n;
-}
-
-struct Region {
-  std::uintptr_t begin = 0, end = 0;
-};
-
-// The private, readable and writable mappings of the process: heap, stacks, anonymous memory, the
-// data and bss of the program and its libraries. Every Term the process holds is in one of them.
-std::vector<Region> writable_regions() {
-  std::vector<Region> out;
-  std::ifstream maps("/proc/self/maps");
-  for (std::string line; std::getline(maps, line);) {
-    unsigned long begin = 0, end = 0;
-    char perms[5] = {};
-    if (std::sscanf(line.c_str(), "%lx-%lx %4s", &begin, &end, perms) != 3) continue;
-    if (perms[0] != 'r' || perms[1] != 'w' || perms[3] != 'p') continue;
-    if (line.find("[vvar]") != std::string::npos || line.find("[vsyscall]") != std::string::npos) continue;
-    // A device's memory is not the process's data, and reading it may have effects.
-    if (const auto path = line.find(" /dev/"); path != std::string::npos && line.find(" /dev/zero") != path)
-      continue;
-    out.push_back(Region{begin, end});
-  }
-  return out;
-}
-
-[[noreturn]] void freed_term_used() {
-  std::fputs(
-      "interrap: internal error: a compound term freed by kb::collect_compounds was used; something "
-      "held it where the collector does not look (kb/term.h)\n",
-      stderr);
-  std::abort();
 }
 
 int kind_rank(Term::Kind k) {
@@ -389,91 +392,63 @@ int kind_rank(Term::Kind k) {
   return 6;
 }
 
-void CompoundTable::scan(std::uintptr_t begin, std::uintptr_t end, std::vector<std::uint8_t>& marked,
-                         std::vector<std::uint32_t>& stack) const {
-  const std::size_t n = marked.size();
-  constexpr auto kCompound = static_cast<std::uint8_t>(Term::Kind::compound);
-  // A Term is 16 bytes, 8-aligned: the id in the first 8, the kind in the ninth.
-  for (std::uintptr_t p = (begin + 7) & ~std::uintptr_t{7}; p + 16 <= end; p += 8) {
-    std::uint64_t bits;
-    std::memcpy(&bits, reinterpret_cast<const void*>(p), sizeof bits);
-    if (bits >= n || marked[bits]) continue;
-    std::uint8_t kind;
-    std::memcpy(&kind, reinterpret_cast<const void*>(p + 8), 1);
-    if (kind != kCompound || entries_[bits].arity == 0) continue;
-    marked[bits] = 1;
-    stack.push_back(static_cast<std::uint32_t>(bits));
-    while (!stack.empty()) {
-      const CompoundEntry& e = entries_[stack.back()];
-      stack.pop_back();
-      for (std::uint32_t i = 0; i < e.arity; ++i) {
-        const Term& a = e.arguments[i];
-        if (a.kind() != Term::Kind::compound || marked[a.bits()]) continue;
-        marked[a.bits()] = 1;
-        stack.push_back(static_cast<std::uint32_t>(a.bits()));
-      }
-    }
-  }
+void CompoundTable::freed_term_used() {
+  std::fputs(
+      "interrap: internal error: a compound term was used after kb::collect_compounds freed it: it was "
+      "kept around its reference count (copied with memcpy, or as its bits() in an integer; kb/term.h)\n",
+      stderr);
+  std::abort();
 }
 
 CollectionStats CompoundTable::collect() {
   CollectionStats stats;
-#ifdef INTERRAP_KB_ASAN
-  stats.skipped = "not under AddressSanitizer, whose shadow memory is too large to scan";
-  return stats;
-#else
-  if (thread_count() != 1) {
-    stats.skipped = "the process has more than one thread";
-    std::lock_guard lock(mutex_);
-    made_at_last_ = made_;  // asked again after as many more are made, not at once
-    return stats;
-  }
-  // Callee-saved registers to the stack, which is scanned: a Term the caller keeps in a register is
-  // seen too.
-  __builtin_unwind_init();
   const auto started = std::chrono::steady_clock::now();
   std::lock_guard lock(mutex_);
   const std::size_t n = entries_.size();
   stats.live_before = n - free_ids_.size();
-  // Everything the scan needs is allocated before it: an allocation could unmap a region in the list.
-  std::vector<std::uint8_t> marked(n, 0);
-  std::vector<std::uint32_t> stack;
-  stack.reserve(n);
-  std::vector<std::pair<std::uintptr_t, std::uintptr_t>> excluded;  // the arguments: reached by marking
-  arguments_.ranges(excluded);
-  std::sort(excluded.begin(), excluded.end());
-  const std::vector<Region> regions = writable_regions();
-  for (const Region& r : regions) {
-    std::uintptr_t from = r.begin;
-    for (const auto& [b, e] : excluded) {
-      if (e <= from || b >= r.end) continue;
-      if (b > from) scan(from, b, marked, stack);
-      from = std::max(from, e);
-    }
-    if (from < r.end) scan(from, r.end, marked, stack);
-    stats.scanned_bytes += r.end - r.begin;
-  }
+  // The terms no Term holds; freeing one drops a reference to each of its arguments, which may free
+  // them in turn (a term is made after its arguments, so there are no cycles).
+  std::vector<std::uint32_t> unheld;
   for (std::size_t id = 0; id < n; ++id) {
+    if (entries_[id].arity > 0 && count(static_cast<std::uint32_t>(id)) == 0)
+      unheld.push_back(static_cast<std::uint32_t>(id));
+  }
+  while (!unheld.empty()) {
+    const std::uint32_t id = unheld.back();
+    unheld.pop_back();
     CompoundEntry& e = entries_.slot(id);
-    if (e.arity == 0 || marked[id]) continue;
-    if (e.arity <= kReusedArity) free_arguments_[e.arity].push_back(const_cast<Term*>(e.arguments));
+    if (e.arity == 0 || count(id) != 0) continue;  // freed already, or held again
+    Term* arguments = const_cast<Term*>(e.arguments);
+    const std::uint32_t arity = e.arity;
+    const std::uint32_t generation = e.generation + 1;
+    if (arity <= kReusedArity) free_arguments_[arity].push_back(arguments);
     e = CompoundEntry{};
-    free_ids_.push_back(static_cast<std::uint32_t>(id));
+    e.generation = generation;
+    counts_[id].store(std::uint64_t{generation} << 32, std::memory_order_relaxed);
+    free_ids_.push_back(id);
     ++stats.freed;
+    for (std::uint32_t i = 0; i < arity; ++i) {
+      Term argument = std::move(arguments[i]);  // the slot is none again, ready for reuse
+      if (!argument.is_compound()) continue;
+      const auto child = static_cast<std::uint32_t>(argument.bits() & kCountMask);
+      argument = Term();
+      if (count(child) == 0) unheld.push_back(child);
+    }
   }
   // Lowest ids are reused first.
   std::sort(free_ids_.begin(), free_ids_.end(), std::greater<>());
-  index_.reset(n - free_ids_.size());
-  for (std::size_t id = 0; id < n; ++id) {
-    const CompoundEntry& e = entries_[id];
-    if (e.arity > 0) index_.insert(hash(e.functor, {e.arguments, e.arity}), static_cast<std::uint32_t>(id));
+  if (stats.freed > 0) {
+    index_.reset(n - free_ids_.size());
+    for (std::size_t id = 0; id < n; ++id) {
+      const CompoundEntry& e = entries_[id];
+      if (e.arity > 0) index_.insert(hash(e.functor, {e.arguments, e.arity}), static_cast<std::uint32_t>(id));
+    }
   }
   stats.ran = true;
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   last_live_ = n - free_ids_.size();
   made_at_last_ = made_;
   return stats;
-#endif
 }
 
 }  // namespace
@@ -483,12 +458,27 @@ InternedCounts interned_counts() {
                         compounds().made()};
 }
 
+// Makes Terms of bits the table counted a reference for.
+class CompoundAccess {
+ public:
+  static Term adopt(std::uint64_t bits) { return Term(Term::Kind::compound, bits); }
+};
+
 std::vector<Term> interned_compounds(std::size_t from) {
   std::vector<Term> out;
-  for (std::uint32_t id : compounds().made_since(from))
-    out.push_back(Term::compound_with_id(id));
+  for (std::uint64_t bits : compounds().made_since(from))
+    out.push_back(CompoundAccess::adopt(bits));
   return out;
 }
+
+namespace detail {
+void retain_compound(std::uint64_t bits) noexcept {
+  compounds().retain(bits);
+}
+void release_compound(std::uint64_t bits) noexcept {
+  compounds().release(bits);
+}
+}  // namespace detail
 
 CollectionStats collect_compounds() {
   return compounds().collect();
@@ -524,8 +514,8 @@ Term Term::compound(Symbol functor, std::span<const Term> arguments) {
 
 Term Term::find_compound(Symbol functor, std::span<const Term> arguments) {
   if (arguments.empty()) return symbol(functor);
-  const std::uint32_t id = compounds().find(functor, arguments);
-  return id == CompoundTable::kAbsent ? Term() : Term(Kind::compound, id);
+  const std::uint64_t bits = compounds().find(functor, arguments);
+  return bits == CompoundTable::kAbsent ? Term() : Term(Kind::compound, bits);
 }
 
 Term Term::compound(std::string_view functor, std::initializer_list<Term> arguments) {
@@ -533,9 +523,7 @@ Term Term::compound(std::string_view functor, std::initializer_list<Term> argume
 }
 
 bool Term::compound_is_ground() const {
-  const CompoundEntry& e = compounds().entry(static_cast<std::uint32_t>(bits_));
-  if (e.arity == 0) freed_term_used();
-  return e.ground;
+  return compounds().entry(bits_).ground;
 }
 
 double Term::as_real() const {
@@ -548,9 +536,7 @@ std::string_view Term::as_string() const {
 
 Symbol Term::functor() const {
   if (kind_ == Kind::compound) {
-    const CompoundEntry& e = compounds().entry(static_cast<std::uint32_t>(bits_));
-    if (e.arity == 0) freed_term_used();
-    return e.functor;
+    return compounds().entry(bits_).functor;
   }
   if (kind_ == Kind::symbol) return as_symbol();
   return Symbol();
@@ -558,8 +544,7 @@ Symbol Term::functor() const {
 
 std::span<const Term> Term::arguments() const {
   if (kind_ != Kind::compound) return {};
-  const CompoundEntry& e = compounds().entry(static_cast<std::uint32_t>(bits_));
-  if (e.arity == 0) freed_term_used();
+  const CompoundEntry& e = compounds().entry(bits_);
   return {e.arguments, e.arity};
 }
 

@@ -4,6 +4,13 @@
 // Symbols, strings and compound terms are interned in process-wide tables, so a Term is a 16-byte value
 // whose equality and hash are those of its bits: two ground compound terms are equal exactly when their
 // ids are. Interning is thread-safe; reading an interned term never locks.
+//
+// Ownership (docs/knowledge-base.md, "Who owns a term"): a Term holding a compound term is a counted
+// reference to it, as cvc5's Node is: copying one adds one to the term's count (a relaxed atomic add),
+// destroying one takes one off; no other kind is counted, and copying them costs one predicted branch.
+// A compound term nobody holds is freed by the next collect_compounds (its id and storage reused); a
+// Term that was copied around the count (memcpy, its bits() kept in an integer) and used after that is
+// detected by the generation in its bits and aborts with a message, it never reads another term.
 
 #include <compare>
 #include <cstdint>
@@ -14,6 +21,12 @@
 #include <vector>
 
 namespace interrap::kb {
+
+namespace detail {
+// The counted references of compound terms (see Term); out of line, called for compound terms only.
+void retain_compound(std::uint64_t bits) noexcept;
+void release_compound(std::uint64_t bits) noexcept;
+}  // namespace detail
 
 /// An interned name: a predicate, functor or constant. Equal names give equal symbols.
 class Symbol {
@@ -36,11 +49,41 @@ class Symbol {
 };
 
 /// A term. The default-constructed term is `none`, which the query engine uses for an unbound slot.
+/// A compound term is a counted reference (see the file's comment): it stays alive while a Term holds
+/// it, wherever that Term is. Copies may be made and dropped on any thread at once.
 class Term {
  public:
   enum class Kind : std::uint8_t { none, symbol, integer, real, string, variable, compound };
 
   constexpr Term() = default;
+  constexpr Term(const Term& other) noexcept : bits_(other.bits_), kind_(other.kind_) {
+    if (kind_ == Kind::compound) detail::retain_compound(bits_);
+  }
+  /// The moved-from term is none.
+  constexpr Term(Term&& other) noexcept : bits_(other.bits_), kind_(other.kind_) {
+    other.bits_ = 0;
+    other.kind_ = Kind::none;
+  }
+  constexpr Term& operator=(const Term& other) noexcept {
+    if (other.kind_ == Kind::compound) detail::retain_compound(other.bits_);
+    if (kind_ == Kind::compound) detail::release_compound(bits_);
+    bits_ = other.bits_;
+    kind_ = other.kind_;
+    return *this;
+  }
+  constexpr Term& operator=(Term&& other) noexcept {
+    if (this != &other) {
+      if (kind_ == Kind::compound) detail::release_compound(bits_);
+      bits_ = other.bits_;
+      kind_ = other.kind_;
+      other.bits_ = 0;
+      other.kind_ = Kind::none;
+    }
+    return *this;
+  }
+  constexpr ~Term() {
+    if (kind_ == Kind::compound) detail::release_compound(bits_);
+  }
 
   static Term symbol(Symbol s) { return Term(Kind::symbol, s.id()); }
   static Term symbol(std::string_view name) { return symbol(Symbol::intern(name)); }
@@ -86,16 +129,21 @@ class Term {
 
   /// The functor of a compound term, or the symbol itself for a symbol.
   Symbol functor() const;
-  /// The arguments of a compound term; empty for every other kind.
+  /// The arguments of a compound term; empty for every other kind. They live as long as a Term holds
+  /// the compound term.
   std::span<const Term> arguments() const;
   std::uint32_t arity() const { return static_cast<std::uint32_t>(arguments().size()); }
 
+  /// The value's bits: for a compound term its id in the low 32 and its slot's generation in the high
+  /// 32, for a symbol or string its id. Kept in an integer they are no reference (see the file's comment).
   constexpr std::uint64_t bits() const { return bits_; }
-  friend constexpr bool operator==(const Term&, const Term&) = default;
+  friend constexpr bool operator==(const Term& a, const Term& b) {
+    return a.bits_ == b.bits_ && a.kind_ == b.kind_;
+  }
 
  private:
-  friend std::vector<Term> interned_compounds(std::size_t from);
-  static Term compound_with_id(std::uint32_t id) { return Term(Kind::compound, id); }
+  friend class CompoundAccess;
+  // Takes over one reference the table counted for it (a compound term), adds none.
   constexpr Term(Kind kind, std::uint64_t bits) : bits_(bits), kind_(kind) {}
   bool compound_is_ground() const;
   std::uint64_t bits_ = 0;
@@ -114,7 +162,7 @@ struct TermHash {
 };
 
 /// How many texts (symbol names and strings) and compound terms are interned. Texts live as long as
-/// the process; compound terms until collect_compounds finds nothing refers to them.
+/// the process; compound terms until collect_compounds finds no Term holds them.
 struct InternedCounts {
   std::size_t texts = 0;
   std::size_t compounds = 0;  ///< alive: made and not collected
@@ -131,22 +179,17 @@ std::vector<Term> interned_compounds(std::size_t from);
 /// What collect_compounds did.
 struct CollectionStats {
   bool ran = false;
-  std::string skipped;  ///< why it did not run, when it was asked to and did not
   std::size_t live_before = 0;
   std::size_t freed = 0;
-  std::size_t scanned_bytes = 0;
   double seconds = 0.0;
 };
-/// Frees the compound terms nothing refers to, for their ids and storage to be reused, so that a
-/// process that runs for weeks and keeps making new terms (messages that name orders, plans, joint
-/// plans) stays bounded. The collector is conservative, in the manner of Boehm's: it scans every
-/// private writable mapping of the process (heap, stacks, data; registers are spilled to the stack
-/// first) for anything laid out like a compound Term, marks what those refer to, and frees the rest.
-/// A value that only looks like a term keeps garbage alive, never the reverse. Texts (symbol names,
-/// strings) are not collected.
-/// It runs only when the process has a single thread (it cannot see other threads' registers), and
-/// not under AddressSanitizer; otherwise it returns with `skipped` saying why. A term must be held as
-/// a Term (not as its bits() in an integer) to count as held; using a freed term aborts with a message.
+/// Frees the compound terms no Term holds any more (their count is zero, the terms they contain lose
+/// one reference and are freed too when that was their last), for their ids and storage to be reused,
+/// so that a process that runs for weeks and keeps making new terms (messages that name orders, plans,
+/// joint plans) stays bounded. Precise: it reads the counts, never the process's memory. Texts (symbol
+/// names, strings) are not collected. Thread-safe: it takes the table's lock and frees only what no
+/// thread holds, so it may run while other threads use terms; a runner calls it between steps, where
+/// its cost (proportional to the compound terms alive) does not fall inside a cycle.
 CollectionStats collect_compounds();
 /// collect_compounds when at least max(min_growth, half of those alive after the last collection)
 /// compound terms were made since, so that collecting costs a constant share of making terms.

@@ -4,6 +4,8 @@
 #   bash scripts/quickstart.sh run [ARGS...]   install what is missing, build Release, run `interrap ARGS`
 #   bash scripts/quickstart.sh test            install what is missing, build Release, run every test
 #   bash scripts/quickstart.sh sanitize        the same test suite under AddressSanitizer + UBSan
+#   bash scripts/quickstart.sh tsan            the tests labelled `tsan` (agents and term collections on
+#                                              several threads) under ThreadSanitizer, built with clang
 #   bash scripts/quickstart.sh fuzz            build the libFuzzer harnesses with clang and run each one for
 #                                              INTERRAP_FUZZ_SECONDS (default 60) on its corpus
 #
@@ -79,6 +81,16 @@ case "$mode" in
       UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       ctest --test-dir "$here/build/sanitize" --output-on-failure -j "$jobs" -LE soak "$@"
     ;;
+  tsan)
+    # docs/knowledge-base.md, "Threads". Only the labelled tests are built: the rest is single-threaded.
+    install_packages "${packages[@]}" "${fuzz_packages[@]}"
+    tsan_dir="$here/build/tsan"
+    cmake -S "$here" -B "$tsan_dir" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DINTERRAP_TSAN=ON -DINTERRAP_BUILD_BENCHMARKS=OFF >/dev/null
+    cmake --build "$tsan_dir" -j "$jobs" --target kb_term_ownership_test threaded_agents_test
+    TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+      ctest --test-dir "$tsan_dir" --output-on-failure -j "$jobs" -L tsan "$@"
+    ;;
   fuzz)
     # docs/reliability.md. Each harness runs on a working copy of its corpus in build/fuzz/corpus/NAME,
     # seeded from fuzz/corpus/NAME and kept between runs so coverage accumulates; any crash, leak,
@@ -121,7 +133,7 @@ case "$mode" in
     [ ${#failed[@]} -eq 0 ]
     ;;
   *)
-    echo "usage: bash scripts/quickstart.sh run|test|soak|sanitize|fuzz [ARGS...]" >&2
+    echo "usage: bash scripts/quickstart.sh run|test|soak|sanitize|tsan|fuzz [ARGS...]" >&2
     exit 2
     ;;
 esac

@@ -1,19 +1,24 @@
 include(GoogleTest)
 
-# interrap_add_test(NAME SOURCES... [LIBS ...]): one GoogleTest program, its tests registered with ctest.
+# interrap_add_test(NAME SOURCES... [LIBS ...] [LABELS ...]): one GoogleTest program, its tests
+# registered with ctest. Label `tsan`: run under ThreadSanitizer by `scripts/quickstart.sh tsan`.
 function(interrap_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     INTERRAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" INTERRAP_DATA_DIR="${INTERRAP_DATA_DIR}"
     INTERRAP_CLI="$<TARGET_FILE:interrap>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  if(ARG_LABELS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS "${ARG_LABELS}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  endif()
 endfunction()
 
 interrap_add_test(kb_test SOURCES kb/term_test.cpp kb/fact_base_test.cpp kb/query_test.cpp kb/parser_test.cpp
   kb/blackboard_test.cpp kb/input_file_test.cpp LIBS interrap::kb)
-interrap_add_test(kb_collect_test SOURCES kb/collect_test.cpp LIBS interrap::kb)
+interrap_add_test(kb_term_ownership_test SOURCES kb/term_ownership_test.cpp LIBS interrap::kb LABELS tsan)
 interrap_add_test(cli_test SOURCES cli/cli_test.cpp LIBS interrap::kb)
 add_dependencies(cli_test interrap)
 
@@ -41,6 +46,8 @@ set_tests_properties(install_consumer PROPERTIES RESOURCE_LOCK build_tree TIMEOU
 
 interrap_add_test(reactor_test SOURCES reactor/fig6_episode_test.cpp LIBS interrap::reactor interrap::domains)
 interrap_add_test(bbc_test SOURCES reactor/bbc_test.cpp LIBS interrap::reactor interrap::domains)
+interrap_add_test(threaded_agents_test SOURCES reactor/threaded_agents_test.cpp LIBS interrap::reactor
+  LABELS tsan)
 
 interrap_add_test(pattern_corpus_test SOURCES reactor/pattern_corpus_test.cpp LIBS interrap::reactor interrap::domains)
 add_dependencies(pattern_corpus_test interrap)

@@ -364,7 +364,7 @@ TEST(PredicateKeyTest, NameAndArityBothMatter) {
 }
 
 static_assert(sizeof(Term) == 16);
-static_assert(std::is_trivially_copyable_v<Term>);
+static_assert(std::is_nothrow_move_constructible_v<Term> && std::is_nothrow_copy_constructible_v<Term>);
 
 }  // namespace
 }  // namespace interrap::kb

@@ -61,10 +61,7 @@ TEST_P(CollectDuringRun, ChangesNothingTheAgentsDo) {
   const Outcome plain = run(GetParam(), 0);
   const Outcome collected = run(GetParam(), 300);
   EXPECT_EQ(plain.summary.term_collections, 0u);
-  if (collected.summary.term_collections == 0) {
-    ASSERT_GT(collected.summary.term_collections_skipped, 0u);
-    GTEST_SKIP() << "the collector does not run in this build (AddressSanitizer)";
-  }
+  EXPECT_EQ(collected.summary.term_collections_skipped, 0u);  // it runs in every build, ASan's too
   EXPECT_GE(collected.summary.term_collections, 4u);
   EXPECT_GT(collected.summary.terms_freed, 1000u);
   EXPECT_GT(plain.summary.orders_done, 0u);
