@@ -9,7 +9,7 @@ namespace interrap::kb {
 void Journal::clear() {
   changes_.clear();
   // The terms of the last cycle are given up, so that a collection can free what only they held; a
-  // journal of numbers and symbols skips the loop.
+  // journal of numbers and symbols skips the loop. From here on no slot holds a compound term.
   if (holds_compounds_) {
     for (std::size_t i = 0; i < arguments_size_; ++i)
       arguments_[i] = Term();
@@ -35,41 +35,77 @@ Term* Journal::append_arguments(std::size_t n) {
 }
 
 namespace {
-// Facts are short: a copy in place, no loop for a few terms. Assignment, not memcpy: a compound
-// argument is a counted reference (kb/term.h), and the slot's previous term gives up its own.
-// Returns whether one of them is a compound term.
-__attribute__((always_inline)) inline bool copy_terms(std::span<const Term> from, Term* to) {
-  static_assert(sizeof(Term) == 16);
-  bool compound = false;
-  switch (from.size()) {  // the usual arities unrolled
+// Facts are short: copies in place, unrolled for the usual arities. A compound term is a counted
+// reference (kb/term.h): when no term involved is one, which is what perception writes (numbers and
+// symbols), a copy is of the bits, with one branch for the fact; otherwise by assignment, which counts
+// the new terms and releases the old.
+
+// Whether one of the first n (at most 3) terms is a compound term, without a branch per term.
+__attribute__((always_inline)) inline bool any_compound(const Term* t, std::size_t n) {
+  switch (n) {
     case 3:
-      to[2] = from[2];
-      compound |= from[2].is_compound();
+      return t[0].is_compound() | t[1].is_compound() | t[2].is_compound();
+    case 2:
+      return t[0].is_compound() | t[1].is_compound();
+    case 1:
+      return t[0].is_compound();
+    default:
+      return false;
+  }
+}
+
+// The bits of n (at most 3) terms none of which is a compound term, over n that are none either.
+__attribute__((always_inline)) inline void copy_bits(const Term* from, Term* to, std::size_t n) {
+  switch (n) {
+    case 3:
+      __builtin_memcpy(static_cast<void*>(to + 2), from + 2, sizeof(Term));
       [[fallthrough]];
     case 2:
-      to[1] = from[1];
-      compound |= from[1].is_compound();
+      __builtin_memcpy(static_cast<void*>(to + 1), from + 1, sizeof(Term));
       [[fallthrough]];
     case 1:
-      to[0] = from[0];
-      compound |= from[0].is_compound();
+      __builtin_memcpy(static_cast<void*>(to), from, sizeof(Term));
       [[fallthrough]];
-    case 0:
-      return compound;
     default:
-      for (std::size_t i = 0; i < from.size(); ++i) {
-        to[i] = from[i];
-        compound |= from[i].is_compound();
-      }
-      return compound;
+      return;
   }
+}
+
+// Whether one of the terms is a compound term.
+__attribute__((always_inline)) inline bool any_compound(std::span<const Term> terms) {
+  if (terms.size() <= 3) return any_compound(terms.data(), terms.size());
+  return std::any_of(terms.begin(), terms.end(), [](const Term& t) { return t.is_compound(); });
+}
+
+// Overwrites the terms at `to` (a row of a relation) with `from`. `plain`: neither holds a compound term.
+__attribute__((always_inline)) inline void copy_terms(std::span<const Term> from, Term* to, bool plain) {
+  const std::size_t n = from.size();
+  if (plain && n <= 3) return copy_bits(from.data(), to, n);
+  for (std::size_t i = 0; i < n; ++i)
+    to[i] = from[i];
+}
+
+// Copies `from` into journal slots, which hold no compound term (Journal::clear); returns whether one
+// of `from` is a compound term.
+__attribute__((always_inline)) inline bool record_terms(std::span<const Term> from, Term* to) {
+  const std::size_t n = from.size();
+  if (n <= 3 && !any_compound(from.data(), n)) {
+    copy_bits(from.data(), to, n);
+    return false;
+  }
+  bool compound = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    to[i] = from[i];
+    compound |= from[i].is_compound();
+  }
+  return compound;
 }
 }  // namespace
 
 void Journal::record(ChangeKind kind, PredicateKey predicate, std::uint32_t relation,
                      std::span<const Term> arguments, bool first_change) {
   changes_.push_back(Change{kind, predicate, static_cast<std::uint32_t>(arguments_size_), relation});
-  if (copy_terms(arguments, append_arguments(arguments.size()))) holds_compounds_ = true;
+  if (record_terms(arguments, append_arguments(arguments.size()))) holds_compounds_ = true;
   if (first_change) {
     changed_predicates_.push_back(predicate);
     changed_relations_.push_back(relation);
@@ -78,14 +114,19 @@ void Journal::record(ChangeKind kind, PredicateKey predicate, std::uint32_t rela
 
 void Journal::record_replace(PredicateKey predicate, std::uint32_t relation,
                              std::span<const Term> old_arguments, std::span<const Term> new_arguments,
-                             bool first_change) {
+                             bool first_change, bool plain) {
   const auto offset = static_cast<std::uint32_t>(arguments_size_);
   changes_.push_back(Change{ChangeKind::retracted, predicate, offset, relation});
   changes_.push_back(Change{ChangeKind::asserted, predicate,
                             offset + static_cast<std::uint32_t>(old_arguments.size()), relation});
   Term* at = append_arguments(old_arguments.size() + new_arguments.size());
-  const bool old_compound = copy_terms(old_arguments, at);
-  if (copy_terms(new_arguments, at + old_arguments.size()) || old_compound) holds_compounds_ = true;
+  if (plain && old_arguments.size() <= 3) {
+    copy_bits(old_arguments.data(), at, old_arguments.size());
+    copy_bits(new_arguments.data(), at + old_arguments.size(), new_arguments.size());
+  } else {
+    const bool old_compound = record_terms(old_arguments, at);
+    if (record_terms(new_arguments, at + old_arguments.size()) || old_compound) holds_compounds_ = true;
+  }
   if (first_change) {
     changed_predicates_.push_back(predicate);
     changed_relations_.push_back(relation);
@@ -260,11 +301,12 @@ void Relation::grow_table() {
 bool Relation::insert(std::span<const Term> arguments) {
   const std::size_t h = hash_terms(arguments);
   if (find_slot(arguments, h) >= 0) return false;
+  if (!holds_compounds_ && any_compound(arguments)) holds_compounds_ = true;
   std::uint32_t id;
   if (!free_rows_.empty()) {
     id = free_rows_.back();
     free_rows_.pop_back();
-    copy_terms(arguments, cells_.data() + std::size_t{id} * arity());
+    copy_terms(arguments, cells_.data() + std::size_t{id} * arity(), !holds_compounds_);
   } else {
     id = static_cast<std::uint32_t>(row_info_.size());
     cells_.insert(cells_.end(), arguments.begin(), arguments.end());
@@ -277,7 +319,7 @@ bool Relation::insert(std::span<const Term> arguments) {
   return true;
 }
 
-int Relation::replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments) {
+int Relation::replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments, bool plain) {
   const std::size_t new_hash = hash_terms(new_arguments);
   const std::size_t old_hash = hash_terms(old_arguments);
   if (find_slot(new_arguments, new_hash) >= 0) return -1;
@@ -287,13 +329,15 @@ int Relation::replace(std::span<const Term> old_arguments, std::span<const Term>
   vacate(static_cast<std::size_t>(slot));
   const bool same_first = arity() == 0 || old_arguments[0] == new_arguments[0];
   if (!same_first) remove_from_group(id);
-  copy_terms(new_arguments, cells_.data() + std::size_t{id} * arity());
+  if (!plain && !holds_compounds_ && any_compound(new_arguments)) holds_compounds_ = true;
+  copy_terms(new_arguments, cells_.data() + std::size_t{id} * arity(), plain);
   link_into_table(id, new_hash);
   if (!same_first) add_to_group(key_slot_for(new_arguments[0]), id);
   return 1;
 }
 
 void Relation::release_freed_row() {
+  if (!holds_compounds_) return;  // nothing to give up
   const std::uint32_t id = free_rows_.back();
   for (std::size_t i = 0; i < arity(); ++i)
     cells_[std::size_t{id} * arity() + i] = Term();
@@ -440,7 +484,10 @@ bool FactBase::replace_fact(Symbol predicate, std::span<const Term> old_argument
   assert(old_arguments.size() == new_arguments.size());
   const PredicateKey key{predicate, static_cast<std::uint32_t>(new_arguments.size())};
   Relation& r = relation_for(key);
-  const int replaced = r.replace(old_arguments, new_arguments);
+  // Plain: the relation never held a compound term (so neither do the old arguments, when present), and
+  // the new ones are none.
+  const bool plain = !r.holds_compounds_ && !any_compound(new_arguments);
+  const int replaced = r.replace(old_arguments, new_arguments, plain);
   if (replaced < 0) {
     // Replacing a fact by itself changes nothing; else the old value goes and the new one stays.
     if (!std::equal(old_arguments.begin(), old_arguments.end(), new_arguments.begin()) &&
@@ -458,7 +505,8 @@ bool FactBase::replace_fact(Symbol predicate, std::span<const Term> old_argument
     record_change(ChangeKind::asserted, r, new_arguments);
     return true;
   }
-  journal_.record_replace(key, r.index_, old_arguments, new_arguments, r.changed_epoch_ != journal_.epoch());
+  journal_.record_replace(key, r.index_, old_arguments, new_arguments, r.changed_epoch_ != journal_.epoch(),
+                          plain);
   r.changed_epoch_ = journal_.epoch();
   return true;
 }

@@ -53,9 +53,10 @@ class Journal {
   // Room for `n` more argument terms; returns where they go. The storage is raw, not a vector: a
   // fact's few terms are copied in place without a capacity check per term.
   Term* append_arguments(std::size_t n);
-  // The retract and the assert of a replace_fact, recorded at once.
+  // The retract and the assert of a replace_fact, recorded at once. `plain`: no argument is a compound
+  // term.
   void record_replace(PredicateKey predicate, std::uint32_t relation, std::span<const Term> old_arguments,
-                      std::span<const Term> new_arguments, bool first_change);
+                      std::span<const Term> new_arguments, bool first_change, bool plain);
 
   std::vector<Change> changes_;
   std::unique_ptr<Term[]> arguments_;
@@ -104,7 +105,8 @@ class alignas(64) Relation {
   // a retracted fact holds no term (kb/term.h).
   void release_freed_row();
   // 1 replaced, 0 old fact absent, -1 new fact already present (nothing changed).
-  int replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments);
+  // `plain`: the relation holds no compound term and neither does `new_arguments`.
+  int replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments, bool plain);
   // The table slot holding the fact with these arguments and hash, or -1.
   std::int64_t find_slot(std::span<const Term> arguments, std::size_t hash) const;
   void vacate(std::size_t slot);
@@ -163,6 +165,9 @@ class alignas(64) Relation {
   // and where the cells start); one that changes it reads the first-argument index on the second.
   PredicateKey key_;
   std::uint32_t index_ = 0;  // in FactBase::relations_
+  // A compound term was ever stored in a row (it stays set): until then its rows hold numbers and
+  // symbols only, whose copies need no counting (kb/term.h).
+  bool holds_compounds_ = false;
   std::uint64_t changed_epoch_ = 0;
   std::vector<Slot> table_;  // keyed by whole facts
   std::vector<Term> cells_;  // row id * arity -> arguments

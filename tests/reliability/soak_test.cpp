@@ -56,6 +56,15 @@ constexpr double kMaxIdleHeapGrowthBytes = 64.0 * 1024;
 /// orders: by then every buffer has reached its size, and what is made and dropped with each order
 /// (compound terms, task records) is collected or forgotten, so this is growth with work.
 constexpr double kMaxSecondHalfHeapGrowthBytes = 128.0 * 1024;
+/// The compound terms held from kMidSeconds to the end, each counted right after a collection: what the
+/// agents hold then (their plans, messages, facts) is no more than what they held half way, and a
+/// leaked reference (kb/term.h) would add up with the orders. At commit time the counts fell (grid
+/// 2,097 -> 2,072 uncollected, KHEPERA 1,964 -> 1,439); the margin is what a busier moment holds.
+constexpr std::size_t kMaxSecondHalfHeldGrowth = 256;
+/// What the interned tables may grow by from kMidSeconds to the end: freed slots and argument storage
+/// are reused, so only new high-water marks add (+8.9 KiB in the grid, +9.1 KiB on KHEPERA at commit
+/// time, 0.4 KiB per order).
+constexpr double kMaxSecondHalfTableGrowthBytes = 32.0 * 1024;
 /// Invariant bounds, as in fault_invariants_test.
 constexpr double kMaxGridPushingSeconds = 6.0;
 constexpr double kMaxKheperaPushingSeconds = 15.0;
@@ -130,6 +139,7 @@ struct SoakResult {
   domains::StepSnapshot last;
   Memory warm, mid, idle, end;
   kb::InternedCounts interned_warm, interned_mid, interned_idle, interned_end;
+  std::size_t held_mid = 0, held_end = 0;  // compound terms alive right after a collection
   double wall_seconds = 0;
   std::size_t patterns_warm = 0, patterns_mid = 0,
               patterns_end = 0;  // pattern slots in the agents' own libraries, summed
@@ -196,6 +206,8 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
       r.mid_taken = true;
       r.mid = memory_now();
       r.interned_mid = kb::interned_counts();
+      kb::collect_compounds();  // changes nothing the agents do (collect_run_test)
+      r.held_mid = kb::interned_counts().compounds;
       r.patterns_mid = library_patterns(agents);
     }
     if (!r.idle_taken && snapshot.time >= kIdleSeconds) {
@@ -211,6 +223,8 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
   }
   r.end = memory_now();
   r.interned_end = kb::interned_counts();
+  kb::collect_compounds();
+  r.held_end = kb::interned_counts().compounds;
   r.grown = grown_functors(r.interned_warm.made);
   r.patterns_end = library_patterns(agents);
   r.summary = simulation.summary();
@@ -294,6 +308,13 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
   EXPECT_LT(idle_growth, kMaxIdleHeapGrowthBytes) << label << ": the heap grew while the fleet idled";
   EXPECT_LT(r.end.heap - r.mid.heap, kMaxSecondHalfHeapGrowthBytes)
       << label << ": the heap grew with the orders of the second half";
+  // Flat from kMidSeconds to the end: the terms held and what the tables take.
+  std::printf("%s: compound terms held right after a collection: %zu after %.0f s, %zu at the end\n",
+              label.c_str(), r.held_mid, kMidSeconds, r.held_end);
+  EXPECT_LE(r.held_end, r.held_mid + kMaxSecondHalfHeldGrowth) << label << ": more compound terms held";
+  EXPECT_LT(static_cast<double>(r.interned_end.bytes) - static_cast<double>(r.interned_mid.bytes),
+            kMaxSecondHalfTableGrowthBytes)
+      << label << ": the interned tables grew in the second half";
   // Idle, nothing new is made: no term, no name.
   EXPECT_EQ(r.interned_end.made, r.interned_idle.made)
       << label << ": compound terms interned while the fleet idled: " << grown_functors(r.interned_idle.made);
