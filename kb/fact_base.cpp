@@ -8,6 +8,13 @@ namespace interrap::kb {
 
 void Journal::clear() {
   changes_.clear();
+  // The terms of the last cycle are given up, so that a collection can free what only they held; a
+  // journal of numbers and symbols skips the loop. From here on no slot holds a compound term.
+  if (holds_compounds_) {
+    for (std::size_t i = 0; i < arguments_size_; ++i)
+      arguments_[i] = Term();
+    holds_compounds_ = false;
+  }
   arguments_size_ = 0;
   changed_predicates_.clear();
   changed_relations_.clear();
@@ -18,7 +25,7 @@ Term* Journal::append_arguments(std::size_t n) {
   if (arguments_size_ + n > arguments_capacity_) {
     const std::size_t capacity = std::max<std::size_t>(64, 2 * (arguments_size_ + n));
     auto grown = std::make_unique<Term[]>(capacity);
-    std::copy(arguments_.get(), arguments_.get() + arguments_size_, grown.get());
+    std::move(arguments_.get(), arguments_.get() + arguments_size_, grown.get());
     arguments_ = std::move(grown);
     arguments_capacity_ = capacity;
   }
@@ -28,32 +35,77 @@ Term* Journal::append_arguments(std::size_t n) {
 }
 
 namespace {
-// Facts are short: a copy in place, no call to memmove for a few terms.
-__attribute__((always_inline)) inline void copy_terms(std::span<const Term> from, Term* to) {
-  static_assert(std::is_trivially_copyable_v<Term> && sizeof(Term) == 16);
-  switch (from.size()) {  // the usual arities unrolled
+// Facts are short: copies in place, unrolled for the usual arities. A compound term is a counted
+// reference (kb/term.h): when no term involved is one, which is what perception writes (numbers and
+// symbols), a copy is of the bits, with one branch for the fact; otherwise by assignment, which counts
+// the new terms and releases the old.
+
+// Whether one of the first n (at most 3) terms is a compound term, without a branch per term.
+__attribute__((always_inline)) inline bool any_compound(const Term* t, std::size_t n) {
+  switch (n) {
     case 3:
-      __builtin_memcpy(to + 2, from.data() + 2, sizeof(Term));
+      return t[0].is_compound() | t[1].is_compound() | t[2].is_compound();
+    case 2:
+      return t[0].is_compound() | t[1].is_compound();
+    case 1:
+      return t[0].is_compound();
+    default:
+      return false;
+  }
+}
+
+// The bits of n (at most 3) terms none of which is a compound term, over n that are none either.
+__attribute__((always_inline)) inline void copy_bits(const Term* from, Term* to, std::size_t n) {
+  switch (n) {
+    case 3:
+      __builtin_memcpy(static_cast<void*>(to + 2), from + 2, sizeof(Term));
       [[fallthrough]];
     case 2:
-      __builtin_memcpy(to + 1, from.data() + 1, sizeof(Term));
+      __builtin_memcpy(static_cast<void*>(to + 1), from + 1, sizeof(Term));
       [[fallthrough]];
     case 1:
-      __builtin_memcpy(to, from.data(), sizeof(Term));
+      __builtin_memcpy(static_cast<void*>(to), from, sizeof(Term));
       [[fallthrough]];
-    case 0:
-      return;
     default:
-      for (std::size_t i = 0; i < from.size(); ++i)
-        __builtin_memcpy(to + i, from.data() + i, sizeof(Term));
+      return;
   }
+}
+
+// Whether one of the terms is a compound term.
+__attribute__((always_inline)) inline bool any_compound(std::span<const Term> terms) {
+  if (terms.size() <= 3) return any_compound(terms.data(), terms.size());
+  return std::any_of(terms.begin(), terms.end(), [](const Term& t) { return t.is_compound(); });
+}
+
+// Overwrites the terms at `to` (a row of a relation) with `from`. `plain`: neither holds a compound term.
+__attribute__((always_inline)) inline void copy_terms(std::span<const Term> from, Term* to, bool plain) {
+  const std::size_t n = from.size();
+  if (plain && n <= 3) return copy_bits(from.data(), to, n);
+  for (std::size_t i = 0; i < n; ++i)
+    to[i] = from[i];
+}
+
+// Copies `from` into journal slots, which hold no compound term (Journal::clear); returns whether one
+// of `from` is a compound term.
+__attribute__((always_inline)) inline bool record_terms(std::span<const Term> from, Term* to) {
+  const std::size_t n = from.size();
+  if (n <= 3 && !any_compound(from.data(), n)) {
+    copy_bits(from.data(), to, n);
+    return false;
+  }
+  bool compound = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    to[i] = from[i];
+    compound |= from[i].is_compound();
+  }
+  return compound;
 }
 }  // namespace
 
 void Journal::record(ChangeKind kind, PredicateKey predicate, std::uint32_t relation,
                      std::span<const Term> arguments, bool first_change) {
   changes_.push_back(Change{kind, predicate, static_cast<std::uint32_t>(arguments_size_), relation});
-  copy_terms(arguments, append_arguments(arguments.size()));
+  if (record_terms(arguments, append_arguments(arguments.size()))) holds_compounds_ = true;
   if (first_change) {
     changed_predicates_.push_back(predicate);
     changed_relations_.push_back(relation);
@@ -62,14 +114,19 @@ void Journal::record(ChangeKind kind, PredicateKey predicate, std::uint32_t rela
 
 void Journal::record_replace(PredicateKey predicate, std::uint32_t relation,
                              std::span<const Term> old_arguments, std::span<const Term> new_arguments,
-                             bool first_change) {
+                             bool first_change, bool plain) {
   const auto offset = static_cast<std::uint32_t>(arguments_size_);
   changes_.push_back(Change{ChangeKind::retracted, predicate, offset, relation});
   changes_.push_back(Change{ChangeKind::asserted, predicate,
                             offset + static_cast<std::uint32_t>(old_arguments.size()), relation});
   Term* at = append_arguments(old_arguments.size() + new_arguments.size());
-  copy_terms(old_arguments, at);
-  copy_terms(new_arguments, at + old_arguments.size());
+  if (plain && old_arguments.size() <= 3) {
+    copy_bits(old_arguments.data(), at, old_arguments.size());
+    copy_bits(new_arguments.data(), at + old_arguments.size(), new_arguments.size());
+  } else {
+    const bool old_compound = record_terms(old_arguments, at);
+    if (record_terms(new_arguments, at + old_arguments.size()) || old_compound) holds_compounds_ = true;
+  }
   if (first_change) {
     changed_predicates_.push_back(predicate);
     changed_relations_.push_back(relation);
@@ -96,7 +153,7 @@ std::int64_t Relation::find_key(const Term& first) const {
 
 void Relation::place_keys(std::size_t capacity) {
   // The rows learn their keys' new slots. The old table is freed, not kept as capacity: its stale
-  // keys would look to the term collector (kb::collect_compounds) like terms still held.
+  // keys would hold their terms (kb/term.h).
   std::vector<KeySlot> keys = std::move(first_keys_);
   first_keys_.assign(capacity, KeySlot{});
   const std::size_t mask = capacity - 1;
@@ -244,11 +301,12 @@ void Relation::grow_table() {
 bool Relation::insert(std::span<const Term> arguments) {
   const std::size_t h = hash_terms(arguments);
   if (find_slot(arguments, h) >= 0) return false;
+  if (!holds_compounds_ && any_compound(arguments)) holds_compounds_ = true;
   std::uint32_t id;
   if (!free_rows_.empty()) {
     id = free_rows_.back();
     free_rows_.pop_back();
-    copy_terms(arguments, cells_.data() + std::size_t{id} * arity());
+    copy_terms(arguments, cells_.data() + std::size_t{id} * arity(), !holds_compounds_);
   } else {
     id = static_cast<std::uint32_t>(row_info_.size());
     cells_.insert(cells_.end(), arguments.begin(), arguments.end());
@@ -261,7 +319,7 @@ bool Relation::insert(std::span<const Term> arguments) {
   return true;
 }
 
-int Relation::replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments) {
+int Relation::replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments, bool plain) {
   const std::size_t new_hash = hash_terms(new_arguments);
   const std::size_t old_hash = hash_terms(old_arguments);
   if (find_slot(new_arguments, new_hash) >= 0) return -1;
@@ -271,10 +329,18 @@ int Relation::replace(std::span<const Term> old_arguments, std::span<const Term>
   vacate(static_cast<std::size_t>(slot));
   const bool same_first = arity() == 0 || old_arguments[0] == new_arguments[0];
   if (!same_first) remove_from_group(id);
-  copy_terms(new_arguments, cells_.data() + std::size_t{id} * arity());
+  if (!plain && !holds_compounds_ && any_compound(new_arguments)) holds_compounds_ = true;
+  copy_terms(new_arguments, cells_.data() + std::size_t{id} * arity(), plain);
   link_into_table(id, new_hash);
   if (!same_first) add_to_group(key_slot_for(new_arguments[0]), id);
   return 1;
+}
+
+void Relation::release_freed_row() {
+  if (!holds_compounds_) return;  // nothing to give up
+  const std::uint32_t id = free_rows_.back();
+  for (std::size_t i = 0; i < arity(); ++i)
+    cells_[std::size_t{id} * arity() + i] = Term();
 }
 
 void Relation::vacate(std::size_t slot) {
@@ -320,7 +386,7 @@ bool Relation::erase(std::span<const Term> arguments) {
   row_info_[live_[position]].live_position = position;
   live_.pop_back();
   row_info_[id].live_position = kEmpty;
-  free_rows_.push_back(id);
+  free_rows_.push_back(id);  // its cells keep their terms until release_freed_row()
   return true;
 }
 
@@ -409,6 +475,7 @@ bool FactBase::retract_fact(Symbol predicate, std::span<const Term> arguments) {
   if (!r.erase(arguments)) return false;
   --size_;
   record_change(ChangeKind::retracted, r, arguments);
+  r.release_freed_row();
   return true;
 }
 
@@ -417,13 +484,17 @@ bool FactBase::replace_fact(Symbol predicate, std::span<const Term> old_argument
   assert(old_arguments.size() == new_arguments.size());
   const PredicateKey key{predicate, static_cast<std::uint32_t>(new_arguments.size())};
   Relation& r = relation_for(key);
-  const int replaced = r.replace(old_arguments, new_arguments);
+  // Plain: the relation never held a compound term (so neither do the old arguments, when present), and
+  // the new ones are none.
+  const bool plain = !r.holds_compounds_ && !any_compound(new_arguments);
+  const int replaced = r.replace(old_arguments, new_arguments, plain);
   if (replaced < 0) {
     // Replacing a fact by itself changes nothing; else the old value goes and the new one stays.
     if (!std::equal(old_arguments.begin(), old_arguments.end(), new_arguments.begin()) &&
         r.erase(old_arguments)) {
       --size_;
       record_change(ChangeKind::retracted, r, old_arguments);
+      r.release_freed_row();
     }
     return false;
   }
@@ -434,7 +505,8 @@ bool FactBase::replace_fact(Symbol predicate, std::span<const Term> old_argument
     record_change(ChangeKind::asserted, r, new_arguments);
     return true;
   }
-  journal_.record_replace(key, r.index_, old_arguments, new_arguments, r.changed_epoch_ != journal_.epoch());
+  journal_.record_replace(key, r.index_, old_arguments, new_arguments, r.changed_epoch_ != journal_.epoch(),
+                          plain);
   r.changed_epoch_ = journal_.epoch();
   return true;
 }
