@@ -183,6 +183,9 @@ class ForksPlanningLayer final : public domains::AgentLayers {
       context_.bbc.send_message(kb::Term::compound(
           "tell",
           {kb::Term::symbol("dock"), kb::Term::compound("failed", {*order, kb::Term::string(e.reason)})}));
+      // The forklift no longer intends the order: its CC stops renewing the contract, so the dock gives
+      // the order to another even when the failure report is lost on the way.
+      mental().retract_fact(order_goal_, std::array<kb::Term, 2>{*order, e.goal});
     }
   }
 
