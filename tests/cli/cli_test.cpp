@@ -10,43 +10,17 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include "tests/command_run.h"
 
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using interrap::tests::CliRun;
+using interrap::tests::read_file;
 
-// Runs the CLI with arguments (already shell-quoted), capturing stdout and stderr separately.
+// Runs the CLI with arguments (already shell-quoted), capturing stdout and stderr separately; `raw`: the
+// whole command line is given.
 CliRun run_cli(const std::string& args, bool raw = false) {
-  // One file per process and test: ctest runs tests of this program in parallel.
-  const std::string err_file = ::testing::TempDir() + "cli_stderr_" + std::to_string(getpid()) + "_" +
-                               ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".txt";
-  const std::string command = (raw ? args : std::string(INTERRAP_CLI) + " " + args) + " 2>" + err_file;
-  CliRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buffer{};
-  std::size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
-    r.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  if (FILE* f = fopen(err_file.c_str(), "r")) {
-    while ((n = fread(buffer.data(), 1, buffer.size(), f)) > 0)
-      r.err.append(buffer.data(), n);
-    fclose(f);
-  }
-  return r;
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  return interrap::tests::run_command(raw ? args : std::string(INTERRAP_CLI) + " " + args);
 }
 
 // A file name in the test's temporary directory, unique per process and test.

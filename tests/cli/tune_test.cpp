@@ -11,46 +11,20 @@
 #include <string>
 
 #include "reactor/selection.h"
+#include "tests/command_run.h"
 
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using interrap::tests::CliRun;
+using interrap::tests::read_file;
 
-// A file name in the test's temporary directory, unique per process and test.
 std::string temp_path(const std::string& name) {
-  return ::testing::TempDir() + std::to_string(getpid()) + "_" +
-         ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + name;
+  return interrap::tests::test_temp_path(name);
 }
 
 // Runs `interrap ARGS`, capturing stdout and stderr separately.
 CliRun run_cli(const std::string& args) {
-  const std::string err_file = temp_path("stderr.txt");
-  const std::string command = std::string(INTERRAP_CLI) + " " + args + " 2>" + err_file;
-  CliRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buffer{};
-  std::size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
-    r.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream err(err_file, std::ios::binary);
-  std::ostringstream text;
-  text << err.rdbuf();
-  r.err = text.str();
-  return r;
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  return interrap::tests::run_command(std::string(INTERRAP_CLI) + " " + args);
 }
 
 void write_file(const std::string& path, const std::string& text) {

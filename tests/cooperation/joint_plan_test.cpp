@@ -24,6 +24,7 @@
 #include "domains/simulation.h"
 #include "kb/blackboard.h"
 #include "kb/printer.h"
+#include "tests/command_run.h"
 
 namespace interrap::cooperation {
 namespace {
@@ -180,22 +181,11 @@ INSTANTIATE_TEST_SUITE_P(BothWorlds, CrowdedDock,
                                   std::to_string(info.param.seed);
                          });
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-};
+// `interrap ARGS`, its stdout and stderr together.
+using tests::CliRun;
 
 CliRun run_cli(const std::string& args) {
-  CliRun r;
-  FILE* pipe = popen((std::string(INTERRAP_CLI) + " " + args + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  std::size_t n;
-  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0)
-    r.out.append(buffer, n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return tests::run_command(std::string(INTERRAP_CLI) + " " + args, /*merge_stderr=*/true);
 }
 
 std::size_t count(const std::string& text, const std::string& what) {

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "tests/command_run.h"
 #include "warehouse/lacam_result.h"
 #include "warehouse/movingai.h"
 #include "warehouse/validator.h"
@@ -20,40 +21,20 @@ namespace {
 const std::string kTestsDir = std::string(INTERRAP_SOURCE_DIR) + "/tests/mapf";
 const std::string kWarehouseDir = std::string(INTERRAP_DATA_DIR) + "/mapf";
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using interrap::tests::CliRun;
 
 std::string temp_file(const std::string& what) {
-  return ::testing::TempDir() + "mapf_" + std::to_string(getpid()) + "_" +
-         ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + what;
+  return interrap::tests::test_temp_path(what);
 }
 
 std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
+  return interrap::tests::read_file(path);
 }
 
 // Runs `interrap mapf ARGS` in tests/mapf, so that diagnostics name the files as given.
 CliRun mapf(const std::string& args) {
-  const std::string err_file = temp_file("stderr.txt");
-  const std::string command =
-      "cd " + kTestsDir + " && " + std::string(INTERRAP_CLI) + " mapf " + args + " 2>" + err_file;
-  CliRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buffer{};
-  std::size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
-    r.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = slurp(err_file);
-  return r;
+  return interrap::tests::run_command("cd '" + kTestsDir + "' && '" + std::string(INTERRAP_CLI) + "' mapf " +
+                                      args);
 }
 
 TEST(MapfCli, UnknownCellIsAPositionedErrorAndExit2) {

@@ -20,6 +20,7 @@
 #include "kb/diagnostic.h"
 #include "reactor/pattern_library.h"
 #include "reactor/pattern_printer.h"
+#include "tests/command_run.h"
 
 namespace {
 
@@ -146,31 +147,13 @@ TEST(PatternCorpus, GoodFilesRoundTripThroughThePrinter) {
 
 // interrap check ----------------------------------------------------------------------------------
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using interrap::tests::CliRun;
 
 // Runs `interrap ARGS` in tests/patterns (so files are named as in the .expected files), capturing
 // stdout and stderr separately.
 CliRun run_cli(const std::string& args) {
-  // One file per process and test: ctest runs tests of this program in parallel.
-  const std::string err_file = ::testing::TempDir() + "pattern_corpus_stderr_" + std::to_string(getpid()) +
-                               "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".txt";
-  const std::string command = "cd '" + kPatternsDir.string() + "' && '" + std::string(INTERRAP_CLI) + "' " +
-                              args + " 2>'" + err_file + "'";
-  CliRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buffer{};
-  std::size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
-    r.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = read_file(err_file);
-  return r;
+  return interrap::tests::run_command("cd '" + kPatternsDir.string() + "' && '" + std::string(INTERRAP_CLI) +
+                                      "' " + args);
 }
 
 TEST(PatternCheckCommand, BadFileExitsOneWithTheDiagnosticsOnStderr) {
