@@ -203,6 +203,25 @@ void BrokerProcess::kill() {
   if (running()) signal_and_wait(SIGKILL);
 }
 
+bool BrokerProcess::save_database(std::chrono::milliseconds timeout) {
+  if (!running()) return false;
+  const std::filesystem::path db = options_.work_dir / "persistence" / "mosquitto.db";
+  std::error_code ec;
+  const auto before = std::filesystem::last_write_time(db, ec);
+  const bool existed = !ec;
+  // The file's time has the file system's resolution: a save in the same tick as the last one would
+  // look unchanged, so wait for the clock to move on first.
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ::kill(pid_, SIGUSR1);
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const auto now = std::filesystem::last_write_time(db, ec);
+    if (!ec && (!existed || now > before)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
 void BrokerProcess::signal_and_wait(int signal) {
   ::kill(pid_, signal);
   int status = 0;

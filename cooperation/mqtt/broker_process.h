@@ -3,6 +3,7 @@
 // (cooperation/mqtt/broker/mosquitto.conf) with its listener, paths and user replaced: what the MQTT
 // tests and benchmarks talk to, and what `interrap run --processes` would start.
 
+#include <chrono>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -50,6 +51,11 @@ class BrokerProcess {
   void stop();
   /// SIGKILL and wait: a crash, nothing saved beyond the last autosave.
   void kill();
+  /// Asks the running broker to write its persistence database now (SIGUSR1) and waits until the file
+  /// is newer than before, at most `timeout`; false when it was not written in time. What a test runs
+  /// before a kill, so that what the broker held is on disk however loaded the machine is (the
+  /// one-second autosave is a lower bound only).
+  bool save_database(std::chrono::milliseconds timeout = std::chrono::seconds(10));
   bool running() const { return pid_ > 0; }
 
   int port() const { return port_; }

@@ -505,14 +505,14 @@ TEST_F(MqttTransportTest, QueuedMessagesSurviveABrokerRestart) {
   EXPECT_EQ(alice->mqtt_counters().connections, 2u);
 }
 
-// ... and a kill -9, once the broker's one-second autosave (mosquitto.conf) has passed.
+// ... and a kill -9 once the broker has saved its database (as its one-second autosave does).
 TEST_F(MqttTransportTest, QueuedMessagesSurviveABrokerKilledAfterAutosave) {
   agent("bob").reset();
   auto alice = agent("alice");
   for (int i = 0; i < 20; ++i)
     alice->send(numbered(i), 1.0);
   ASSERT_TRUE(alice->flush(5s));
-  std::this_thread::sleep_for(2500ms);
+  ASSERT_TRUE(broker_->save_database());  // what the autosave does within a second, now
   broker_->kill();
   broker_->start();
   auto bob = agent("bob");
@@ -529,7 +529,7 @@ TEST_F(MqttTransportTest, NoMessageLostWhenTheBrokerIsKilledWhileSending) {
   for (int i = 0; i < 50; ++i)
     alice->send(numbered(i), 1.0);
   ASSERT_TRUE(await(*bob, "bob", 50));
-  std::this_thread::sleep_for(1500ms);  // bob's subscription is in the broker's database (autosave 1 s)
+  ASSERT_TRUE(broker_->save_database());  // bob's subscription is in the broker's database
   broker_->kill();
   ASSERT_TRUE(alice->wait_until([&] { return !alice->connected("alice") && !bob->connected("bob"); }, 10s));
   for (int i = 50; i < 100; ++i)
