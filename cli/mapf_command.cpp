@@ -185,10 +185,13 @@ void add_mapf_command(CLI::App& app, int& exit_code) {
   mapf->add_option("--out", options->out, "Write the result in LaCAM3's format");
   mapf->add_option("--summary-json", options->summary_json, "Write the summary as JSON");
   mapf->add_option("--svg", options->svg, "Write an SVG replay (plays in a browser), 0.1 s a time step");
-  mapf->add_flag("--lifelong", options->lifelong, "Lifelong mode: tasks arrive over time (not built yet)");
+  CLI::Option* lifelong = mapf->add_flag("--lifelong", options->lifelong,
+                                         "Lifelong mode: tasks arrive over time (not built yet)");
+  // Without --lifelong they would mean nothing: an error, not a silent ignore.
   mapf->add_option("--steps", options->steps, "Lifelong mode: time steps to run")
-      ->check(whole_number_at_least(1));
-  mapf->add_option("--seed", options->seed, "Lifelong mode: seed of the tasks");
+      ->check(whole_number_at_least(1))
+      ->needs(lifelong);
+  mapf->add_option("--seed", options->seed, "Lifelong mode: seed of the tasks")->needs(lifelong);
   mapf->callback([options, &exit_code] { exit_code = run_mapf(*options); });
 }
 

@@ -142,6 +142,15 @@ TEST(MapfCli, LifelongModeIsRefusedUntilBuilt) {
   EXPECT_EQ(r.err,
             "interrap mapf: error: --lifelong is not built yet; only the one-shot mode runs "
             "(docs/warehouse.md)\n");
+  // The lifelong mode's options mean nothing without it: an error, not a silent ignore.
+  const CliRun steps = mapf("good.map good.scen --agents 1 --steps 10");
+  EXPECT_EQ(steps.exit_code, 2);
+  EXPECT_EQ(steps.err,
+            "interrap: error: --steps requires --lifelong (interrap mapf --help lists the options)\n");
+  const CliRun seed = mapf("good.map good.scen --agents 1 --seed 3");
+  EXPECT_EQ(seed.exit_code, 2);
+  EXPECT_EQ(seed.err,
+            "interrap: error: --seed requires --lifelong (interrap mapf --help lists the options)\n");
 }
 
 TEST(MapfCli, WarehouseResultFileIsByteIdenticalForOneAndTwoThreads) {
