@@ -3,8 +3,8 @@
 //               [--params FILE] [-o OUT.yaml] [--jobs N] [--quiet]
 //
 // Tunes the parameters of DynamicPrioritySelection (section 4.3: priorities from the degree of
-// satisfaction) with NLopt over the training seeds of a scenario, then runs the defaults and the tuned
-// parameters on the held-out test seeds and compares them (docs/cli.md).
+// satisfaction) with NLopt over the training seeds of a scenario, then runs static selection, the
+// default parameters and the tuned ones on the held-out test seeds and compares them (docs/cli.md).
 
 #include <yaml-cpp/yaml.h>
 
@@ -267,19 +267,20 @@ Evaluation summarise(std::vector<SeedResult> seeds) {
   return e;
 }
 
-// More orders done; then the lower mean order time; then fewer collisions.
+// More orders done; then fewer collisions (a robot that touches less is safer); then the lower mean
+// order time.
 bool better(const Evaluation& a, const Evaluation& b) {
   if (a.mean_done != b.mean_done) return a.mean_done > b.mean_done;
-  if (a.mean_order_time != b.mean_order_time) return a.mean_order_time < b.mean_order_time;
-  return a.mean_collisions < b.mean_collisions;
+  if (a.mean_collisions != b.mean_collisions) return a.mean_collisions < b.mean_collisions;
+  return a.mean_order_time < b.mean_order_time;
 }
 
 // The scalar NLopt maximises: orders done, then the two tie-breakers scaled so that neither can
-// outweigh one order more on one seed (for up to 1000 seeds).
+// outweigh one order more on one seed (for up to 1000 seeds), and the order time not one collision.
 double score(const Evaluation& e, double time_limit) {
   const double time = std::isfinite(e.mean_order_time) ? e.mean_order_time : time_limit;
-  return e.mean_done - 1e-4 * std::min(time / std::max(time_limit, 1.0), 1.0) -
-         1e-7 * e.mean_collisions / (1.0 + e.mean_collisions);
+  return e.mean_done - 1e-4 * e.mean_collisions / (1.0 + e.mean_collisions) -
+         1e-7 * std::min(time / std::max(time_limit, 1.0), 1.0);
 }
 
 class Evaluator {
@@ -295,7 +296,9 @@ class Evaluator {
         faults_(std::move(faults)),
         jobs_(jobs) {}
 
-  Evaluation evaluate(const std::vector<std::pair<std::string, double>>& params,
+  /// Every seed of `seeds` with dynamic selection set to `params`, or with static selection when
+  /// `params` is empty.
+  Evaluation evaluate(const std::optional<std::vector<std::pair<std::string, double>>>& params,
                       const SeedRange& seeds) const {
     std::vector<SeedResult> results(seeds.size());
     std::atomic<std::size_t> next{0};
@@ -323,17 +326,22 @@ class Evaluator {
   }
 
  private:
-  SeedResult run_seed(const std::vector<std::pair<std::string, double>>& params, std::uint64_t seed) const {
+  SeedResult run_seed(const std::optional<std::vector<std::pair<std::string, double>>>& params,
+                      std::uint64_t seed) const {
     domains::RunOptions options;
     options.world = world_;
     options.seed = seed;
     options.faults = faults_;
-    options.selection = [params] {
-      auto s = std::make_unique<reactor::DynamicPrioritySelection>();
-      for (const auto& [name, value] : params)
-        s->set_parameter(name, value);
-      return s;
-    };
+    if (params) {
+      options.selection = [params = *params] {
+        auto s = std::make_unique<reactor::DynamicPrioritySelection>();
+        for (const auto& [name, value] : params)
+          s->set_parameter(name, value);
+        return s;
+      };
+    } else {
+      options.selection = [] { return std::make_unique<reactor::StaticPrioritySelection>(); };
+    }
     if (plans_ != nullptr) options.layers = domains::forks_planning_layers(*plans_);
     if (agents_ == "cooperative") options.allocation = domains::contract_net_allocation();
     domains::Simulation simulation(scenario_, library_, std::move(options));
@@ -561,7 +569,9 @@ int tune(const TuneCommandOptions& options) {
   const Evaluation train_start = cache.at(x);
   const Evaluation train_tuned = *best;
 
-  // The held-out seeds: the defaults against the tuned parameters.
+  // The held-out seeds: static selection (what a run uses without a parameter file), the defaults
+  // and the tuned parameters.
+  const Evaluation test_static = evaluator.evaluate(std::nullopt, *test);
   const Evaluation test_defaults = evaluator.evaluate(values_of(defaults), *test);
   const Evaluation test_tuned = evaluator.evaluate(values_of(tuned), *test);
 
@@ -582,18 +592,26 @@ int tune(const TuneCommandOptions& options) {
                     "[" + number_text(tuned[i].lower) + ", " + number_text(tuned[i].upper) + "]"});
   print_table(out, rows);
   out << "\nheld-out seeds " << test->text() << " (orders done of " << test_defaults.total
-      << ", mean order time, collisions):\n\n";
-  rows = {{"seed", "defaults: done", "time (s)", "collisions", "tuned: done", "time (s)", "collisions"}};
+      << ", collisions, mean order time):\n\n";
+  rows = {{"seed", "static: done", "collisions", "time (s)", "defaults: done", "collisions", "time (s)",
+           "tuned: done", "collisions", "time (s)"}};
+  auto seed_cells = [](std::vector<std::string>& row, const SeedResult& r) {
+    row.insert(row.end(),
+               {std::to_string(r.done), std::to_string(r.collisions), fixed(r.mean_order_time(), 1)});
+  };
+  auto mean_cells = [](std::vector<std::string>& row, const Evaluation& e) {
+    row.insert(row.end(), {fixed(e.mean_done, 2), fixed(e.mean_collisions, 1), fixed(e.mean_order_time, 1)});
+  };
   for (std::size_t i = 0; i < test_defaults.seeds.size(); ++i) {
-    const SeedResult& d = test_defaults.seeds[i];
-    const SeedResult& t = test_tuned.seeds[i];
-    rows.push_back({std::to_string(d.seed), std::to_string(d.done), fixed(d.mean_order_time(), 1),
-                    std::to_string(d.collisions), std::to_string(t.done), fixed(t.mean_order_time(), 1),
-                    std::to_string(t.collisions)});
+    std::vector<std::string> row{std::to_string(test_defaults.seeds[i].seed)};
+    for (const Evaluation* e : {&test_static, &test_defaults, &test_tuned})
+      seed_cells(row, e->seeds[i]);
+    rows.push_back(std::move(row));
   }
-  rows.push_back({"mean", fixed(test_defaults.mean_done, 2), fixed(test_defaults.mean_order_time, 1),
-                  fixed(test_defaults.mean_collisions, 1), fixed(test_tuned.mean_done, 2),
-                  fixed(test_tuned.mean_order_time, 1), fixed(test_tuned.mean_collisions, 1)});
+  std::vector<std::string> mean_row{"mean"};
+  for (const Evaluation* e : {&test_static, &test_defaults, &test_tuned})
+    mean_cells(mean_row, *e);
+  rows.push_back(std::move(mean_row));
   print_table(out, rows);
   auto same_runs = [](const Evaluation& e) {
     return std::all_of(e.seeds.begin(), e.seeds.end(), [&](const SeedResult& s) {
@@ -606,17 +624,22 @@ int tune(const TuneCommandOptions& options) {
     out << "\nnote: every seed gave the same run: without faults the seed changes nothing in the grid world\n"
            "(it seeds the KHEPERA noise and the faults), so the held-out seeds repeat the training runs;\n"
            "add --fault drop:0.05 (or another seeded fault) or --world khepera to vary them\n";
-  const bool beats = better(test_tuned, test_defaults);
-  const bool worse = better(test_defaults, test_tuned);
-  out << "\ntuned "
-      << (beats   ? "beats"
-          : worse ? "is worse than"
-                  : "ties with")
-      << " the defaults on the held-out seeds: "
-      << signed_fixed(test_tuned.mean_done - test_defaults.mean_done, 2) << " orders done per seed, "
-      << signed_fixed(test_tuned.mean_order_time - test_defaults.mean_order_time, 1) << " s mean order time, "
-      << signed_fixed(test_tuned.mean_collisions - test_defaults.mean_collisions, 1)
-      << " collisions per seed\n";
+  auto verdict = [&](const Evaluation& other, std::string_view name) {
+    const bool beats = better(test_tuned, other), worse = better(other, test_tuned);
+    out << "tuned "
+        << (beats   ? "beats"
+            : worse ? "is worse than"
+                    : "ties with")
+        << " " << name
+        << " on the held-out seeds: " << signed_fixed(test_tuned.mean_done - other.mean_done, 2)
+        << " orders done per seed, " << signed_fixed(test_tuned.mean_collisions - other.mean_collisions, 1)
+        << " collisions per seed, " << signed_fixed(test_tuned.mean_order_time - other.mean_order_time, 1)
+        << " s mean order time\n";
+    return worse;
+  };
+  out << "\n";
+  const bool worse = verdict(test_static, "static selection");
+  verdict(test_defaults, "the default parameters");
 
   const bool json = options.out.size() >= 5 && options.out.compare(options.out.size() - 5, 5, ".json") == 0;
   out_file << params_text(
@@ -626,8 +649,9 @@ int tune(const TuneCommandOptions& options) {
            " agents",
        "training seeds " + train->text() + ", " + std::to_string(spent) + " evaluations of " +
            options.algorithm + ": " + fixed(train_tuned.mean_done, 2) + " orders done",
-       "held-out seeds " + test->text() + ": defaults " + fixed(test_defaults.mean_done, 2) + ", tuned " +
-           fixed(test_tuned.mean_done, 2) + " orders done"});
+       "held-out seeds " + test->text() + ": static " + fixed(test_static.mean_done, 2) + " done, " +
+           fixed(test_static.mean_collisions, 1) + " collisions; tuned " + fixed(test_tuned.mean_done, 2) +
+           " done, " + fixed(test_tuned.mean_collisions, 1) + " collisions"});
   out_file.close();
   if (!out_file) {
     std::cerr << "interrap tune: error: -o: cannot write '" << options.out << "'\n";
@@ -650,10 +674,10 @@ void add_tune_command(CLI::App& app, int& exit_code) {
       "tune", "Tune the degree-of-satisfaction priorities of pattern selection with NLopt");
   tune_app->footer(
       "Tunes the DynamicPrioritySelection parameters over the training seeds (score: orders done, then\n"
-      "the lower mean order time, then fewer collisions), then compares defaults and tuned on the\n"
-      "held-out test seeds. Without SCENARIO, tunes on domains/forks/scenarios/crowded.yaml (built in).\n"
-      "Exit 0 when tuned is at least as good as the defaults on the test seeds, 1 when it is worse,\n"
-      "2 for input errors.\n\n"
+      "fewer collisions, then the lower mean order time), then compares static selection, the defaults\n"
+      "and tuned on the held-out test seeds. Without SCENARIO, tunes on\n"
+      "domains/forks/scenarios/crowded.yaml (built in). Exit 0 when tuned is at least as good as static\n"
+      "selection on the test seeds, 1 when it is worse, 2 for input errors.\n\n"
       "Examples:\n  interrap tune -o tuned.yaml\n"
       "  interrap tune domains/forks/scenarios/tiny.yaml --budget 10 --train-seeds 1..3 --test-seeds 11..13\n"
       "  interrap tune --params tuned.yaml --algorithm LN_BOBYQA --budget 30 -o tuned2.yaml");
@@ -672,7 +696,7 @@ void add_tune_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   tune_app
       ->add_option("--test-seeds,--holdout", options->test_seeds,
-                   "Held-out seeds defaults and tuned are compared on")
+                   "Held-out seeds static, defaults and tuned are compared on")
       ->capture_default_str();
   tune_app->add_option("--budget,--evals", options->budget, "Evaluations (each runs every training seed)")
       ->capture_default_str();

@@ -90,6 +90,7 @@ void BehaviourComponent::Impl::select_and_execute() {
     c.pattern = i.pattern;
     c.maslow_class = p.maslow_class;
     c.cycles_waiting = cycle() - i.last_run_cycle;
+    c.cycles_run = i.cycles_run;
     if (dos) c.dos = degree_of_satisfaction(s);
     candidates.push_back(c);
     slots.push_back(s);

@@ -50,6 +50,7 @@ struct Instance {
   std::vector<std::uint8_t> exception_state;
   std::uint64_t activated_cycle = 0;
   std::uint64_t last_run_cycle = 0;
+  std::uint64_t cycles_run = 0;  // cycles its body executed: the resources it consumed (selection.h)
   std::optional<std::uint64_t> request;
 };
 

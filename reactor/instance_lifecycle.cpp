@@ -65,6 +65,7 @@ std::int32_t BehaviourComponent::Impl::create(std::int32_t pattern, const kb::Bi
   }
   inst.activated_cycle = cycle();
   inst.last_run_cycle = cycle();
+  inst.cycles_run = 0;
   inst.request = request;
   active.push_back(slot);
   instances_of[static_cast<std::size_t>(pattern)].push_back(slot);

@@ -246,6 +246,7 @@ void BehaviourComponent::Impl::execute_pattern(std::int32_t slot) {
   Instance& inst = pool[static_cast<std::size_t>(slot)];
   inst.started = true;
   inst.last_run_cycle = cycle();
+  ++inst.cycles_run;
   const std::uint64_t id = inst.id;
   std::vector<Frame> frames = std::move(inst.frames);
   std::uint32_t depth = inst.block_depth;

@@ -17,10 +17,20 @@ std::size_t StaticPrioritySelection::select(std::span<const SelectionCandidate> 
 
 DynamicPrioritySelection::DynamicPrioritySelection() = default;
 
+namespace {
+// Cycles counted by the priority's resource and waiting terms, as a fraction of this horizon: a
+// pattern that has run or waited 100 cycles (10 s of the KHEPERA's 0.1 s cycle, 100 grid steps) has
+// the whole weight, so neither term grows without bound over a long run.
+constexpr std::uint64_t kCycleHorizon = 100;
+
+double cycle_fraction(std::uint64_t cycles) {
+  return static_cast<double>(std::min(cycles, kCycleHorizon)) / static_cast<double>(kCycleHorizon);
+}
+}  // namespace
+
 double DynamicPrioritySelection::priority(const SelectionCandidate& c) const {
-  const double waiting = static_cast<double>(std::min<std::uint64_t>(c.cycles_waiting, 100)) / 100.0;
   return class_weight_[static_cast<std::size_t>(c.maslow_class)] + dos_weight_ * c.dos +
-         waiting_weight_ * waiting;
+         resource_weight_ * cycle_fraction(c.cycles_run) + waiting_weight_ * cycle_fraction(c.cycles_waiting);
 }
 
 std::size_t DynamicPrioritySelection::select(std::span<const SelectionCandidate> candidates) const {
@@ -43,7 +53,10 @@ std::vector<SelectionParameter> DynamicPrioritySelection::parameters() const {
       {"class_weight.task", class_weight_[1], 0.0, 10.0, "base priority of task patterns (transport orders)"},
       {"class_weight.social", class_weight_[2], 0.0, 10.0, "base priority of social patterns (help others)"},
       {"class_weight.optimisation", class_weight_[3], 0.0, 10.0, "base priority of optimisation patterns"},
-      {"dos_weight", dos_weight_, -5.0, 5.0, "weight of the degree of satisfaction"},
+      {"dos_weight", dos_weight_, -5.0, 5.0,
+       "weight of the degree of satisfaction (how much of the goal is achieved)"},
+      {"resource_weight", resource_weight_, -5.0, 5.0,
+       "weight of the cycles a pattern has run (the resources it consumed, up to 100)"},
       {"waiting_weight", waiting_weight_, 0.0, 5.0, "weight of the cycles a pattern has waited (up to 100)"},
   };
 }
@@ -59,6 +72,10 @@ bool DynamicPrioritySelection::set_parameter(std::string_view name, double value
   }
   if (name == "dos_weight") {
     dos_weight_ = value;
+    return true;
+  }
+  if (name == "resource_weight") {
+    resource_weight_ = value;
     return true;
   }
   if (name == "waiting_weight") {

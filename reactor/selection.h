@@ -23,6 +23,7 @@ struct SelectionCandidate {
   MaslowClass maslow_class = MaslowClass::task;
   double dos = 0.0;                  ///< degree of satisfaction in [0, 1], when the strategy needs it
   std::uint64_t cycles_waiting = 0;  ///< cycles since the instance last executed (or was activated)
+  std::uint64_t cycles_run = 0;      ///< cycles the instance has executed: the resources it consumed
 };
 
 /// A named numeric parameter with its range, so tools (interrap tune) can list and sweep them.
@@ -60,10 +61,13 @@ class StaticPrioritySelection final : public SelectionStrategy {
   std::string_view name() const override { return "static"; }
 };
 
-/// Dynamic priorities from the degree of satisfaction:
-///   priority = class_weight[class] + dos_weight * DoS + waiting_weight * min(cycles_waiting, 100) / 100
+/// Dynamic priorities from the degree of satisfaction (section 4.3: "a function of the amount of
+/// resources consumed by the pattern, and of how much of the goal ... has already been achieved"):
+///   priority = class_weight[class] + dos_weight * DoS + resource_weight * min(cycles_run, 100) / 100
+///              + waiting_weight * min(cycles_waiting, 100) / 100
 /// A negative dos_weight favours patterns far from their goal, a positive one patterns close to
-/// finishing; waiting_weight keeps long-waiting patterns from starving.
+/// finishing; a negative resource_weight lowers patterns that have used many cycles (a positive one
+/// lets them finish what they started); waiting_weight keeps long-waiting patterns from starving.
 class DynamicPrioritySelection final : public SelectionStrategy {
  public:
   DynamicPrioritySelection();
@@ -78,6 +82,7 @@ class DynamicPrioritySelection final : public SelectionStrategy {
  private:
   std::array<double, 4> class_weight_{3.0, 2.0, 1.0, 0.0};
   double dos_weight_ = -0.5;
+  double resource_weight_ = 0.0;
   double waiting_weight_ = 0.25;
 };
 

@@ -116,7 +116,7 @@ TEST(Tune, BadParameterFilesNameTheirPosition) {
   const BadParams cases[] = {
       {"selection: dynamic\nparameters:\n  dos_weight: 1\n  speed: 2\n",
        ":4:3: error: unknown parameter 'speed' (the parameters: class_weight.physical, class_weight.task, "
-       "class_weight.social, class_weight.optimisation, dos_weight, waiting_weight)\n"},
+       "class_weight.social, class_weight.optimisation, dos_weight, resource_weight, waiting_weight)\n"},
       {"parameters:\n  dos_weight: [1\n", ":3:1: error: malformed YAML: end of sequence flow not found\n"},
       {"parameters:\n  dos_weight: fast\n",
        ":2:15: error: parameter 'dos_weight': expected a number, not 'fast'\n"},
@@ -192,9 +192,16 @@ TEST(Tune, EvaluationIsDeterministic) {
   EXPECT_EQ(second.exit_code, first.exit_code);
   const std::string table = held_out_table(first.out);
   ASSERT_FALSE(table.empty()) << first.out;
-  EXPECT_NE(table.find("held-out seeds 11..12 (orders done of 2, mean order time, collisions)"),
+  EXPECT_NE(table.find("held-out seeds 11..12 (orders done of 2, collisions, mean order time)"),
             std::string::npos)
       << table;
+  EXPECT_NE(table.find("| seed | static: done | collisions | time (s) | defaults: done |"), std::string::npos)
+      << table;
+  // The verdict is against static selection, which a run without a parameter file uses.
+  EXPECT_NE(
+      first.out.find(first.exit_code == 0 ? "tuned beats static selection" : "tuned is worse than static"),
+      std::string::npos)
+      << first.out;
   EXPECT_EQ(held_out_table(second.out), table);
   EXPECT_EQ(parameters_of(read_file(a)), parameters_of(read_file(b)));
   // The message drops make the two seeds differ, so the comparison is not trivially one run.

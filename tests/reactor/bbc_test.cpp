@@ -1033,19 +1033,22 @@ TEST(DynamicSelection, ParametersAreNamedWithRanges) {
   for (const auto& p : s.parameters())
     names.push_back(p.name);
   EXPECT_EQ(names, (Strings{"class_weight.physical", "class_weight.task", "class_weight.social",
-                            "class_weight.optimisation", "dos_weight", "waiting_weight"}));
+                            "class_weight.optimisation", "dos_weight", "resource_weight", "waiting_weight"}));
   const auto dos = s.parameters()[4];
   EXPECT_DOUBLE_EQ(dos.value, -0.5);
   EXPECT_DOUBLE_EQ(dos.lower, -5.0);
   EXPECT_DOUBLE_EQ(dos.upper, 5.0);
   EXPECT_TRUE(s.set_parameter("waiting_weight", 1.5));
-  EXPECT_DOUBLE_EQ(s.parameters()[5].value, 1.5);
+  EXPECT_DOUBLE_EQ(s.parameters()[6].value, 1.5);
+  EXPECT_TRUE(s.set_parameter("resource_weight", -2.0));
+  EXPECT_DOUBLE_EQ(s.parameters()[5].value, -2.0);
   EXPECT_FALSE(s.set_parameter("no_such_parameter", 1.0));
   reactor::SelectionCandidate c;
   c.maslow_class = reactor::MaslowClass::social;
   c.dos = 0.5;
   c.cycles_waiting = 300;  // counted up to 100
-  EXPECT_DOUBLE_EQ(s.priority(c), 1.0 - 0.25 + 1.5);
+  c.cycles_run = 25;
+  EXPECT_DOUBLE_EQ(s.priority(c), 1.0 - 0.25 - 2.0 * 0.25 + 1.5);
   reactor::StaticPrioritySelection st;
   EXPECT_TRUE(st.parameters().empty());
   EXPECT_FALSE(st.set_parameter("dos_weight", 1.0));
@@ -1074,6 +1077,10 @@ TEST(DynamicSelection, DosFromTheFractionOfPostConjunctsHolding) {
   EXPECT_DOUBLE_EQ(record->offered[0][0].dos, 1.0 / 3.0);
   EXPECT_DOUBLE_EQ(record->offered[1][0].dos, 2.0 / 3.0);
   EXPECT_DOUBLE_EQ(record->offered[2][0].dos, 1.0);
+  // The resources it consumed: the cycles it ran before each offer.
+  EXPECT_EQ(record->offered[0][0].cycles_run, 0u);
+  EXPECT_EQ(record->offered[1][0].cycles_run, 1u);
+  EXPECT_EQ(record->offered[2][0].cycles_run, 2u);
 }
 
 // The DoS reads the world only: variables of :post (or :dos) that the activation does not bind are
