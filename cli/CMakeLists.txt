@@ -6,9 +6,10 @@ add_library(interrap_cli_support STATIC render.cpp progress.cpp bench_report.cpp
 target_link_libraries(interrap_cli_support PUBLIC interrap::domains PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(interrap main.cpp check_command.cpp run_command.cpp plan_command.cpp compile_command.cpp
-  bench_command.cpp tune_command.cpp mapf_command.cpp)
+  bench_command.cpp tune_command.cpp mapf_command.cpp world_command.cpp agent_command.cpp
+  processes_command.cpp broker_flags.cpp)
 target_include_directories(interrap PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(interrap PRIVATE interrap_cli_support interrap::cooperation interrap::planner interrap::domains interrap::warehouse interrap::reactor
+target_link_libraries(interrap PRIVATE interrap_cli_support interrap::remote interrap::cooperation interrap::planner interrap::domains interrap::warehouse interrap::reactor
   interrap::kb CLI11::CLI11 nlohmann_json::nlohmann_json NLopt::nlopt yaml-cpp)
 install(TARGETS interrap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

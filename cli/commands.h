@@ -21,6 +21,12 @@ void add_check_command(CLI::App& app, int& exit_code);
 /// `interrap run [SCENARIO]`: run a loading-dock scenario.
 void add_run_command(CLI::App& app, int& exit_code);
 
+/// `interrap world`: the world process of a fleet in processes (cli/world_command.cpp).
+void add_world_command(CLI::App& app, int& exit_code);
+
+/// `interrap agent`: one agent process of a fleet in processes (cli/agent_command.cpp).
+void add_agent_command(CLI::App& app, int& exit_code);
+
 /// `interrap plan DOMAIN PROBLEM`: solve a total-order HDDL problem, print the plan in IPC 2020 format.
 void add_plan_command(CLI::App& app, int& exit_code);
 

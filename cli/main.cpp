@@ -85,6 +85,8 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   interrap::cli::add_check_command(app, exit_code);
   interrap::cli::add_run_command(app, exit_code);
+  interrap::cli::add_world_command(app, exit_code);
+  interrap::cli::add_agent_command(app, exit_code);
   interrap::cli::add_plan_command(app, exit_code);
   interrap::cli::add_compile_command(app, exit_code);
   interrap::cli::add_bench_command(app, exit_code);

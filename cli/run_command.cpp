@@ -22,6 +22,7 @@
 #include "cli/commands.h"
 #include "cli/progress.h"
 #include "cli/render.h"
+#include "cli/run_command.h"
 #include "domains/bounded_trace.h"
 #include "domains/forks/forks_agent.h"
 #include "domains/forks/forks_cooperation.h"
@@ -37,26 +38,6 @@ std::atomic<bool> stop_requested{false};
 extern "C" void on_interrupt(int) {
   stop_requested.store(true);
 }
-
-struct RunCommandOptions {
-  std::string scenario;
-  std::string world = "grid";
-  std::string agents = "cooperative";
-  std::vector<std::string> faults;
-  std::vector<std::string> patterns;
-  std::string params;
-  std::string selection;  // --selection static|dynamic; empty: the tuned file beside the scenario decides
-  std::optional<std::uint64_t> steps;
-  std::optional<std::uint64_t> seed;
-  std::string trace;
-  std::uint64_t max_trace_bytes = domains::kDefaultMaxTraceBytes;
-  std::string summary_json;
-  bool quiet = false;
-  std::string svg;   // --svg: the dock at the end, with every robot's path
-  std::string html;  // --html: the replay page
-  std::optional<std::uint64_t> record_every;
-  std::size_t collect_terms_after = domains::RunOptions{}.collect_terms_after;  // 0: never
-};
 
 // The summary as a table of two aligned columns (it reads as markdown too), then the failed orders.
 // The tuned selection parameters shipped beside a scenario for a world: SCENARIO-STEM.WORLD.params.yaml
@@ -233,7 +214,9 @@ bool open_output(std::ofstream& file, const std::string& path, const char* flag)
   return true;
 }
 
-int run(const RunCommandOptions& options) {
+}  // namespace
+
+std::unique_ptr<RunSetup> prepare_run(const RunCommandOptions& options, const char* command) {
   kb::Diagnostics diagnostics;
   std::optional<domains::Scenario> scenario;
   if (options.scenario.empty()) {
@@ -244,35 +227,79 @@ int run(const RunCommandOptions& options) {
   }
   if (!scenario) {
     std::cerr << diagnostics.format();
-    return kExitUsage;
+    return nullptr;
   }
   std::vector<domains::Fault> faults;
   for (const std::string& spec : options.faults) {
     std::string error;
     std::optional<domains::Fault> f = domains::parse_fault_option(spec, *scenario, error);
     if (!f) {
-      std::cerr << "interrap run: error: " << error << "\n";
-      return kExitUsage;
+      std::cerr << "interrap " << command << ": error: " << error << "\n";
+      return nullptr;
     }
     faults.push_back(std::move(*f));
   }
   const domains::WorldKind world =
       options.world == "khepera" ? domains::WorldKind::khepera : domains::WorldKind::grid;
   const bool planned = options.agents != "reactive";
-  reactor::PatternLibrary library;
+  auto setup = std::make_unique<RunSetup>();
+  setup->world = world;
+  reactor::PatternLibrary& library = setup->library;
   if (!domains::load_forklift_library(world, library, diagnostics, planned, options.patterns)) {
     std::cerr << diagnostics.format();
-    return kExitUsage;
+    return nullptr;
   }
-  std::optional<domains::ForksPlanLibrary> plans;
+  std::optional<domains::ForksPlanLibrary>& plans = setup->plans;
   if (planned) {
     plans = domains::ForksPlanLibrary::load(diagnostics);
     if (!plans) {
       std::cerr << diagnostics.format();
-      return kExitUsage;
+      return nullptr;
     }
   }
   if (options.seed) scenario->seed = *options.seed;
+  domains::RunOptions& run_options = setup->run_options;
+  run_options.world = world;
+  run_options.collect_terms_after = options.collect_terms_after;
+  run_options.steps = options.steps;
+  run_options.faults = std::move(faults);
+  // The tuned priorities: --params FILE, else the file shipped beside the scenario for this world
+  // (tuned_params_beside). Dynamic selection is the default where such a file exists.
+  std::string params = options.params;
+  if (params.empty() && options.selection != "static") params = tuned_params_beside(options.scenario, world);
+  const bool dynamic = options.selection == "dynamic" || (options.selection.empty() && !params.empty());
+  if (options.selection == "static" && !options.params.empty()) {
+    std::cerr << "error: --params sets dynamic priorities; it cannot go with --selection static\n";
+    return nullptr;
+  }
+  if (dynamic) {
+    // Every agent selects with dynamic priorities: tuned ones when there is a file, else the defaults.
+    auto prototype = std::make_shared<reactor::DynamicPrioritySelection>();
+    if (!params.empty() && !read_selection_params(params, *prototype, diagnostics)) {
+      std::cerr << diagnostics.format();
+      return nullptr;
+    }
+    run_options.selection = [prototype]() -> std::unique_ptr<reactor::SelectionStrategy> {
+      auto s = std::make_unique<reactor::DynamicPrioritySelection>();
+      for (const auto& p : prototype->parameters())
+        s->set_parameter(p.name, p.value);
+      return s;
+    };
+  }
+  if (plans) run_options.layers = domains::forks_planning_layers(*plans);
+  if (options.agents == "cooperative") run_options.allocation = domains::contract_net_allocation();
+  setup->selection =
+      dynamic ? "dynamic" + (params.empty() ? std::string(" (default parameters)") : " (" + params + ")")
+              : "static";
+  setup->scenario = std::move(*scenario);
+  return setup;
+}
+
+int run_simulation(const RunCommandOptions& options, const AgentHostingFactory& hosting) {
+  std::unique_ptr<RunSetup> setup = prepare_run(options, hosting ? "world" : "run");
+  if (!setup) return kExitUsage;
+  const domains::Scenario* scenario = &setup->scenario;
+  const domains::WorldKind world = setup->world;
   std::ofstream trace_file;
   std::unique_ptr<domains::BoundedTraceSink> trace;
   if (!options.trace.empty()) {
@@ -294,7 +321,7 @@ int run(const RunCommandOptions& options) {
   ProgressBar progress(std::cerr, scenario->time_limit, options.steps);
   SnapshotRecorder recorder(record_every);
   const auto started = std::chrono::steady_clock::now();
-  domains::RunOptions run_options;
+  domains::RunOptions& run_options = setup->run_options;
   if (show_progress || recording) {
     run_options.observer = [&](const domains::StepSnapshot& snapshot) {
       if (recording) recorder.record(snapshot);
@@ -303,44 +330,24 @@ int run(const RunCommandOptions& options) {
                         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
     };
   }
-  run_options.world = world;
-  run_options.collect_terms_after = options.collect_terms_after;
-  run_options.steps = options.steps;
   run_options.trace = trace.get();
   run_options.stop = &stop_requested;
-  run_options.faults = std::move(faults);
-  // The tuned priorities: --params FILE, else the file shipped beside the scenario for this world
-  // (tuned_params_beside). Dynamic selection is the default where such a file exists.
-  std::string params = options.params;
-  if (params.empty() && options.selection != "static") params = tuned_params_beside(options.scenario, world);
-  const bool dynamic = options.selection == "dynamic" || (options.selection.empty() && !params.empty());
-  if (options.selection == "static" && !options.params.empty()) {
-    std::cerr << "error: --params sets dynamic priorities; it cannot go with --selection static\n";
-    return kExitUsage;
+  std::unique_ptr<AgentHosting> hosted;
+  if (hosting) {
+    hosted = hosting(trace.get());
+    if (!hosted) return kExitUsage;
+    run_options.hosts = hosted->hosts();
   }
-  if (dynamic) {
-    // Every agent selects with dynamic priorities: tuned ones when there is a file, else the defaults.
-    auto prototype = std::make_shared<reactor::DynamicPrioritySelection>();
-    if (!params.empty() && !read_selection_params(params, *prototype, diagnostics)) {
-      std::cerr << diagnostics.format();
-      return kExitUsage;
-    }
-    run_options.selection = [prototype]() -> std::unique_ptr<reactor::SelectionStrategy> {
-      auto s = std::make_unique<reactor::DynamicPrioritySelection>();
-      for (const auto& p : prototype->parameters())
-        s->set_parameter(p.name, p.value);
-      return s;
-    };
-  }
-  if (plans) run_options.layers = domains::forks_planning_layers(*plans);
-  if (options.agents == "cooperative") run_options.allocation = domains::contract_net_allocation();
   stop_requested.store(false);
   auto previous = std::signal(SIGINT, on_interrupt);
-  domains::Simulation simulation(*scenario, library, run_options);
+  domains::Simulation simulation(*scenario, setup->library, run_options);
+  if (hosted && !hosted->start()) {
+    std::signal(SIGINT, previous);
+    return kExitUsage;
+  }
   domains::RunSummary summary = simulation.run();
-  summary.selection =
-      dynamic ? "dynamic" + (params.empty() ? std::string(" (default parameters)") : " (" + params + ")")
-              : "static";
+  if (hosted) hosted->finish();
+  summary.selection = setup->selection;
   std::signal(SIGINT, previous);
   progress.finish();
   if (recording) {
@@ -379,19 +386,9 @@ int run(const RunCommandOptions& options) {
   return summary.orders_done == summary.orders_total ? kExitOk : kExitGoalNotReached;
 }
 
-}  // namespace
-
-void add_run_command(CLI::App& app, int& exit_code) {
-  auto options = std::make_shared<RunCommandOptions>();
-  CLI::App* run_app = app.add_subcommand("run", "Run a loading-dock scenario with INTERRAP forklift agents");
-  run_app->footer(
-      "Without SCENARIO, runs the default dock (domains/forks/scenarios/default.yaml, built in).\n"
-      "Exit 0 when every order was done, 1 when some failed, 2 for input errors. Ctrl-C stops the run\n"
-      "and still prints the summary.\n\n"
-      "A progress bar goes to stderr when it is a terminal and the run takes over a second.\n\n"
-      "Examples:\n  interrap run domains/forks/scenarios/tiny.yaml --world grid --trace run.jsonl\n"
-      "  interrap run domains/forks/scenarios/crowded.yaml --world khepera --svg dock.svg --html "
-      "replay.html");
+void add_run_flags(CLI::App& app, RunCommandOptions& options_, bool outputs) {
+  CLI::App* run_app = &app;
+  RunCommandOptions* options = &options_;
   run_app->add_option("scenario", options->scenario, "Scenario file (YAML)");
   run_app->add_option("--world", options->world, "The world the agents act in")
       ->check(CLI::IsMember({"grid", "khepera"}))
@@ -421,6 +418,13 @@ void add_run_command(CLI::App& app, int& exit_code) {
   run_app->add_option("--steps", options->steps, "Stop after this many world steps")
       ->check(whole_number_at_least(1));
   run_app->add_option("--seed", options->seed, "Seed for the world's noise (overrides the scenario's)");
+  run_app
+      ->add_option("--collect-terms-after", options->collect_terms_after,
+                   "Collect the compound terms nothing holds after a step once this many were made "
+                   "since the last collection (0: never)")
+      ->check(whole_number_at_least(0))
+      ->capture_default_str();
+  if (!outputs) return;
   run_app->add_option("--trace", options->trace, "Write the BBC trace, one JSON line per agent cycle");
   run_app
       ->add_option("--max-trace-bytes", options->max_trace_bytes,
@@ -436,13 +440,66 @@ void add_run_command(CLI::App& app, int& exit_code) {
       ->add_option("--record-every", options->record_every,
                    "Keep every K-th step for --svg and --html (default: every 0.5 s of simulated time)")
       ->check(whole_number_at_least(1));
+}
+
+std::vector<std::string> run_flags(const RunCommandOptions& options, bool outputs) {
+  std::vector<std::string> args;
+  auto flag = [&args](const char* name, const std::string& value) {
+    args.push_back(name);
+    args.push_back(value);
+  };
+  if (!options.scenario.empty()) args.push_back(options.scenario);
+  flag("--world", options.world);
+  flag("--agents", options.agents);
+  for (const std::string& f : options.faults)
+    flag("--fault", f);
+  for (const std::string& p : options.patterns)
+    flag("--patterns", p);
+  if (!options.params.empty()) flag("--params", options.params);
+  if (!options.selection.empty()) flag("--selection", options.selection);
+  if (options.steps) flag("--steps", std::to_string(*options.steps));
+  if (options.seed) flag("--seed", std::to_string(*options.seed));
+  flag("--collect-terms-after", std::to_string(options.collect_terms_after));
+  if (!outputs) return args;
+  if (!options.trace.empty()) flag("--trace", options.trace);
+  flag("--max-trace-bytes", std::to_string(options.max_trace_bytes));
+  if (!options.summary_json.empty()) flag("--summary-json", options.summary_json);
+  if (options.quiet) args.push_back("--quiet");
+  if (!options.svg.empty()) flag("--svg", options.svg);
+  if (!options.html.empty()) flag("--html", options.html);
+  if (options.record_every) flag("--record-every", std::to_string(*options.record_every));
+  return args;
+}
+
+void add_run_command(CLI::App& app, int& exit_code) {
+  auto options = std::make_shared<RunCommandOptions>();
+  CLI::App* run_app = app.add_subcommand("run", "Run a loading-dock scenario with INTERRAP forklift agents");
+  run_app->footer(
+      "Without SCENARIO, runs the default dock (domains/forks/scenarios/default.yaml, built in).\n"
+      "Exit 0 when every order was done, 1 when some failed, 2 for input errors. Ctrl-C stops the run\n"
+      "and still prints the summary.\n\n"
+      "A progress bar goes to stderr when it is a terminal and the run takes over a second.\n\n"
+      "With --processes: a broker, a world process and one process per forklift on this machine, in\n"
+      "lockstep: the same summary and trace as in one process (docs/distribution.md).\n\n"
+      "Examples:\n  interrap run domains/forks/scenarios/tiny.yaml --world grid --trace run.jsonl\n"
+      "  interrap run domains/forks/scenarios/crowded.yaml --world khepera --svg dock.svg --html "
+      "replay.html");
+  add_run_flags(*run_app, *options, true);
+  run_app->add_flag("--processes", options->processes,
+                    "Run the world and each agent in a process of its own, over a broker started for "
+                    "the run (mosquitto, loopback, a password per agent)");
   run_app
-      ->add_option("--collect-terms-after", options->collect_terms_after,
-                   "Collect the compound terms nothing holds after a step once this many were made "
-                   "since the last collection (0: never)")
-      ->check(whole_number_at_least(0))
+      ->add_option("--step-deadline", options->step_deadline,
+                   "With --processes: seconds an agent may take over one cycle before it counts as "
+                   "crashed")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  run_app->callback([options, &exit_code] { exit_code = run(*options); });
+  run_app->add_option("--process-fault", options->process_faults,
+                      "With --processes, for tests: F:kill@N kills agent F's process (SIGKILL) after its "
+                      "N-th cycle, F:stall@N makes it never answer after its N-th cycle (repeatable)");
+  run_app->callback([options, &exit_code] {
+    exit_code = options->processes ? run_in_processes(*options) : run_simulation(*options);
+  });
 }
 
 }  // namespace interrap::cli

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "domains/agent_runtime.h"
 #include "domains/embedded.h"
 #include "domains/forks_problem.h"
 #include "domains/order_feasibility.h"
@@ -59,35 +60,10 @@ bool load_forklift_library(WorldKind world, reactor::PatternLibrary& library, kb
 
 namespace {
 
-// The WIF an agent sees: the world's interface for its forklift (perception and action), and the
-// agent's communication: the inbox the network fills and the post office its messages leave by. For a
-// planning forklift the abstraction interface (ForksAbstraction) is layered on the world's perception.
-class AgentInterface final : public reactor::LayeredWorldInterface {
- public:
-  explicit AgentInterface(reactor::WorldInterface& inner) : LayeredWorldInterface(inner) {}
-  void perceive(kb::FactBase& world) override {
-    lower().perceive(world);
-    if (abstraction) abstraction(world, inbox);
-  }
-  std::vector<kb::Term> receive() override { return std::exchange(inbox, {}); }
-  /// Messages to other agents, `tell(Receiver, Content)`, go through the simulation's post office.
-  void send(const kb::Term& message) override { post(message); }
-
-  std::vector<kb::Term> inbox;
-  std::function<void(const kb::Term&)> post;
-  /// The abstraction interface of a planning forklift, run after perception with the inbox.
-  std::function<void(kb::FactBase&, std::span<const kb::Term>)> abstraction;
-};
-
 struct Agent {
   std::string id;
-  kb::Blackboard blackboard;
-  std::unique_ptr<AgentInterface> wif;
-  std::unique_ptr<reactor::PatternLibrary> library;  // the agent's own, when it has upper layers
-  std::unique_ptr<reactor::BehaviourComponent> bbc;
-  std::unique_ptr<ForksAbstraction> abstraction;
-  std::unique_ptr<AgentContext> context;
-  std::unique_ptr<AgentLayers> layers;
+  AgentPort port;  // the world's side of its WIF
+  std::unique_ptr<AgentHost> host;
   int order = -1;  // index into orders, or -1 when idle
   // What the last snapshot saw of the agent's counters, to tell this step's events.
   std::uint64_t seen_blocked = 0, seen_reactors = 0;
@@ -95,7 +71,7 @@ struct Agent {
   bool crashed = false;  // a crash fault happened: the agent does nothing any more
 
   /// A message for the agent: it waits in its WIF's inbox for the BBC's next cycle, which passes it up.
-  void deliver(const kb::Term& message) { wif->inbox.push_back(message); }
+  void deliver(const kb::Term& message) { port.inbox.push_back(message); }
 };
 
 std::string json_escape(std::string_view s) {
@@ -211,33 +187,12 @@ struct Simulation::Impl final : OrderOffice {
     for (std::size_t i = 0; i < scenario_.forklifts.size(); ++i) {
       auto a = std::make_unique<Agent>();
       a->id = scenario_.forklifts[i].id;
-      a->wif = std::make_unique<AgentInterface>(world_interface(i));
-      a->wif->post = [this, i](const kb::Term& m) { route_message(i, m); };
-      reactor::BehaviourOptions bbc_options;
-      bbc_options.trace = options.trace;
-      bbc_options.agent = a->id;
-      seed_knowledge(*a);
-      const reactor::PatternLibrary* own = &library;
-      if (options.layers) {
-        // A planning agent: its own library, which its PBC extends, and the abstraction interface.
-        a->library = std::make_unique<reactor::PatternLibrary>(library);
-        own = a->library.get();
-        a->abstraction = std::make_unique<ForksAbstraction>(scenario_, a->id);
-        a->abstraction->seed(a->blackboard.behaviour_view().world());
-        a->blackboard.behaviour_view().world().begin_cycle();
-        a->wif->abstraction = [this, i](kb::FactBase& wm, std::span<const kb::Term> inbox) {
-          agents[i]->abstraction->perceive(wm, inbox);
-        };
-      }
-      a->bbc = std::make_unique<reactor::BehaviourComponent>(
-          *own, a->blackboard.behaviour_view(), *a->wif,
-          options.selection ? options.selection() : std::make_unique<reactor::StaticPrioritySelection>(),
-          bbc_options);
-      if (options.layers) {
-        a->context = std::make_unique<AgentContext>(
-            AgentContext{a->id, i, scenario_, options.world, a->blackboard, *a->bbc, *a->library});
-        a->layers = options.layers(*a->context);
-      }
+      a->port.id = a->id;
+      a->port.index = i;
+      a->port.robot = &world_interface(i);
+      a->port.post = [this, i](const kb::Term& m) { route_message(i, m); };
+      a->host = options.hosts ? options.hosts(a->port)
+                              : std::make_unique<LocalAgentHost>(scenario_, library, this->options, a->port);
       agents.push_back(std::move(a));
     }
     for (const Order& o : scenario_.orders) {
@@ -290,7 +245,7 @@ struct Simulation::Impl final : OrderOffice {
     if (!agents[a]->crashed) agents[a]->deliver(message);
   }
   kb::CooperationView agent_cooperation_view(std::size_t a) override {
-    return agents[a]->blackboard.cooperation_view();
+    return agents[a]->host->cooperation_view();
   }
   bool agent_idle(std::size_t a) const override { return agents[a]->order < 0 && !agents[a]->crashed; }
   bool drop_message(double now) override {
@@ -364,38 +319,6 @@ struct Simulation::Impl final : OrderOffice {
   const RobotCollisions& robot_collisions(std::size_t i) const { return world->collisions(i); }
   std::uint64_t collisions() const { return world->collision_count(); }
 
-  // What every forklift knows of the dock before it starts: its name and where the places are, with
-  // the floor fields from which each place can be served.
-  void seed_knowledge(Agent& a) {
-    kb::FactBase& wm = a.blackboard.behaviour_view().world();
-    wm.assert_fact(kb::Term::compound("me", {kb::Term::symbol(a.id)}));
-    auto place = [&](const std::string& id, Cell c) {
-      wm.assert_fact(kb::Term::compound(
-          "place", {kb::Term::symbol(id), kb::Term::integer(c.x), kb::Term::integer(c.y)}));
-      for (int d = 0; d < 4; ++d) {
-        const Heading h = static_cast<Heading>(d);
-        // The access field lies opposite h: standing there and heading h faces the place.
-        const Cell from = domains::step(c, turned_left(turned_left(h)));
-        if (!scenario_.inside(from) || scenario_.is_wall(from) || scenario_.shelf_at(from) ||
-            scenario_.truck_at(from))
-          continue;
-        wm.assert_fact(
-            kb::Term::compound("access", {kb::Term::symbol(id), kb::Term::integer(from.x),
-                                          kb::Term::integer(from.y), kb::Term::symbol(to_string(h))}));
-      }
-    };
-    for (int d = 0; d < 4; ++d) {
-      const Heading h = static_cast<Heading>(d);
-      wm.assert_fact(kb::Term::compound(
-          "clockwise", {kb::Term::symbol(to_string(h)), kb::Term::symbol(to_string(turned_right(h)))}));
-    }
-    for (const Shelf& s : scenario_.shelves)
-      place(s.id, s.cell);
-    for (const Truck& t : scenario_.trucks)
-      place(t.id, t.bay);
-    wm.begin_cycle();
-  }
-
   // Delivers `tell(Receiver, Content)` from agent `from` as `message(Sender, Content)` in the
   // receiver's inbox, next cycle; anything else is counted as undeliverable.
   void route_message(std::size_t from, const kb::Term& m) {
@@ -407,8 +330,7 @@ struct Simulation::Impl final : OrderOffice {
     if (m.is_compound() && m.functor().name() == "tell" && m.arity() == 2 && m.arguments()[0].is_symbol()) {
       for (auto& a : agents) {
         if (a->id == m.arguments()[0].as_symbol().name()) {
-          a->wif->inbox.push_back(
-              kb::Term::compound("message", {kb::Term::symbol(agents[from]->id), m.arguments()[1]}));
+          a->deliver(kb::Term::compound("message", {kb::Term::symbol(agents[from]->id), m.arguments()[1]}));
           ++messages;
           return;
         }
@@ -653,11 +575,15 @@ struct Simulation::Impl final : OrderOffice {
     const double now = time();
     for (auto& a : agents) {
       if (a->crashed) continue;
-      a->bbc->run_cycle();
-      if (a->layers) {
-        for (const kb::Term& m : a->bbc->received_messages())
-          a->layers->receive(m);
-        a->layers->after_cycle(now);
+      if (!a->host->run_cycle(now)) {
+        // It did not answer (its process died, or it missed its step deadline): the paper's crashed
+        // robot, as a crash fault makes it.
+        Fault crash;
+        crash.robot = a->id;
+        crash.robot_index = static_cast<std::size_t>(&a - agents.data());
+        crash.at = now;
+        crash_agent(crash);
+        continue;
       }
       ++cycles;
     }
@@ -681,15 +607,24 @@ struct Simulation::Impl final : OrderOffice {
   // The faults whose time has come (domains/faults.h). Truck departures were folded into the scenario.
   void inject_faults() {
     for (const Fault* f : schedule.due(time())) {
-      faults_happened.push_back(to_string(*f));
-      world->apply_fault(*f);
-      if (f->kind != Fault::Kind::crash || f->robot_index >= agents.size()) continue;
-      Agent& a = *agents[f->robot_index];
-      a.crashed = true;
-      // A crashed forklift stays where it is, an obstacle. With the contract net its silence costs it
-      // the order at the deadline; the plain dispatcher notices at once and gives the order again.
-      if (a.order >= 0 && !allocation) unassign(static_cast<std::size_t>(a.order));
+      if (f->kind == Fault::Kind::crash && f->robot_index < agents.size()) {
+        crash_agent(*f);
+      } else {
+        faults_happened.push_back(to_string(*f));
+        world->apply_fault(*f);
+      }
     }
+  }
+
+  // A crashed forklift stays where it is, an obstacle, and its agent does nothing any more. With the
+  // contract net its silence costs it the order at the deadline; the plain dispatcher notices at once
+  // and gives the order again.
+  void crash_agent(const Fault& crash) {
+    faults_happened.push_back(to_string(crash));
+    world->apply_fault(crash);
+    Agent& a = *agents[crash.robot_index];
+    a.crashed = true;
+    if (a.order >= 0 && !allocation) unassign(static_cast<std::size_t>(a.order));
   }
 
   // The step's events, from the counters that changed since the last snapshot (only computed for an
@@ -702,12 +637,12 @@ struct Simulation::Impl final : OrderOffice {
       const std::uint64_t blocked = world->blocked_moves(i);
       if (blocked > a.seen_blocked) event("blocked");
       a.seen_blocked = blocked;
-      const std::uint64_t reactors = a.bbc->reactor_successes();
+      const std::uint64_t reactors = a.host->reactor_successes();
       if (reactors > a.seen_reactors) event("dodge");
       a.seen_reactors = reactors;
-      if (!a.layers) continue;
+      if (!a.host->has_layers()) continue;
       double replans = 0, joint = 0;
-      for (const auto& [name, value] : a.layers->counters()) {
+      for (const auto& [name, value] : a.host->counters()) {
         if (name == "replans") replans = value;
         if (name == "joint_plans_carried_out") joint = value;
       }
@@ -731,7 +666,7 @@ struct Simulation::Impl final : OrderOffice {
       r.y = pose.y;
       r.theta = pose.theta;
       r.carrying = dock->carried(i);
-      r.selected = agents[i]->bbc->last_selected();
+      r.selected = agents[i]->host->last_selected();
       const RobotCollisions& c = robot_collisions(i);
       r.pushing_seconds = c.pushing_seconds;
       r.collisions_caused = c.caused;
@@ -810,17 +745,17 @@ struct Simulation::Impl final : OrderOffice {
     std::vector<std::pair<std::string, double>> all;
     double reactive = 0;
     for (const auto& a : agents)
-      reactive += static_cast<double>(a->bbc->reactor_successes());
+      reactive += static_cast<double>(a->host->reactor_successes());
     all.emplace_back("paths.reactive", reactive);
     if (allocation) {
       const auto c = allocation->counters();
       all.insert(all.end(), c.begin(), c.end());
     }
     for (const auto& a : agents) {
-      if (a->layers) {
-        const auto c = a->layers->counters();
+      if (a->host->has_layers()) {
+        const auto c = a->host->counters();
         all.insert(all.end(), c.begin(), c.end());
-        const auto q = a->layers->motion_query_seconds();
+        const auto q = a->host->motion_query_seconds();
         s.motion_query_seconds.insert(s.motion_query_seconds.end(), q.begin(), q.end());
       }
     }

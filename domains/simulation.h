@@ -160,6 +160,11 @@ class OrderAllocation {
   virtual std::vector<std::pair<std::string, double>> counters() const { return {}; }
 };
 
+struct AgentPort;
+class AgentHost;
+/// Builds the host of the agent of `port` (domains/agent_runtime.h); the port outlives the host.
+using AgentHostFactory = std::function<std::unique_ptr<AgentHost>(AgentPort& port)>;
+
 using OrderAllocationFactory = std::function<std::unique_ptr<OrderAllocation>(OrderOffice& office)>;
 
 /// Builds the upper layers of one agent; an empty factory gives behaviour-only agents.
@@ -184,6 +189,9 @@ struct RunOptions {
   bool until_time_limit = false;
   /// Called after every world step with the dock's state; not called when empty.
   std::function<void(const StepSnapshot&)> observer;
+  /// Where the agents run; empty: each in this process (LocalAgentHost). A remote host runs the agent
+  /// in another process (domains/remote/world_server.h).
+  AgentHostFactory hosts;
   /// After a step, the compound terms nothing holds any more are freed (kb::collect_compounds_if_grown)
   /// once this many were made since the last collection (or half of those alive, if that is more), so
   /// a run of weeks stays bounded; 0: never. Precise (kb/term.h): safe with other threads running.

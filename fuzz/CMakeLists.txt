@@ -30,4 +30,6 @@ if(TARGET interrap_planner)
   interrap_add_fuzzer(ipc_plan MAX_LEN 8192 LIBS interrap::planner)
   # What an MqttTransport reads from the network (cooperation/mqtt/).
   interrap_add_fuzzer(message MAX_LEN 8192 LIBS interrap::cooperation)
+  # What a world process and an agent process read from each other (domains/remote/).
+  interrap_add_fuzzer(protocol MAX_LEN 8192 LIBS interrap::remote)
 endif()

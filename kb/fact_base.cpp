@@ -116,9 +116,9 @@ void Journal::record_replace(PredicateKey predicate, std::uint32_t relation,
                              std::span<const Term> old_arguments, std::span<const Term> new_arguments,
                              bool first_change, bool plain) {
   const auto offset = static_cast<std::uint32_t>(arguments_size_);
-  changes_.push_back(Change{ChangeKind::retracted, predicate, offset, relation});
+  changes_.push_back(Change{ChangeKind::retracted, predicate, offset, relation, true});
   changes_.push_back(Change{ChangeKind::asserted, predicate,
-                            offset + static_cast<std::uint32_t>(old_arguments.size()), relation});
+                            offset + static_cast<std::uint32_t>(old_arguments.size()), relation, true});
   Term* at = append_arguments(old_arguments.size() + new_arguments.size());
   if (plain && old_arguments.size() <= 3) {
     copy_bits(old_arguments.data(), at, old_arguments.size());

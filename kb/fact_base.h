@@ -23,6 +23,9 @@ struct Change {
   /// The index of the predicate's relation in its FactBase::relations(): stable for the base's life,
   /// so that a reader can keep what it knows about a predicate in an array instead of a hash map.
   std::uint32_t relation = 0;
+  /// One half of a replace_fact (its retract, then its assert): done in place, which a reader replaying
+  /// the journal elsewhere must do too to keep the facts in the same order.
+  bool replaced = false;
 };
 
 /// The changes of one cycle, in the order they happened, indexed by predicate. Its cost is proportional

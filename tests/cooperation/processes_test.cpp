@@ -1,0 +1,158 @@
+// The fleet in processes (docs/distribution.md): `interrap run --processes` starts a real mosquitto, the
+// world process and one agent process per forklift (the interrap binary), in lockstep. The runs give the
+// summary and the trace of the run in one process; an agent killed with SIGKILL, or one that stops
+// answering, is the paper's crashed robot: its orders go to others, none is lost or done twice. Bad
+// flags are diagnostics with exit 2. Skips only where no broker can start, and never under CI=true.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <regex>
+#include <string>
+
+#include "cooperation/mqtt/broker_process.h"
+#include "tests/command_run.h"
+
+namespace interrap::tests {
+namespace {
+
+const std::string kCli = INTERRAP_CLI;
+const std::string kScenarios = std::string(INTERRAP_SOURCE_DIR) + "/domains/forks/scenarios/";
+
+// The summary without what is wall time (the run's, the planner's and the motion queries').
+std::string without_wall_times(const std::string& json) {
+  static const std::regex wall(
+      "\"(wall_seconds|cycles_per_second|median_ms|p95_ms|planning_seconds)\":[0-9.e+-]+");
+  return std::regex_replace(json, wall, "\"$1\":-");
+}
+
+std::string printed_without_wall_times(const std::string& table) {
+  static const std::regex rows("\\| (wall time|BBC cycles|term collector) +\\|[^\n]*\n");
+  static const std::regex seconds("seconds [0-9.]+");
+  return std::regex_replace(std::regex_replace(table, rows, ""), seconds, "seconds -");
+}
+
+class ProcessesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!cooperation::BrokerProcess::find_broker().empty()) return;
+    const char* ci = std::getenv("CI");
+    if (ci != nullptr && std::string(ci) == "true") FAIL() << "CI must run the process tests: no mosquitto";
+    GTEST_SKIP() << "no mosquitto broker found (apt-get install mosquitto), skipping";
+  }
+
+  // `interrap run ARGS` with its summary JSON and trace; in processes when `processes`.
+  struct Run {
+    CliRun cli;
+    std::string summary;
+    std::string trace;
+  };
+  Run run(const std::string& args, bool processes, const std::string& name) {
+    const std::string summary = test_temp_path(name + ".json"), trace = test_temp_path(name + ".jsonl");
+    Run r;
+    r.cli = run_command(kCli + " run " + args + (processes ? " --processes" : "") + " --summary-json '" +
+                        summary + "' --trace '" + trace + "'");
+    r.summary = read_file(summary);
+    r.trace = read_file(trace);
+    return r;
+  }
+
+  void expect_same_run(const std::string& args, const std::string& name) {
+    const Run one = run(args, false, name + "_one");
+    const Run many = run(args, true, name + "_many");
+    ASSERT_FALSE(one.summary.empty()) << one.cli.err;
+    ASSERT_FALSE(many.summary.empty()) << many.cli.err;
+    EXPECT_EQ(many.cli.exit_code, one.cli.exit_code) << many.cli.err;
+    EXPECT_EQ(without_wall_times(many.summary), without_wall_times(one.summary));
+    EXPECT_GT(one.trace.size(), 1000u);
+    EXPECT_TRUE(many.trace == one.trace)
+        << "the traces differ (" << many.trace.size() << " and " << one.trace.size() << " bytes)";
+    // The printed summary too, but for the wall times (and the term collector's row, which depends on
+    // what else the process did).
+    EXPECT_EQ(printed_without_wall_times(many.cli.out), printed_without_wall_times(one.cli.out));
+    EXPECT_NE(many.cli.out.find("| orders"), std::string::npos) << many.cli.out;
+  }
+};
+
+TEST_F(ProcessesTest, DefaultDockGivesTheSummaryAndTraceOfOneProcess) {
+  expect_same_run("--seed 7", "default");
+}
+
+TEST_F(ProcessesTest, BehaviourOnlyAgentsGiveTheSummaryAndTraceOfOneProcess) {
+  expect_same_run("--agents reactive", "reactive");
+}
+
+TEST_F(ProcessesTest, CrowdedGridGivesTheSummaryAndTraceOfOneProcess) {
+  expect_same_run("'" + kScenarios + "crowded.yaml'", "crowded");
+}
+
+// Every order is done by one forklift, or failed with a reason: none lost, none done twice.
+void expect_orders_accounted(const std::string& summary, const std::string& crashed) {
+  EXPECT_NE(summary.find("\"crashed\":[\"" + crashed + "\"]"), std::string::npos) << summary;
+  static const std::regex order("\\{\"id\":\"([^\"]+)\",\"state\":\"(\\w+)\",\"forklift\":\"([^\"]*)\"");
+  int orders = 0;
+  for (auto it = std::sregex_iterator(summary.begin(), summary.end(), order); it != std::sregex_iterator();
+       ++it) {
+    ++orders;
+    const std::string state = (*it)[2];
+    EXPECT_TRUE(state == "done" || state == "failed") << (*it)[1] << " is " << state;
+    if (state == "done") {
+      EXPECT_NE((*it)[3], crashed) << (*it)[1] << " done by the crashed forklift";
+    }
+  }
+  EXPECT_GT(orders, 0);
+}
+
+TEST_F(ProcessesTest, AKilledAgentIsACrashedRobotAndTheOthersGoOn) {
+  const Run r = run("--process-fault f2:kill@40 --step-deadline 2", true, "kill");
+  ASSERT_FALSE(r.summary.empty()) << r.cli.err;
+  expect_orders_accounted(r.summary, "f2");
+  EXPECT_NE(r.summary.find("\"faults\":[\"crash:f2@"), std::string::npos) << r.summary;
+  // The others did every order (default.yaml has four forklifts and seven orders).
+  EXPECT_EQ(r.cli.exit_code, 0) << r.cli.out << r.cli.err;
+  EXPECT_NE(r.cli.out.find("done, 0 failed"), std::string::npos) << r.cli.out;
+}
+
+TEST_F(ProcessesTest, ASlowAgentMissesItsDeadlineAndIsACrashedRobot) {
+  const Run r = run("--process-fault f3:stall@25 --step-deadline 1", true, "stall");
+  ASSERT_FALSE(r.summary.empty()) << r.cli.err;
+  expect_orders_accounted(r.summary, "f3");
+  EXPECT_EQ(r.cli.exit_code, 0) << r.cli.out << r.cli.err;
+}
+
+TEST(ProcessesCli, BadFlagsAreDiagnosticsWithExitTwo) {
+  const CliRun no_password =
+      run_command("env -u INTERRAP_BROKER_PASSWORD " + kCli + " world --broker mqtt://127.0.0.1:1883");
+  EXPECT_EQ(no_password.exit_code, 2);
+  EXPECT_NE(no_password.err.find("the password of MQTT user world must be in the environment variable "
+                                 "INTERRAP_BROKER_PASSWORD"),
+            std::string::npos)
+      << no_password.err;
+  const CliRun bad_url =
+      run_command("INTERRAP_BROKER_PASSWORD=x " + kCli + " agent --id f1 --broker nowhere");
+  EXPECT_EQ(bad_url.exit_code, 2);
+  EXPECT_NE(bad_url.err.find("--broker: expected mqtt://HOST:PORT or HOST:PORT with a port 1..65535, found "
+                             "'nowhere'"),
+            std::string::npos)
+      << bad_url.err;
+  const CliRun nobody =
+      run_command("INTERRAP_BROKER_PASSWORD=x " + kCli + " agent --id f9 --broker 127.0.0.1:1");
+  EXPECT_EQ(nobody.exit_code, 2);
+  EXPECT_NE(nobody.err.find("--id: the scenario has no forklift 'f9' (it has f1, f2, f3, f4)"),
+            std::string::npos)
+      << nobody.err;
+  const CliRun fault = run_command(kCli + " run --processes --process-fault f9:kill@3");
+  EXPECT_EQ(fault.exit_code, 2);
+  EXPECT_NE(fault.err.find("--process-fault: the scenario has no forklift 'f9'"), std::string::npos)
+      << fault.err;
+  const CliRun shape = run_command(kCli + " run --processes --process-fault f1:explode@3");
+  EXPECT_EQ(shape.exit_code, 2);
+  EXPECT_NE(shape.err.find("expected F:kill@N or F:stall@N"), std::string::npos) << shape.err;
+  // No broker there: the agent says why and stops.
+  const CliRun refused = run_command("INTERRAP_BROKER_PASSWORD=x " + kCli +
+                                     " agent --id f1 --broker 127.0.0.1:1 --world-timeout 1");
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.err.find("agent f1"), std::string::npos) << refused.err;
+}
+
+}  // namespace
+}  // namespace interrap::tests

@@ -1,0 +1,155 @@
+// The world/agent protocol (domains/remote/protocol.h): every message survives its text form, a term
+// of another shape is refused with its reason, and perception changes replayed elsewhere give the same
+// facts in the same order (a replace in place stays one).
+#include <gtest/gtest.h>
+
+#include "cooperation/message.h"
+#include "domains/remote/protocol.h"
+#include "kb/parser.h"
+#include "kb/printer.h"
+
+namespace interrap::domains::remote {
+namespace {
+
+using kb::Term;
+
+Term atom(std::string_view text) {
+  kb::Diagnostics diagnostics;
+  kb::VariableTable variables;
+  auto t = kb::parse_term(text, variables, diagnostics);
+  EXPECT_TRUE(t.has_value()) << diagnostics.format();
+  return t.value_or(Term());
+}
+
+// Through the wire: the envelope's text form, read back by the fuzzed reader, then decoded.
+ProtocolMessage through_text(const ProtocolMessage& m) {
+  const std::string text = cooperation::to_string(envelope(m, "world", "f1"));
+  kb::Diagnostics diagnostics;
+  const auto parsed = cooperation::parse_message(text, diagnostics);
+  EXPECT_TRUE(parsed.has_value()) << diagnostics.format() << text;
+  std::string error;
+  auto decoded = from_term(parsed->content, error);
+  EXPECT_TRUE(decoded.has_value()) << error;
+  return decoded.value_or(Finish{});
+}
+
+std::string decode_error(std::string_view text) {
+  std::string error;
+  EXPECT_FALSE(from_term(atom(text), error).has_value()) << text;
+  return error;
+}
+
+TEST(RemoteProtocol, StepRequestSurvivesItsTextForm) {
+  StepRequest s;
+  s.step = 12;
+  s.now = 2.9999999999999996;  // a real that must come back bit for bit
+  s.percepts = {{PerceptChange::Kind::add, atom("my_pos(2, 3)"), {}},
+                {PerceptChange::Kind::del, atom("object_in_front"), {}},
+                {PerceptChange::Kind::set, atom("heading(north)"), atom("heading(east)")}};
+  s.statuses = {{kb::Symbol::intern("go"), reactor::ActionStatus::success}};
+  s.inbox = {atom("order(o1, pears, s1, t1)"), atom("message(f2, \"a \\\"quoted\\\" word\")")};
+  const auto back = std::get<StepRequest>(through_text(s));
+  EXPECT_EQ(back.step, 12u);
+  EXPECT_EQ(back.now, s.now);
+  EXPECT_EQ(back.percepts, s.percepts);
+  EXPECT_EQ(back.statuses, s.statuses);
+  EXPECT_EQ(back.inbox, s.inbox);
+}
+
+TEST(RemoteProtocol, DoneSurvivesItsTextForm) {
+  Done d;
+  d.step = 4;
+  d.sent = {atom("tell(dock, failed(o1, \"no way\"))")};
+  d.trace = {"{\"agent\":\"f1\",\"cycle\":4}"};
+  d.report.reactor_successes = 3;
+  d.report.selected = "walk#2";
+  d.report.counters = {{"plans", 2.0}, {"planning_seconds", 0.125}};
+  d.report.motion_query_seconds = {0.0015};
+  d.mental = std::vector<Term>{atom("order_goal(o1, deliver(o1))")};
+  const auto back = std::get<Done>(through_text(d));
+  EXPECT_EQ(back.step, 4u);
+  EXPECT_EQ(back.sent, d.sent);
+  EXPECT_EQ(back.trace, d.trace);
+  EXPECT_EQ(back.report.reactor_successes, 3u);
+  EXPECT_EQ(back.report.selected, "walk#2");
+  EXPECT_EQ(back.report.counters, d.report.counters);
+  EXPECT_EQ(back.report.motion_query_seconds, d.report.motion_query_seconds);
+  EXPECT_EQ(back.mental, d.mental);
+  d.mental.reset();
+  d.sent.clear();
+  EXPECT_FALSE(std::get<Done>(through_text(d)).mental.has_value());
+  EXPECT_EQ(kb::to_string(to_term(d)).find("sent,"), 10u);  // done(4, sent, ...: an empty list is its name
+}
+
+TEST(RemoteProtocol, ShortMessagesSurviveTheirTextForm) {
+  EXPECT_TRUE(std::holds_alternative<Ready>(through_text(Ready{})));
+  EXPECT_TRUE(std::get<Start>(through_text(Start{true})).tracing);
+  const auto e = std::get<Execute>(through_text(Execute{5, 2, atom("turn(left)")}));
+  EXPECT_EQ(e.step, 5u);
+  EXPECT_EQ(e.k, 2u);
+  EXPECT_EQ(e.primitive, atom("turn(left)"));
+  const auto x = std::get<Executed>(through_text(Executed{5, 2, reactor::ActionStatus::running}));
+  EXPECT_EQ(x.status, reactor::ActionStatus::running);
+  EXPECT_TRUE(std::holds_alternative<Finish>(through_text(Finish{})));
+}
+
+TEST(RemoteProtocol, OtherShapesAreRefusedWithTheirReason) {
+  EXPECT_EQ(decode_error("step(1, 2)"), "step: expected 5 arguments, found 2");
+  EXPECT_EQ(decode_error("hello(1)"), "unknown protocol term hello/1");
+  EXPECT_EQ(decode_error("\"ready\""), "expected a protocol term, found a string");
+  EXPECT_EQ(decode_error("execute(-1, 1, go)"), "execute: expected a step, a number and a primitive");
+  EXPECT_EQ(decode_error("executed(1, 1, maybe)"),
+            "executed: expected a step, a number and running|success|failure");
+  EXPECT_EQ(decode_error("step(1, 0.5, percepts(add(3)), statuses, inbox)"),
+            "percepts: expected add(Fact), del(Fact) or set(Old, New) of one predicate, found add");
+  EXPECT_EQ(decode_error("step(1, 0.5, percepts(set(a(1), b(1))), statuses, inbox)"),
+            "percepts: expected add(Fact), del(Fact) or set(Old, New) of one predicate, found set");
+  EXPECT_EQ(decode_error("step(1, 0.5, percepts, statuses(status(go, later)), inbox)"),
+            "statuses: expected status(Name, running|success|failure)");
+  EXPECT_EQ(decode_error("step(1, 0.5, percepts, statuses, mail)"),
+            "step: expected inbox(...) as the 5th argument");
+  EXPECT_EQ(decode_error("done(1, sent, trace(3), report(0, \"\", counters, motion), same)"),
+            "trace: expected strings");
+  EXPECT_EQ(decode_error("done(1, sent, trace, report(0, \"\", counters(c(\"x\", y)), motion), same)"),
+            "counters: expected c(\"name\", Number)");
+  EXPECT_EQ(decode_error("done(1, sent, trace, report(0, \"\", counters, motion(-1.0)), same)"),
+            "motion: expected seconds, a number >= 0");
+  EXPECT_EQ(decode_error("start(2)"), "start: expected 0 or 1");
+}
+
+// The facts of `base` in the order its relations hold them.
+std::vector<std::string> in_order(const kb::FactBase& base) {
+  std::vector<std::string> out;
+  for (const Term& f : base.facts())
+    out.push_back(kb::to_string(f));
+  return out;
+}
+
+TEST(RemoteProtocol, PerceptionReplayedElsewhereKeepsTheOrderOfFacts) {
+  kb::FactBase world, agent;
+  for (kb::FactBase* base : {&world, &agent}) {
+    for (const char* f : {"seen(1)", "seen(2)", "seen(3)", "near"})
+      base->assert_fact(atom(f));
+  }
+  world.begin_cycle();
+  // A replace in place keeps seen(1)'s row; a retract and an assert would move seen(3) into it.
+  const std::array<Term, 1> one{Term::integer(1)}, nine{Term::integer(9)};
+  world.replace_fact(kb::Symbol::intern("seen"), one, nine);
+  world.retract_fact(atom("seen(2)"));
+  world.assert_fact(atom("seen(4)"));
+  world.retract_fact(atom("near"));
+  const std::vector<PerceptChange> changes = percept_changes(world.journal());
+  ASSERT_EQ(changes.size(), 4u);
+  EXPECT_EQ(changes[0].kind, PerceptChange::Kind::set);
+  EXPECT_EQ(changes[0].old, atom("seen(1)"));
+  EXPECT_EQ(changes[0].fact, atom("seen(9)"));
+  EXPECT_EQ(changes[1].kind, PerceptChange::Kind::del);
+  EXPECT_EQ(changes[2].kind, PerceptChange::Kind::add);
+  EXPECT_EQ(changes[3].fact, atom("near"));
+  apply_changes(changes, agent);
+  EXPECT_EQ(in_order(agent), in_order(world));
+  EXPECT_EQ(in_order(agent), (std::vector<std::string>{"seen(9)", "seen(3)", "seen(4)"}));
+}
+
+}  // namespace
+}  // namespace interrap::domains::remote
