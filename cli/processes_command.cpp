@@ -194,10 +194,10 @@ int run_in_processes(const RunCommandOptions& options) {
                 << (world > 0 ? "was killed by signal " + std::to_string(WTERMSIG(status)) : "did not start")
                 << "\n";
     }
-    // The world told the agents to finish; one that does not end soon is ended.
+    // The world told the agents to finish; one that does not end soon (a stalled one) is ended.
     for (pid_t child : children) {
       if (child <= 0) continue;
-      if (!wait_for(child, std::chrono::seconds(10))) {
+      if (!wait_for(child, std::chrono::seconds(3))) {
         kill(child, SIGKILL);
         wait_for(child, std::chrono::seconds(10));
       }

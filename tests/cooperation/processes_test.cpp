@@ -1,10 +1,12 @@
 // The fleet in processes (docs/distribution.md): `interrap run --processes` starts a real mosquitto, the
 // world process and one agent process per forklift (the interrap binary), in lockstep. The runs give the
-// summary and the trace of the run in one process; an agent killed with SIGKILL, or one that stops
-// answering, is the paper's crashed robot: its orders go to others, none is lost or done twice. Bad
-// flags are diagnostics with exit 2. Skips only where no broker can start, and never under CI=true.
+// summary and the trace of the run in one process; an agent process killed with SIGKILL, or one that
+// stops answering past its step deadline, is the paper's crashed robot: the run is the one in one
+// process with a crash fault at that time. Bad flags are diagnostics with exit 2. Skips only where no
+// mosquitto is installed, and never under CI=true.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <regex>
 #include <string>
@@ -28,7 +30,9 @@ std::string without_wall_times(const std::string& json) {
 std::string printed_without_wall_times(const std::string& table) {
   static const std::regex rows("\\| (wall time|BBC cycles|term collector) +\\|[^\n]*\n");
   static const std::regex seconds("seconds [0-9.]+");
-  return std::regex_replace(std::regex_replace(table, rows, ""), seconds, "seconds -");
+  static const std::regex padding("( |-)+\\|");  // the columns' widths follow the longest row
+  return std::regex_replace(std::regex_replace(std::regex_replace(table, rows, ""), seconds, "seconds -"),
+                            padding, "$1|");
 }
 
 class ProcessesTest : public ::testing::Test {
@@ -85,38 +89,52 @@ TEST_F(ProcessesTest, CrowdedGridGivesTheSummaryAndTraceOfOneProcess) {
   expect_same_run("'" + kScenarios + "crowded.yaml'", "crowded");
 }
 
-// Every order is done by one forklift, or failed with a reason: none lost, none done twice.
-void expect_orders_accounted(const std::string& summary, const std::string& crashed) {
-  EXPECT_NE(summary.find("\"crashed\":[\"" + crashed + "\"]"), std::string::npos) << summary;
-  static const std::regex order("\\{\"id\":\"([^\"]+)\",\"state\":\"(\\w+)\",\"forklift\":\"([^\"]*)\"");
+// The fault a process fault became in the summary ("crash:f2@39"), or empty.
+std::string crash_fault(const std::string& summary) {
+  static const std::regex fault("\"faults\":\\[\"(crash:[^\"]+)\"\\]");
+  std::smatch m;
+  return std::regex_search(summary, m, fault) ? m[1].str() : std::string();
+}
+
+// A process fault of `agent` (kill or stall) is the paper's crashed robot: the run is the one in one
+// process with a crash fault at the same time, so its orders went to others as there, none lost, none
+// done twice, and the others went on.
+void expect_crashed_robot(const std::string& summary, const std::string& agent) {
+  EXPECT_NE(summary.find("\"crashed\":[\"" + agent + "\"]"), std::string::npos) << summary;
+  static const std::regex order("\\{\"id\":\"([^\"]+)\",\"state\":\"(\\w+)\"");
   int orders = 0;
   for (auto it = std::sregex_iterator(summary.begin(), summary.end(), order); it != std::sregex_iterator();
        ++it) {
     ++orders;
     const std::string state = (*it)[2];
     EXPECT_TRUE(state == "done" || state == "failed") << (*it)[1] << " is " << state;
-    if (state == "done") {
-      EXPECT_NE((*it)[3], crashed) << (*it)[1] << " done by the crashed forklift";
-    }
   }
-  EXPECT_GT(orders, 0);
+  EXPECT_EQ(orders, 12);
 }
 
 TEST_F(ProcessesTest, AKilledAgentIsACrashedRobotAndTheOthersGoOn) {
-  const Run r = run("--process-fault f2:kill@40 --step-deadline 2", true, "kill");
-  ASSERT_FALSE(r.summary.empty()) << r.cli.err;
-  expect_orders_accounted(r.summary, "f2");
-  EXPECT_NE(r.summary.find("\"faults\":[\"crash:f2@"), std::string::npos) << r.summary;
-  // The others did every order (default.yaml has four forklifts and seven orders).
-  EXPECT_EQ(r.cli.exit_code, 0) << r.cli.out << r.cli.err;
-  EXPECT_NE(r.cli.out.find("done, 0 failed"), std::string::npos) << r.cli.out;
+  const Run killed = run("--process-fault f2:kill@40 --step-deadline 2", true, "kill");
+  ASSERT_FALSE(killed.summary.empty()) << killed.cli.err;
+  expect_crashed_robot(killed.summary, "f2");
+  // Killed after its 40th cycle, before it answered: it crashed in step 40, at 39 s.
+  const std::string fault = crash_fault(killed.summary);
+  EXPECT_EQ(fault, "crash:f2@39");
+  const Run one = run("--fault " + fault, false, "kill_one");
+  EXPECT_EQ(without_wall_times(killed.summary), without_wall_times(one.summary));
+  EXPECT_EQ(killed.cli.exit_code, one.cli.exit_code);
+  EXPECT_NE(killed.cli.out.find("11 done, 1 failed"), std::string::npos) << killed.cli.out;
 }
 
 TEST_F(ProcessesTest, ASlowAgentMissesItsDeadlineAndIsACrashedRobot) {
-  const Run r = run("--process-fault f3:stall@25 --step-deadline 1", true, "stall");
-  ASSERT_FALSE(r.summary.empty()) << r.cli.err;
-  expect_orders_accounted(r.summary, "f3");
-  EXPECT_EQ(r.cli.exit_code, 0) << r.cli.out << r.cli.err;
+  const auto started = std::chrono::steady_clock::now();
+  const Run slow = run("--process-fault f3:stall@25 --step-deadline 1", true, "stall");
+  ASSERT_FALSE(slow.summary.empty()) << slow.cli.err;
+  EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::seconds(1));  // the deadline passed
+  expect_crashed_robot(slow.summary, "f3");
+  const std::string fault = crash_fault(slow.summary);
+  EXPECT_EQ(fault, "crash:f3@24");
+  const Run one = run("--fault " + fault, false, "stall_one");
+  EXPECT_EQ(without_wall_times(slow.summary), without_wall_times(one.summary));
 }
 
 TEST(ProcessesCli, BadFlagsAreDiagnosticsWithExitTwo) {

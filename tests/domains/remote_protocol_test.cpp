@@ -78,7 +78,7 @@ TEST(RemoteProtocol, DoneSurvivesItsTextForm) {
   d.mental.reset();
   d.sent.clear();
   EXPECT_FALSE(std::get<Done>(through_text(d)).mental.has_value());
-  EXPECT_EQ(kb::to_string(to_term(d)).find("sent,"), 10u);  // done(4, sent, ...: an empty list is its name
+  EXPECT_EQ(kb::to_string(to_term(d)).find("sent,"), 8u);  // done(4, sent, ...: an empty list is its name
 }
 
 TEST(RemoteProtocol, ShortMessagesSurviveTheirTextForm) {
@@ -117,17 +117,19 @@ TEST(RemoteProtocol, OtherShapesAreRefusedWithTheirReason) {
   EXPECT_EQ(decode_error("start(2)"), "start: expected 0 or 1");
 }
 
-// The facts of `base` in the order its relations hold them.
+// The facts of `base` in the order its relations hold them (the order queries find them in).
 std::vector<std::string> in_order(const kb::FactBase& base) {
   std::vector<std::string> out;
-  for (const Term& f : base.facts())
-    out.push_back(kb::to_string(f));
+  for (const auto& r : base.relations()) {
+    for (std::uint32_t id : r->rows())
+      out.push_back(kb::to_string(Term::compound(r->key().name, r->row(id))));
+  }
   return out;
 }
 
 TEST(RemoteProtocol, PerceptionReplayedElsewhereKeepsTheOrderOfFacts) {
-  kb::FactBase world, agent;
-  for (kb::FactBase* base : {&world, &agent}) {
+  kb::FactBase world, agent, unmarked;
+  for (kb::FactBase* base : {&world, &agent, &unmarked}) {
     for (const char* f : {"seen(1)", "seen(2)", "seen(3)", "near"})
       base->assert_fact(atom(f));
   }
@@ -149,6 +151,12 @@ TEST(RemoteProtocol, PerceptionReplayedElsewhereKeepsTheOrderOfFacts) {
   apply_changes(changes, agent);
   EXPECT_EQ(in_order(agent), in_order(world));
   EXPECT_EQ(in_order(agent), (std::vector<std::string>{"seen(9)", "seen(3)", "seen(4)"}));
+  // Replayed as a delete and an add, the replace would have moved seen(9) to the end.
+  std::vector<PerceptChange> split{{PerceptChange::Kind::del, changes[0].old, {}},
+                                   {PerceptChange::Kind::add, changes[0].fact, {}}};
+  split.insert(split.end(), changes.begin() + 1, changes.end());
+  apply_changes(split, unmarked);
+  EXPECT_NE(in_order(unmarked), in_order(world));
 }
 
 }  // namespace
