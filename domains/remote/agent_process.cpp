@@ -51,6 +51,7 @@ AgentProcess::AgentProcess(const Scenario& scenario, const reactor::PatternLibra
       index_(index),
       id_(scenario.forklifts[index].id),
       transport_(transport),
+      mailbox_(transport, id_),
       process_(process),
       wif_(std::make_unique<RemoteInterface>(*this, options.world)) {}
 
@@ -62,16 +63,9 @@ void AgentProcess::send(const ProtocolMessage& message) {
 
 std::optional<ProtocolMessage> AgentProcess::next(Clock::time_point deadline) {
   for (;;) {
-    if (next_arrived_ == arrived_.size()) {
-      arrived_.clear();
-      next_arrived_ = 0;
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-      transport_.wait_until([this] { return transport_.ready(id_) > 0; },
-                            std::max(left, std::chrono::milliseconds(0)));
-      transport_.receive_into(id_, 0.0, arrived_);
-      if (arrived_.empty()) return std::nullopt;
-    }
-    const cooperation::Delivery& d = arrived_[next_arrived_++];
+    const std::optional<cooperation::Delivery> arrived = mailbox_.next(deadline);
+    if (!arrived) return std::nullopt;
+    const cooperation::Delivery& d = *arrived;
     std::string error;
     std::optional<ProtocolMessage> message;
     if (d->sender != kWorldName) {

@@ -13,6 +13,7 @@
 
 #include "cooperation/mqtt/mqtt_transport.h"
 #include "domains/agent_runtime.h"
+#include "domains/remote/mailbox.h"
 #include "domains/remote/protocol.h"
 
 namespace interrap::domains::remote {
@@ -65,14 +66,13 @@ class AgentProcess {
   std::size_t index_;
   std::string id_;
   cooperation::MqttTransport& transport_;
+  Mailbox mailbox_;
   AgentProcessOptions process_;
   std::unique_ptr<RemoteInterface> wif_;
   std::unique_ptr<CollectingTrace> trace_;
   std::vector<kb::Term> inbox_;
   std::vector<kb::Term> sent_;
   std::unique_ptr<AgentRuntime> runtime_;
-  std::vector<cooperation::Delivery> arrived_;
-  std::size_t next_arrived_ = 0;
   std::uint64_t step_ = 0;
   std::uint64_t executed_ = 0;  // primitives of this cycle
   std::uint64_t cycles_ = 0;

@@ -113,7 +113,7 @@ class WorldServer::RemoteAgentHost final : public AgentHost {
 };
 
 WorldServer::WorldServer(cooperation::MqttTransport& transport, WorldServerOptions options)
-    : transport_(transport), options_(options) {}
+    : transport_(transport), mailbox_(transport, std::string(kWorldName)), options_(options) {}
 
 WorldServer::~WorldServer() = default;
 
@@ -143,16 +143,9 @@ void WorldServer::send(const ProtocolMessage& message, const std::string& agent)
 
 std::optional<std::pair<std::string, ProtocolMessage>> WorldServer::next(Clock::time_point deadline) {
   for (;;) {
-    if (next_arrived_ == arrived_.size()) {
-      arrived_.clear();
-      next_arrived_ = 0;
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-      transport_.wait_until([this] { return transport_.ready(kWorldName) > 0; },
-                            std::max(left, std::chrono::milliseconds(0)));
-      transport_.receive_into(kWorldName, 0.0, arrived_);
-      if (arrived_.empty()) return std::nullopt;
-    }
-    const cooperation::Delivery& d = arrived_[next_arrived_++];
+    const std::optional<cooperation::Delivery> arrived = mailbox_.next(deadline);
+    if (!arrived) return std::nullopt;
+    const cooperation::Delivery& d = *arrived;
     std::string error;
     std::optional<ProtocolMessage> message = from_term(d->content, error);
     if (!message) {

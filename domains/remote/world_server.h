@@ -16,6 +16,7 @@
 
 #include "cooperation/mqtt/mqtt_transport.h"
 #include "domains/agent_runtime.h"
+#include "domains/remote/mailbox.h"
 #include "domains/remote/protocol.h"
 #include "reactor/trace.h"
 
@@ -66,10 +67,9 @@ class WorldServer {
   void reject(std::uint64_t WorldServerCounters::*counter, std::string why);
 
   cooperation::MqttTransport& transport_;
+  Mailbox mailbox_;
   WorldServerOptions options_;
   std::vector<RemoteAgentHost*> hosts_;  // owned by the simulation
-  std::vector<cooperation::Delivery> arrived_;
-  std::size_t next_arrived_ = 0;
   WorldServerCounters counters_;
   std::string last_rejection_;
 };

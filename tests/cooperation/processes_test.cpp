@@ -127,9 +127,9 @@ TEST_F(ProcessesTest, AKilledAgentIsACrashedRobotAndTheOthersGoOn) {
 
 TEST_F(ProcessesTest, ASlowAgentMissesItsDeadlineAndIsACrashedRobot) {
   const auto started = std::chrono::steady_clock::now();
-  const Run slow = run("--process-fault f3:stall@25 --step-deadline 1", true, "stall");
+  const Run slow = run("--process-fault f3:stall@25 --step-deadline 2", true, "stall");
   ASSERT_FALSE(slow.summary.empty()) << slow.cli.err;
-  EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::seconds(1));  // the deadline passed
+  EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::seconds(2));  // the deadline passed
   expect_crashed_robot(slow.summary, "f3");
   const std::string fault = crash_fault(slow.summary);
   EXPECT_EQ(fault, "crash:f3@24");
