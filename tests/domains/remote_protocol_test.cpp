@@ -3,6 +3,10 @@
 // facts in the same order (a replace in place stays one).
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
 #include "cooperation/message.h"
 #include "domains/remote/protocol.h"
 #include "kb/parser.h"
@@ -115,6 +119,26 @@ TEST(RemoteProtocol, OtherShapesAreRefusedWithTheirReason) {
   EXPECT_EQ(decode_error("done(1, sent, trace, report(0, \"\", counters, motion(-1.0)), same)"),
             "motion: expected seconds, a number >= 0");
   EXPECT_EQ(decode_error("start(2)"), "start: expected 0 or 1");
+}
+
+// The fuzzer's seeds (fuzz/corpus/protocol/) are messages the protocol takes, so that mutations start
+// from the shapes that reach the deepest checks.
+TEST(RemoteProtocol, TheFuzzerSeedsAreProtocolMessages) {
+  int seeds = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(INTERRAP_SOURCE_DIR) /
+                                                               "fuzz/corpus/protocol")) {
+    std::ifstream in(entry.path());
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    while (!text.empty() && text.back() == '\n')
+      text.pop_back();
+    kb::Diagnostics diagnostics;
+    const auto message = cooperation::parse_message(text, diagnostics);
+    ASSERT_TRUE(message.has_value()) << entry.path() << ": " << diagnostics.format();
+    std::string error;
+    EXPECT_TRUE(from_term(message->content, error).has_value()) << entry.path() << ": " << error;
+    ++seeds;
+  }
+  EXPECT_GE(seeds, 4);
 }
 
 // The facts of `base` in the order its relations hold them (the order queries find them in).
