@@ -138,38 +138,29 @@ TEST_F(ProcessesTest, ASlowAgentMissesItsDeadlineAndIsACrashedRobot) {
 }
 
 TEST(ProcessesCli, BadFlagsAreDiagnosticsWithExitTwo) {
-  const CliRun no_password =
-      run_command("env -u INTERRAP_BROKER_PASSWORD " + kCli + " world --broker mqtt://127.0.0.1:1883");
-  EXPECT_EQ(no_password.exit_code, 2);
-  EXPECT_NE(no_password.err.find("the password of MQTT user world must be in the environment variable "
-                                 "INTERRAP_BROKER_PASSWORD"),
-            std::string::npos)
-      << no_password.err;
-  const CliRun bad_url =
-      run_command("INTERRAP_BROKER_PASSWORD=x " + kCli + " agent --id f1 --broker nowhere");
-  EXPECT_EQ(bad_url.exit_code, 2);
-  EXPECT_NE(bad_url.err.find("--broker: expected mqtt://HOST:PORT or HOST:PORT with a port 1..65535, found "
-                             "'nowhere'"),
-            std::string::npos)
-      << bad_url.err;
-  const CliRun nobody =
-      run_command("INTERRAP_BROKER_PASSWORD=x " + kCli + " agent --id f9 --broker 127.0.0.1:1");
-  EXPECT_EQ(nobody.exit_code, 2);
-  EXPECT_NE(nobody.err.find("--id: the scenario has no forklift 'f9' (it has f1, f2, f3, f4)"),
-            std::string::npos)
-      << nobody.err;
-  const CliRun fault = run_command(kCli + " run --processes --process-fault f9:kill@3");
-  EXPECT_EQ(fault.exit_code, 2);
-  EXPECT_NE(fault.err.find("--process-fault: the scenario has no forklift 'f9'"), std::string::npos)
-      << fault.err;
-  const CliRun shape = run_command(kCli + " run --processes --process-fault f1:explode@3");
-  EXPECT_EQ(shape.exit_code, 2);
-  EXPECT_NE(shape.err.find("expected F:kill@N or F:stall@N"), std::string::npos) << shape.err;
-  // No broker there: the agent says why and stops.
-  const CliRun refused = run_command("INTERRAP_BROKER_PASSWORD=x " + kCli +
-                                     " agent --id f1 --broker 127.0.0.1:1 --world-timeout 1");
-  EXPECT_EQ(refused.exit_code, 2);
-  EXPECT_NE(refused.err.find("agent f1"), std::string::npos) << refused.err;
+  const std::string password = "INTERRAP_BROKER_PASSWORD=x " + kCli;
+  const struct {
+    std::string command;
+    std::string diagnostic;
+  } cases[] = {
+      {"env -u INTERRAP_BROKER_PASSWORD " + kCli + " world --broker mqtt://127.0.0.1:1883",
+       "the password of MQTT user world must be in the environment variable INTERRAP_BROKER_PASSWORD"},
+      {password + " agent --id f1 --broker nowhere",
+       "--broker: expected mqtt://HOST:PORT or HOST:PORT with a port 1..65535, found 'nowhere'"},
+      {password + " agent --id f9 --broker 127.0.0.1:1",
+       "--id: the scenario has no forklift 'f9' (it has f1, f2, f3, f4)"},
+      {kCli + " run --processes --process-fault f9:kill@3",
+       "--process-fault: the scenario has no forklift 'f9'"},
+      {kCli + " run --processes --process-fault f1:explode@3", "expected F:kill@N or F:stall@N"},
+      // No broker there: the agent says who it is and why it stops.
+      {password + " agent --id f1 --broker 127.0.0.1:1 --world-timeout 1",
+       "interrap agent: error: agent f1: cannot connect to the broker at 127.0.0.1:1: Connection refused"},
+  };
+  for (const auto& c : cases) {
+    const CliRun r = run_command(c.command);
+    EXPECT_EQ(r.exit_code, 2) << c.command;
+    EXPECT_NE(r.err.find(c.diagnostic), std::string::npos) << c.command << "\n" << r.err;
+  }
 }
 
 }  // namespace
