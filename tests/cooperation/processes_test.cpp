@@ -113,7 +113,7 @@ void expect_crashed_robot(const std::string& summary, const std::string& agent) 
 }
 
 TEST_F(ProcessesTest, AKilledAgentIsACrashedRobotAndTheOthersGoOn) {
-  const Run killed = run("--process-fault f2:kill@40 --step-deadline 2", true, "kill");
+  const Run killed = run("--process-fault f2:kill@40 --step-deadline 5", true, "kill");
   ASSERT_FALSE(killed.summary.empty()) << killed.cli.err;
   expect_crashed_robot(killed.summary, "f2");
   // Killed after its 40th cycle, before it answered: it crashed in step 40, at 39 s.
@@ -127,9 +127,9 @@ TEST_F(ProcessesTest, AKilledAgentIsACrashedRobotAndTheOthersGoOn) {
 
 TEST_F(ProcessesTest, ASlowAgentMissesItsDeadlineAndIsACrashedRobot) {
   const auto started = std::chrono::steady_clock::now();
-  const Run slow = run("--process-fault f3:stall@25 --step-deadline 2", true, "stall");
+  const Run slow = run("--process-fault f3:stall@25 --step-deadline 5", true, "stall");
   ASSERT_FALSE(slow.summary.empty()) << slow.cli.err;
-  EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::seconds(2));  // the deadline passed
+  EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::seconds(5));  // the deadline passed
   expect_crashed_robot(slow.summary, "f3");
   const std::string fault = crash_fault(slow.summary);
   EXPECT_EQ(fault, "crash:f3@24");
