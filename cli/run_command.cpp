@@ -25,6 +25,7 @@
 #include "cli/run_command.h"
 #include "domains/bounded_trace.h"
 #include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_contractor.h"
 #include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
@@ -144,7 +145,14 @@ void print_summary(const domains::RunSummary& s, std::ostream& out) {
        {{"joint_plans", "made"},
         {"joint_plans_carried_out", "carried out"},
         {"joint_plans_failed", "failed"}}},
-      {"contract net", {{"awards", "awards"}, {"cc_messages", "messages"}, {"cc_dropped", "dropped"}}},
+      {"contract net",
+       {{"awards", "awards"},
+        {"cc_bids", "bids"},
+        {"cc_refusals", "refusals"},
+        {"cc_messages", "messages"},
+        {"cc_dropped", "dropped"},
+        {"cc_anomalies", "anomalies"},
+        {"cc_malformed", "malformed"}}},
       {"planning",
        {{"plans", "plans"},
         {"replans", "replans"},
@@ -286,8 +294,12 @@ std::unique_ptr<RunSetup> prepare_run(const RunCommandOptions& options, const ch
       return s;
     };
   }
-  if (plans) run_options.layers = domains::forks_planning_layers(*plans);
-  if (options.agents == "cooperative") run_options.allocation = domains::contract_net_allocation();
+  // Cooperative agents have a CC over their PBC, which the dock's contract net talks to.
+  const bool cooperative = options.agents == "cooperative";
+  if (plans)
+    run_options.layers =
+        cooperative ? domains::forks_cooperative_layers(*plans) : domains::forks_planning_layers(*plans);
+  if (cooperative) run_options.allocation = domains::contract_net_allocation();
   setup->selection =
       dynamic ? "dynamic" + (params.empty() ? std::string(" (default parameters)") : " (" + params + ")")
               : "static";

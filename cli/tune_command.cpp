@@ -34,6 +34,7 @@
 #include "cli/commands.h"
 #include "domains/embedded.h"
 #include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_contractor.h"
 #include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
@@ -342,7 +343,9 @@ class Evaluator {
     } else {
       options.selection = [] { return std::make_unique<reactor::StaticPrioritySelection>(); };
     }
-    if (plans_ != nullptr) options.layers = domains::forks_planning_layers(*plans_);
+    if (plans_ != nullptr)
+      options.layers = agents_ == "cooperative" ? domains::forks_cooperative_layers(*plans_)
+                                                : domains::forks_planning_layers(*plans_);
     if (agents_ == "cooperative") options.allocation = domains::contract_net_allocation();
     domains::Simulation simulation(scenario_, library_, std::move(options));
     const domains::RunSummary summary = simulation.run();

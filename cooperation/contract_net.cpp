@@ -209,6 +209,7 @@ void ContractNetManager::record(const TaskRecord& task, ContractEvent::Kind kind
   history_.push_back(
       ContractEvent{now, task.id, round < 0 ? task.round : round, kind, std::move(agent), std::move(detail)});
   trim(history_);
+  if (on_event_) on_event_(history_.back());
 }
 
 template <typename Log>

@@ -258,6 +258,10 @@ class ContractNetManager {
   /// Called once per task when it becomes done or failed, after its record is updated. The callback
   /// must not call back into the manager.
   void on_final(std::function<void(const TaskRecord&)> callback) { on_final_ = std::move(callback); }
+  /// Called with every event as history() records it (awarded, failure_reported, timed_out, ...), so
+  /// the manager's owner can act on the protocol's decisions. The callback must not call back into the
+  /// manager.
+  void on_event(std::function<void(const ContractEvent&)> callback) { on_event_ = std::move(callback); }
 
  private:
   struct Conversation {
@@ -306,6 +310,7 @@ class ContractNetManager {
   std::deque<ProtocolAnomaly> anomalies_;
   ManagerCounters counters_;
   std::function<void(const TaskRecord&)> on_final_;
+  std::function<void(const ContractEvent&)> on_event_;
   std::vector<Delivery> inbox_;
 };
 

@@ -305,6 +305,61 @@ std::string to_string(const Message& message) {
   return out;
 }
 
+kb::Term to_term(const Message& message) {
+  std::vector<kb::Term> receivers;
+  receivers.reserve(message.receivers.size());
+  for (const std::string& r : message.receivers)
+    receivers.push_back(kb::Term::symbol(r));
+  const std::array<kb::Term, 8> arguments = {
+      kb::Term::symbol(to_string(message.performative)),
+      kb::Term::symbol(message.sender),
+      receivers.empty() ? kb::Term::symbol("to") : kb::Term::compound(kb::Symbol::intern("to"), receivers),
+      kb::Term::string(message.conversation_id),
+      kb::Term::string(message.reply_with),
+      kb::Term::string(message.in_reply_to),
+      message.reply_by ? kb::Term::compound("reply_by", {kb::Term::real(*message.reply_by)})
+                       : kb::Term::symbol("no_reply_by"),
+      message.content.is_none() ? kb::Term::symbol("no_content")
+                                : kb::Term::compound("content", {message.content}),
+  };
+  return kb::Term::compound(kb::Symbol::intern("acl"), arguments);
+}
+
+std::optional<Message> message_from_term(const kb::Term& term) {
+  if (!term.is_compound() || term.functor().name() != "acl" || term.arity() != 8) return std::nullopt;
+  const auto a = term.arguments();
+  if (!a[0].is_symbol() || !a[1].is_symbol() || !a[3].is_string() || !a[4].is_string() || !a[5].is_string())
+    return std::nullopt;
+  const std::optional<Performative> performative = parse_performative(a[0].as_symbol().name());
+  if (!performative) return std::nullopt;
+  Message m;
+  m.performative = *performative;
+  m.sender = std::string(a[1].as_symbol().name());
+  if (a[2].is_compound() && a[2].functor().name() == "to") {
+    for (const kb::Term& r : a[2].arguments()) {
+      if (!r.is_symbol()) return std::nullopt;
+      m.receivers.emplace_back(r.as_symbol().name());
+    }
+  } else if (!(a[2].is_symbol() && a[2].as_symbol().name() == "to")) {
+    return std::nullopt;
+  }
+  m.conversation_id = std::string(a[3].as_string());
+  m.reply_with = std::string(a[4].as_string());
+  m.in_reply_to = std::string(a[5].as_string());
+  if (a[6].is_compound() && a[6].functor().name() == "reply_by" && a[6].arity() == 1 &&
+      a[6].arguments()[0].is_number() && std::isfinite(a[6].arguments()[0].as_number())) {
+    m.reply_by = a[6].arguments()[0].as_number();
+  } else if (!(a[6].is_symbol() && a[6].as_symbol().name() == "no_reply_by")) {
+    return std::nullopt;
+  }
+  if (a[7].is_compound() && a[7].functor().name() == "content" && a[7].arity() == 1) {
+    m.content = a[7].arguments()[0];
+  } else if (!(a[7].is_symbol() && a[7].as_symbol().name() == "no_content")) {
+    return std::nullopt;
+  }
+  return m;
+}
+
 std::optional<Message> parse_message(std::string_view text, kb::Diagnostics& diagnostics,
                                      const std::string& file) {
   const std::size_t errors_before = diagnostics.error_count();

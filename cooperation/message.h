@@ -78,6 +78,14 @@ std::string to_string(const Message& message);
 std::optional<Message> parse_message(std::string_view text, kb::Diagnostics& diagnostics,
                                      const std::string& file = "<message>");
 
+/// The message as one ground kb term, for a channel that carries terms (an agent's WIF):
+/// acl(Performative, Sender, to(Receiver...), ConversationId, ReplyWith, InReplyTo, ReplyBy, Content)
+/// with the performative a symbol in FIPA spelling, the ids strings, ReplyBy `reply_by(T)` or
+/// `no_reply_by`, and Content `content(C)` or `no_content`.
+kb::Term to_term(const Message& message);
+/// The message back from to_term's shape; nullopt for any other term.
+std::optional<Message> message_from_term(const kb::Term& term);
+
 /// Reads any number of messages (a trace: one per line, `//` comments allowed). Every error of the text
 /// is reported; the messages that did parse are returned in order.
 std::vector<Message> parse_messages(std::string_view text, kb::Diagnostics& diagnostics,

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 namespace interrap::cooperation {
 namespace {
@@ -119,6 +120,37 @@ std::size_t InProcessTransport::receive_into(std::string_view agent, double now,
 std::size_t InProcessTransport::pending(std::string_view agent) const {
   auto box = mailboxes_.find(agent);
   return box == mailboxes_.end() ? 0 : box->second.heap.size();
+}
+
+MailboxTransport::MailboxTransport(std::string agent, Sender sender)
+    : agent_(std::move(agent)), sender_(std::move(sender)) {}
+
+void MailboxTransport::send(Message message, double now) {
+  ++counters_.sends;
+  counters_.sent += message.receivers.size();
+  counters_.delivered += message.receivers.size();
+  sender_(message, now);
+}
+
+void MailboxTransport::post(Message message, double now) {
+  Delivery d;
+  d.sent_at = now;
+  d.delivered_at = now;
+  for (std::size_t i = 0; i < message.receivers.size(); ++i) {
+    if (message.receivers[i] == agent_) d.receiver_index = static_cast<std::uint32_t>(i);
+  }
+  d.message = std::make_shared<const Message>(std::move(message));
+  inbox_.push_back(std::move(d));
+}
+
+std::size_t MailboxTransport::receive_into(std::string_view agent, double now, std::vector<Delivery>& out) {
+  (void)now;
+  if (agent != agent_) return 0;
+  const std::size_t n = inbox_.size();
+  for (Delivery& d : inbox_)
+    out.push_back(std::move(d));
+  inbox_.clear();
+  return n;
 }
 
 }  // namespace interrap::cooperation

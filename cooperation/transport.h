@@ -10,6 +10,7 @@
 //   sent == delivered + dropped + undeliverable + in_flight
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <random>
 #include <string>
@@ -157,6 +158,36 @@ class InProcessTransport final : public Transport {
   std::vector<Delivery> undeliverable_;
   TransportCounters counters_;
   std::uint64_t sequence_ = 0;
+};
+
+/// One agent's end of a channel that carries its messages by other means (an agent's WIF, whose
+/// messages the simulation or a network delivers): send hands each message to the sender function;
+/// post puts a message that arrived into the agent's mailbox, due at once. The protocols run over it as
+/// over any transport. Every copy sent counts as delivered by the channel (its losses are the
+/// channel's, which this end cannot see).
+class MailboxTransport final : public Transport {
+ public:
+  /// Passes every message the agent sends, at `now`, on to the channel.
+  using Sender = std::function<void(const Message& message, double now)>;
+  MailboxTransport(std::string agent, Sender sender);
+
+  /// Only the owner is reachable here; other names are the channel's to know.
+  void register_agent(std::string_view agent) override { (void)agent; }
+  bool is_registered(std::string_view agent) const override { return agent == agent_; }
+  void send(Message message, double now) override;
+  /// The copies posted for the owner (every one posted is due); nothing for another name.
+  std::size_t receive_into(std::string_view agent, double now, std::vector<Delivery>& out) override;
+  TransportCounters counters() const override { return counters_; }
+  const std::vector<Delivery>& undeliverable() const override { return undeliverable_; }
+  /// A message that arrived for the owner at `now`.
+  void post(Message message, double now);
+
+ private:
+  std::string agent_;
+  Sender sender_;
+  std::vector<Delivery> inbox_;
+  std::vector<Delivery> undeliverable_;  // always empty: the channel decides
+  TransportCounters counters_;
 };
 
 }  // namespace interrap::cooperation

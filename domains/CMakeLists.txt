@@ -24,7 +24,7 @@ interrap_add_layer(domains
           yaml_tree.cpp
           grid/grid_world.cpp
           khepera/khepera_robot.cpp khepera/khepera_world.cpp khepera/khepera_interface.cpp world.cpp
-          forks/dock_floor.cpp forks/forks_agent.cpp forks/forks_cooperation.cpp order_feasibility.cpp
+          forks/dock_floor.cpp forks/forks_agent.cpp forks/forks_contractor.cpp forks/forks_cooperation.cpp order_feasibility.cpp
   DEPENDS interrap::reactor interrap::planner interrap::cooperation box2d::box2d fcl
   PRIVATE_DEPENDS yaml-cpp)
 add_subdirectory(warehouse)

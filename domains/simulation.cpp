@@ -325,6 +325,7 @@ struct Simulation::Impl final : OrderOffice {
     if (drop_message(time())) return;
     if (m.is_compound() && m.functor().name() == "tell" && m.arity() == 2 && m.arguments()[0].is_symbol() &&
         m.arguments()[0].as_symbol().name() == "dock") {
+      if (allocation && allocation->receive(from, m.arguments()[1], time())) return;
       if (dock_message(from, m.arguments()[1])) return;
     }
     if (m.is_compound() && m.functor().name() == "tell" && m.arity() == 2 && m.arguments()[0].is_symbol()) {

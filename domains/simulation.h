@@ -156,6 +156,12 @@ class OrderAllocation {
   virtual bool order_given_up(std::size_t order, std::size_t agent, std::string_view reason, double now) = 0;
   /// The dock ended the order as failed (its truck left, the run ended).
   virtual void order_failed(std::size_t order, double now) = 0;
+  /// A message `agent` sent to the dock through its WIF (`tell(dock, Content)`), at `now`. Return true
+  /// when it is the allocation's (its protocol's messages); false lets the dock read it.
+  virtual bool receive(std::size_t agent, const kb::Term& content, double now) {
+    (void)agent, (void)content, (void)now;
+    return false;
+  }
   /// Counters the run summary reports (`messages`, `awards`, ...).
   virtual std::vector<std::pair<std::string, double>> counters() const { return {}; }
 };

@@ -67,9 +67,10 @@ interrap_add_test(plan_execute_test SOURCES planner/plan_execute_test.cpp LIBS i
 interrap_add_test(regression_test SOURCES reliability/regression_test.cpp LIBS interrap::domains)
 interrap_add_test(cooperation_test SOURCES cooperation/message_test.cpp cooperation/transport_test.cpp
   cooperation/contract_net_test.cpp cooperation/contract_net_invariant_test.cpp cooperation/wait_graph_test.cpp
+  cooperation/wait_probe_test.cpp
   LIBS interrap::cooperation)
 # joint_plan_test runs `interrap run --trace` for its golden trace.
-interrap_add_test(joint_plan_test SOURCES cooperation/joint_plan_test.cpp
+interrap_add_test(joint_plan_test SOURCES cooperation/joint_plan_test.cpp cooperation/cc_agent_test.cpp
   LIBS interrap::cooperation interrap::planner interrap::domains)
 add_dependencies(joint_plan_test interrap)
 interrap_add_test(fault_test SOURCES domains/fault_test.cpp LIBS interrap::domains)

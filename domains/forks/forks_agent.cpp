@@ -153,7 +153,7 @@ constexpr double kPassWaitSeconds = 3.0;
 constexpr double kPassWaitPerField = 2.0;
 
 // The planning layer of one forklift.
-class ForksPlanningLayer final : public domains::AgentLayers {
+class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanner {
  public:
   ForksPlanningLayer(const ForksPlanLibrary& library, domains::AgentContext& context, PlanningOptions options)
       : context_(context),
@@ -173,23 +173,97 @@ class ForksPlanningLayer final : public domains::AgentLayers {
       ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
   }
 
+  /// The cooperation layer above this PBC.
+  void attach(std::unique_ptr<ForksCooperationLayer> cooperation) { cc_ = std::move(cooperation); }
+
   void after_cycle(double now) override {
     pbc_.step(now);
     for (const GoalEvent& e : pbc_.take_events()) {
       if (e.state != GoalState::failed) continue;
-      // The order cannot be done here: the dock hears why.
+      // The order cannot be done here: its CC reports it to the order's manager, and without one the
+      // dock hears why.
       const std::optional<kb::Term> order = order_of(e.goal);
       if (!order) continue;
-      context_.bbc.send_message(kb::Term::compound(
-          "tell",
-          {kb::Term::symbol("dock"), kb::Term::compound("failed", {*order, kb::Term::string(e.reason)})}));
+      if (!cc_ || !order->is_symbol() || !cc_->order_given_up(order->as_symbol().name(), e.reason, now))
+        context_.bbc.send_message(kb::Term::compound(
+            "tell",
+            {kb::Term::symbol("dock"), kb::Term::compound("failed", {*order, kb::Term::string(e.reason)})}));
       // The forklift no longer intends the order: its CC stops renewing the contract, so the dock gives
       // the order to another even when the failure report is lost on the way.
       mental().retract_fact(order_goal_, std::array<kb::Term, 2>{*order, e.goal});
     }
+    if (cc_) cc_->after_cycle(now);
   }
 
   void receive(const kb::Term& m) override {
+    read(m);
+    if (cc_) cc_->receive(m);
+  }
+
+  // --- ForksPlanner ----------------------------------------------------------------------------------
+  std::optional<double> order_cost(const kb::Term& order) override {
+    if (!order.is_compound() || order.functor().name() != "order" || order.arity() != 4) return std::nullopt;
+    const auto a = order.arguments();
+    if (!a[2].is_symbol() || !a[3].is_symbol()) return std::nullopt;
+    const kb::FactBase& world = context_.blackboard.planning_view().world();
+    std::optional<Cell> me;
+    if (const kb::Relation* r = world.relation({kb::Symbol::intern("my_pos"), 2})) {
+      for (std::uint32_t id : r->rows()) {
+        const auto p = r->row(id);
+        if (p[0].is_integer() && p[1].is_integer())
+          me = Cell{static_cast<int>(p[0].as_integer()), static_cast<int>(p[1].as_integer())};
+      }
+    }
+    if (!me) return std::nullopt;
+    // To the nearest field next to a place (where the agent knows it is: place(Place, X, Y)) on the
+    // agent's map of the floor, ties in the order north, east, south, west: the fields driven, and that
+    // field.
+    const kb::Relation* places = world.relation({kb::Symbol::intern("place"), 3});
+    const auto leg = [&](Cell from, const kb::Term& place) -> std::optional<std::pair<double, Cell>> {
+      std::optional<std::pair<double, Cell>> best;
+      if (places == nullptr) return best;
+      for (std::uint32_t id : places->rows_with_first(place)) {
+        const auto p = places->row(id);
+        if (!p[1].is_integer() || !p[2].is_integer()) continue;
+        const Cell at{static_cast<int>(p[1].as_integer()), static_cast<int>(p[2].as_integer())};
+        for (Heading h : {Heading::north, Heading::east, Heading::south, Heading::west}) {
+          const Cell field = step(at, h);
+          if (!geometry_.walkable(field)) continue;
+          const GridRoute route = grid_route(geometry_, from, field);
+          const double length = static_cast<double>(route.cells.size());
+          if (route && (!best || length < best->first)) best = std::make_pair(length, field);
+        }
+      }
+      return best;
+    };
+    const auto first = leg(*me, a[2]);
+    if (!first) return std::nullopt;
+    const auto second = leg(first->second, a[3]);
+    if (!second) return std::nullopt;
+    return first->first + second->first;
+  }
+
+  bool works_on(std::string_view order) const override {
+    const kb::Relation* r = mental().relation({order_goal_, 2});
+    return r != nullptr && !r->rows_with_first(kb::Term::symbol(order)).empty();
+  }
+
+  bool has_order() const override {
+    const kb::Relation* r = mental().relation({order_goal_, 2});
+    return r != nullptr && !r->rows().empty();
+  }
+
+  void drop_order(std::string_view order, std::string_view reason) override {
+    const kb::Term id = kb::Term::symbol(order);
+    const std::optional<kb::Term> goal = goal_of(id);
+    if (!goal) return;
+    pbc_.withdraw(*goal, reason);
+    mental().retract_fact(order_goal_, std::array<kb::Term, 2>{id, *goal});
+  }
+
+ private:
+  // A message for the PBC: an order, a joint plan, a deadlock, a cancellation, an order done.
+  void read(const kb::Term& m) {
     if (!m.is_compound() || !m.arguments()[0].is_symbol()) return;
     const std::string_view name = m.functor().name();
     if (name == "order" && m.arity() == 4) {
@@ -238,17 +312,24 @@ class ForksPlanningLayer final : public domains::AgentLayers {
     }
   }
 
+ public:
   std::vector<std::pair<std::string, double>> counters() const override {
     const PlanningStatistics& s = pbc_.statistics();
-    return {{"plans", static_cast<double>(s.plans)},
-            {"replans", static_cast<double>(s.replans)},
-            {"paths.local_planning", static_cast<double>(s.done_after_replanning)},
-            {"joint_plans_carried_out", static_cast<double>(s.joint_plans)},
-            {"goals_failed", static_cast<double>(s.goals_failed)},
-            {"planning_seconds", s.planning_seconds},
-            {"motion_queries", static_cast<double>(motion_query_seconds_.size())},
-            {"motion_replans", static_cast<double>(motion_replans_)},
-            {"motion_fallbacks", static_cast<double>(motion_fallbacks_)}};
+    std::vector<std::pair<std::string, double>> out = {
+        {"plans", static_cast<double>(s.plans)},
+        {"replans", static_cast<double>(s.replans)},
+        {"paths.local_planning", static_cast<double>(s.done_after_replanning)},
+        {"joint_plans_carried_out", static_cast<double>(s.joint_plans)},
+        {"goals_failed", static_cast<double>(s.goals_failed)},
+        {"planning_seconds", s.planning_seconds},
+        {"motion_queries", static_cast<double>(motion_query_seconds_.size())},
+        {"motion_replans", static_cast<double>(motion_replans_)},
+        {"motion_fallbacks", static_cast<double>(motion_fallbacks_)}};
+    if (cc_) {
+      for (auto& c : cc_->counters())
+        out.push_back(std::move(c));
+    }
+    return out;
   }
 
   std::vector<double> motion_query_seconds() const override { return motion_query_seconds_; }
@@ -427,13 +508,18 @@ class ForksPlanningLayer final : public domains::AgentLayers {
   PlanningComponent pbc_;
   const Domain& domain_;
   const kb::Symbol order_goal_ = kb::Symbol::intern("order_goal");
+  std::unique_ptr<ForksCooperationLayer> cc_;  // the CC above, if any
 };
 
 }  // namespace
 
-domains::AgentLayersFactory forks_planning_layers(const ForksPlanLibrary& library, PlanningOptions options) {
-  return [&library, options](domains::AgentContext& context) -> std::unique_ptr<domains::AgentLayers> {
-    return std::make_unique<ForksPlanningLayer>(library, context, options);
+domains::AgentLayersFactory forks_planning_layers(const ForksPlanLibrary& library, PlanningOptions options,
+                                                  ForksCooperationFactory cooperation) {
+  return [&library, options,
+          cooperation](domains::AgentContext& context) -> std::unique_ptr<domains::AgentLayers> {
+    auto layer = std::make_unique<ForksPlanningLayer>(library, context, options);
+    if (cooperation) layer->attach(cooperation(context, *layer));
+    return layer;
   };
 }
 

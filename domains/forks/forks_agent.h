@@ -5,8 +5,10 @@
 // agents unless `--agents reactive` asks for behaviour-only forklifts.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include "domains/scenario.h"
@@ -50,8 +52,39 @@ std::optional<std::vector<Cell>> landmark_fields(const planner::FloorGeometry& g
 /// numbers from `local_seed`, stopped after a fixed number of iterations (never by the clock).
 planner::MotionOptions khepera_motion_options(std::uint32_t local_seed);
 
-/// Builds the planning layer of each agent of a run. `library` must outlive the run.
+/// What a FORKS forklift's planning layer offers the cooperation layer above it (section 3: "the
+/// possibility and the cost of locally solving a specific subproblem"), from the agent's own beliefs.
+class ForksPlanner {
+ public:
+  virtual ~ForksPlanner() = default;
+  /// The fields the forklift would drive for order(Id, Goods, From, To): from where it believes it is
+  /// (my_pos) to the nearest field next to From (its place facts, its map of the floor), and on to the
+  /// nearest next to To; nothing when it believes no route exists or the term is no order.
+  virtual std::optional<double> order_cost(const kb::Term& order) = 0;
+  /// True while the PBC has the order: order_goal(Id, Goal) in the mental model.
+  virtual bool works_on(std::string_view order) const = 0;
+  /// True while the PBC has any order.
+  virtual bool has_order() const = 0;
+  /// Withdraws the order's goal, with `reason` (its contract ended).
+  virtual void drop_order(std::string_view order, std::string_view reason) = 0;
+};
+
+/// The cooperation layer above a FORKS PBC, in the same agent: it hears every message after the PBC,
+/// runs after it in each cycle, and is told when the PBC gives an order up.
+class ForksCooperationLayer : public AgentLayers {
+ public:
+  /// The PBC gave the order up with `reason`: true when the CC reports it to the order's manager.
+  virtual bool order_given_up(std::string_view order, std::string_view reason, double now) = 0;
+};
+
+/// Builds an agent's cooperation layer over its PBC.
+using ForksCooperationFactory =
+    std::function<std::unique_ptr<ForksCooperationLayer>(AgentContext& context, ForksPlanner& planner)>;
+
+/// Builds the planning layer of each agent of a run, and over it the cooperation layer `cooperation`
+/// makes (none when empty). `library` must outlive the run.
 AgentLayersFactory forks_planning_layers(const ForksPlanLibrary& library,
-                                         planner::PlanningOptions options = {});
+                                         planner::PlanningOptions options = {},
+                                         ForksCooperationFactory cooperation = {});
 
 }  // namespace interrap::domains

@@ -20,8 +20,9 @@ using namespace cooperation;  // NOLINT(google-build-using-namespace)
 
 namespace {
 
-// The network of the dock with the run's message faults (domains/faults.h): a message may be lost, and
-// every message takes the fault's delay on top of the network's latency.
+// The network of the dock with the run's message faults (domains/faults.h): a message the dock sends
+// may be lost, and every message takes the fault's delay on top of the network's latency. A message
+// from a forklift arrives through the forklift's WIF, which already drew its loss (arrive).
 class FaultyTransport final : public Transport {
  public:
   FaultyTransport(const InProcessOptions& options, domains::OrderOffice& office)
@@ -34,8 +35,10 @@ class FaultyTransport final : public Transport {
       dropped_ += message.receivers.size();  // every copy is lost
       return;
     }
-    inner_.send(std::move(message), now + office_.message_delay());
+    arrive(std::move(message), now);
   }
+  /// A message that was not lost on its way here: it takes the latency and the fault's delay.
+  void arrive(Message message, double now) { inner_.send(std::move(message), now + office_.message_delay()); }
   std::size_t receive_into(std::string_view agent, double now, std::vector<Delivery>& out) override {
     return inner_.receive_into(agent, now, out);
   }
@@ -55,14 +58,23 @@ class FaultyTransport final : public Transport {
   std::uint64_t dropped_ = 0;  // copies
 };
 
+// The dock's CC: the manager of the contract net. The forklifts' CCs (domains/forks/forks_contractor.h)
+// are in the forklifts; the dock reaches them through their WIFs only: its messages are delivered to
+// their inboxes as acl(...) terms (cooperation::to_term), theirs come to it as tell(dock, acl(...)).
+// It decides from what it knows as the order office (its orders, their stock, whom it gave them) and
+// what the forklifts tell it, never from where they are.
 class ContractNetAllocation final : public domains::OrderAllocation {
  public:
   ContractNetAllocation(domains::OrderOffice& office, const ForksCooperationOptions& options)
       : office_(office),
         transport_(options.transport, office),
+        joint_transport_(options.transport, office),
         manager_("dock", transport_, options.manager),
         geometry_(dock_floor_map(office.scenario())),
-        announced_(office.order_count(), false) {
+        announced_(office.order_count(), false),
+        why_not_given_(office.order_count()),
+        open_bids_(office.agent_count()),
+        offer_lifetime_(options.contractor.offer_lifetime) {
     for (std::size_t i = 0; i < office.order_count(); ++i)
       order_index_.emplace(office.order(i).id, i);
     // The fields from which a shelf or truck is served.
@@ -85,42 +97,64 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     for (std::size_t a = 0; a < office.agent_count(); ++a) {
       const std::string& id = office.agent_id(a);
       transport_.register_agent(id);
+      joint_transport_.register_agent(id);
       manager_.add_contractor(id);
-      auto c = std::make_unique<ContractNetContractor>(
-          id, transport_, [this, a](const CallForProposals& cfp) { return estimate(a, cfp); },
-          options.contractor);
-      c->on_award([this, a](const Contract& contract, double now) { awarded(a, contract, now); });
-      c->on_cancel([this, a](const Contract& contract, double) { taken_back(a, contract); });
-      c->on_expire([this, a](const Contract& contract, double) { taken_back(a, contract); });
-      c->renew_while([this, a](const Contract& contract, double) { return works_on(a, contract.task_id); });
-      contractors_.push_back(std::move(c));
+      agent_index_.emplace(id, a);
     }
+    manager_.on_event([this](const ContractEvent& e) {
+      using Kind = ContractEvent::Kind;
+      if (e.kind == Kind::failure_reported || e.kind == Kind::timed_out) events_.push_back(e);
+    });
     manager_.on_final([this](const TaskRecord& task) {
       if (task.state != TaskState::failed) return;
       const std::size_t i = index_of(task.id);
-      if (i < announced_.size()) office_.fail(i, "no forklift could do it: " + task.reason);
+      if (i >= announced_.size()) return;
+      const std::string& why = why_not_given_[i];
+      office_.fail(
+          i, "no forklift could do it: " + task.reason +
+                 (why.empty() ? std::string() : " (the order cannot move now: it waits for " + why + ")"));
     });
   }
 
   void step(double now) override {
     manager_.update(now);
-    for (std::size_t a = 0; a < contractors_.size(); ++a) {
-      // A crashed forklift's CC is silent: it answers no cfp and renews no contract, so the dock gives
-      // its order to another completion_timeout after its last renewal.
+    // What the manager decided: a failure report or a silent contractor (crashed, or it lost the order)
+    // takes the order back.
+    for (const ContractEvent& e : std::exchange(events_, {})) {
+      const std::size_t agent = agent_of(e.agent);
+      if (agent < office_.agent_count()) taken_back(e.task, agent);
+    }
+    // The dock's messages due now go to the forklifts' WIFs; the order goes with its award.
+    for (std::size_t a = 0; a < office_.agent_count(); ++a) {
+      outbox_.clear();
+      transport_.receive_into(office_.agent_id(a), now, outbox_);
+      for (const Delivery& d : outbox_) {
+        if (d->performative == Performative::accept_proposal && d->content.is_compound() &&
+            d->content.arity() == 2 && d->content.arguments()[0].is_string())
+          awarded(std::string(d->content.arguments()[0].as_string()), a);
+        // A cfp opens a bid the forklift may make; the answer to its round closes it.
+        if (d->performative == Performative::cfp) {
+          open_bids_[a].emplace_back(d->conversation_id, d->reply_by.value_or(now) + offer_lifetime_);
+        } else {
+          std::erase_if(open_bids_[a], [&](const auto& b) { return b.first == d->conversation_id; });
+        }
+        office_.tell_agent(a, to_term(*d.message));
+      }
+    }
+    // The joint plans' negotiation (still the dock's, see below).
+    for (std::size_t a = 0; a < office_.agent_count(); ++a) {
       if (office_.agent_crashed(a)) continue;
-      others_.clear();
-      contractors_[a]->update(now, &others_);
-      for (const Delivery& d : others_)
+      outbox_.clear();
+      joint_transport_.receive_into(office_.agent_id(a), now, outbox_);
+      for (const Delivery& d : outbox_)
         negotiate(a, *d.message, now);
     }
     resolve_conflicts(now);
     tell_members();
     // New orders are announced while some forklift is free to bid: in release order, at most as many
-    // at once as there are free forklifts.
-    std::size_t free = 0;
-    for (std::size_t a = 0; a < contractors_.size(); ++a)
-      free += bidding_free(a) ? 1 : 0;
+    // at once as there are free forklifts (without an order from the dock and without a bid out).
     std::size_t bidding = manager_.bidding_tasks();
+    const std::size_t free = free_forklifts(now);
     // Only the orders not yet announced are looked at, so a step costs the same after 10 orders as
     // after 100,000.
     while (first_unannounced_ < announced_.size() &&
@@ -140,28 +174,51 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     }
   }
 
-  void order_done(std::size_t order, std::size_t agent, double now) override {
-    contractors_[agent]->report_done(office_.order(order).id, now);
-  }
+  // The forklift's CC reports the order itself (inform-done) when its agent hears the box arrived.
+  void order_done(std::size_t, std::size_t, double) override {}
 
-  bool order_given_up(std::size_t order, std::size_t agent, std::string_view reason, double now) override {
-    // The CC reports the failure; the manager announces the order again to the others, or fails it.
-    return contractors_[agent]->report_failure(office_.order(order).id, reason, now);
+  // A forklift whose CC holds no contract for the order gave it up (tell(dock, failed(...))): the order
+  // waits again; the manager gives it to another when the contract ends (no renewal comes).
+  bool order_given_up(std::size_t order, std::size_t, std::string_view, double) override {
+    const TaskRecord* task = manager_.task(office_.order(order).id);
+    return task != nullptr && !task->final();
   }
 
   void order_failed(std::size_t order, double now) override {
     if (announced_[order]) manager_.cancel(office_.order(order).id, office_.order(order).reason, now);
   }
 
+  // tell(dock, acl(...)) from a forklift's CC: to the manager, after the network's latency.
+  bool receive(std::size_t agent, const kb::Term& content, double now) override {
+    if (!content.is_compound() || content.functor().name() != "acl") return false;
+    std::optional<Message> m = message_from_term(content);
+    // The WIF says who sent it; a message that claims another sender is not taken.
+    if (m && m->sender == office_.agent_id(agent)) {
+      // A refusal closes the forklift's bid at once; a failure report gives the order back to the office
+      // at once (the manager announces it again when the report reaches it).
+      if (m->performative == Performative::refuse)
+        std::erase_if(open_bids_[agent], [&](const auto& b) { return b.first == m->conversation_id; });
+      if (m->performative == Performative::failure && m->content.is_compound() && m->content.arity() == 2 &&
+          m->content.arguments()[0].is_string())
+        taken_back(std::string(m->content.arguments()[0].as_string()), agent);
+      transport_.arrive(std::move(*m), now);
+    } else {
+      ++malformed_;
+    }
+    return true;
+  }
+
   std::vector<std::pair<std::string, double>> counters() const override {
     const TransportCounters t = transport_.counters();
+    const TransportCounters j = joint_transport_.counters();
     const std::uint64_t awards = manager_.counters().awards;
     const std::uint64_t reallocated = manager_.counters().done_reawarded;
     // Deadlocks still open at the end, and those that ended without freeing their forklifts, are
     // unresolved.
     const auto open = static_cast<std::uint64_t>(episodes_.size());
-    return {{"cc_messages", static_cast<double>(t.sent)},
-            {"cc_dropped", static_cast<double>(t.dropped)},
+    return {{"cc_messages", static_cast<double>(t.sent + j.sent)},
+            {"cc_dropped", static_cast<double>(t.dropped + j.dropped)},
+            {"cc_malformed", static_cast<double>(malformed_)},
             {"awards", static_cast<double>(awards)},
             {"deadlocks", static_cast<double>(deadlocks_)},
             {"joint_plans", static_cast<double>(joint_plans_)},
@@ -178,83 +235,67 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     return it == order_index_.end() ? office_.order_count() : it->second;
   }
 
-  // A forklift bids only when it has no order and no other bid or contract open.
-  bool bidding_free(std::size_t agent) const {
-    if (!office_.agent_idle(agent) || yielding(agent)) return false;
-    for (const auto& [id, c] : contractors_[agent]->contracts()) {
-      if (c.state == ContractState::proposed || c.state == ContractState::awarded) return false;
-    }
-    return true;
+  // The forklift of a name, or agent_count().
+  std::size_t agent_of(const std::string& id) const {
+    const auto it = agent_index_.find(id);
+    return it == agent_index_.end() ? office_.agent_count() : it->second;
   }
 
-  // True while the forklift is committed to make way in a joint plan: its social model holds
-  // committed(Self, yield(Cell), Partner, Conversation).
-  bool yielding(std::size_t agent) const {
+  // Forklifts the dock gave no order, with no bid out and not committed to make way in a joint plan:
+  // each can take one more announcement. A forklift has a bid out from the cfp the dock gave it to the
+  // answer to its round (or its refusal), as its CC counts it: a bid the manager never answers (the
+  // round closed without it) lapses as the CC's offer does.
+  std::size_t free_forklifts(double now) {
+    std::vector<bool> busy(office_.agent_count(), false);
+    for (std::size_t a = 0; a < busy.size(); ++a) {
+      std::erase_if(open_bids_[a], [&](const auto& b) {
+        if (now > b.second) return true;
+        const std::string_view conversation = b.first;
+        const TaskRecord* t = manager_.task(conversation.substr(0, conversation.rfind('#')));
+        if (t == nullptr) return true;
+        if (t->conversation_id == conversation && t->state == TaskState::announced) return false;
+        // The round closed: the bid stays open only while the answer to it is on the way.
+        return t->conversation_id != conversation ||
+               std::none_of(t->proposals.begin(), t->proposals.end(),
+                            [&](const Proposal& p) { return p.contractor == office_.agent_id(a); });
+      });
+      busy[a] = !open_bids_[a].empty();
+    }
     for (const Episode& e : episodes_) {
       for (const auto& [a, fact] : e.commitments) {
-        if (a == agent && fact.arguments()[1].functor().name() == "yield") return true;
+        if (fact.arguments()[1].functor().name() == "yield") busy[a] = true;
       }
     }
-    return false;
+    std::size_t free = 0;
+    for (std::size_t a = 0; a < busy.size(); ++a)
+      free += office_.agent_idle(a) && !busy[a] ? 1 : 0;
+    return free;
   }
 
-  // The cost of an order for a forklift: the fields it drives, to the source and on to the destination
-  // (planner::grid_route over the dock); nothing (a refusal) when it is busy or cannot get there.
-  std::optional<double> estimate(std::size_t agent, const CallForProposals& cfp) {
-    if (!bidding_free(agent)) return std::nullopt;
-    const kb::Term& c = cfp.content;
-    if (!c.is_compound() || c.arity() != 4 || !c.arguments()[2].is_symbol() || !c.arguments()[3].is_symbol())
-      return std::nullopt;
-    const domains::Cell from = office_.place_cell(c.arguments()[2].as_symbol().name());
-    const domains::Cell to = office_.place_cell(c.arguments()[3].as_symbol().name());
-    // To the nearest field serving a place: the fields driven, and that field.
-    const auto leg = [&](domains::Cell a,
-                         domains::Cell place) -> std::optional<std::pair<double, domains::Cell>> {
-      std::optional<std::pair<double, domains::Cell>> best;
-      for (domains::Heading h : {domains::Heading::north, domains::Heading::east, domains::Heading::south,
-                                 domains::Heading::west}) {
-        const domains::Cell f = domains::step(place, h);
-        if (!geometry_.walkable(f)) continue;
-        const planner::GridRoute r = planner::grid_route(geometry_, a, f);
-        const double length = static_cast<double>(r.cells.size());
-        if (r && (!best || length < best->first)) best = std::make_pair(length, f);
-      }
-      return best;
-    };
-    const auto first = leg(office_.agent_cell(agent), from);
-    if (!first) return std::nullopt;
-    const auto second = leg(first->second, to);
-    if (!second) return std::nullopt;
-    return first->first + second->first;
-  }
-
-  void awarded(std::size_t agent, const Contract& contract, double now) {
-    const std::size_t i = index_of(contract.task_id);
-    // The manager ended the last contract (its forklift fell silent: it crashed, and its CC with it, so
-    // no on_expire took the order back): the order is the new contractor's.
-    if (i < announced_.size() && office_.order(i).state == domains::OrderState::assigned &&
+  // The manager's award of the order reaches `agent`: the dock gives it the order with it (order(Id,
+  // Goods, From, To) reaches its PBC through its WIF with the accept-proposal; a lost award gives
+  // nothing).
+  void awarded(const std::string& task, std::size_t agent) {
+    const std::size_t i = index_of(task);
+    if (i >= announced_.size()) return;
+    // The manager ended the last contract (its forklift fell silent): the order is the new contractor's.
+    if (office_.order(i).state == domains::OrderState::assigned &&
         office_.order(i).forklift != office_.agent_id(agent))
       office_.take_back(i);
-    if (i < announced_.size() && office_.assign(i, agent)) return;
-    // Ready when announced, the order may not be now: other orders took its box or the room for it.
-    const std::string wait = i < announced_.size() ? office_.waiting_for(i) : std::string();
-    contractors_[agent]->report_failure(contract.task_id,
-                                        wait.empty() ? "the order could not be given to me"
-                                                     : "the order cannot move now: it waits for " + wait,
-                                        now);
+    if (office_.assign(i, agent)) {
+      why_not_given_[i].clear();
+      return;
+    }
+    // Ready when announced, the order may not be now: other orders took its box or the room for it. The
+    // winner's CC hears the award without the order and reports the failure.
+    why_not_given_[i] = office_.waiting_for(i);
   }
 
-  // True while the forklift's mental model holds order_goal(Id, Goal): its planning layer took the order
-  // on (the award's order message reached it) and has not let it go.
-  bool works_on(std::size_t agent, std::string_view order) {
-    static const kb::PredicateKey order_goal{kb::Symbol::intern("order_goal"), 2};
-    const kb::Relation* r = office_.agent_cooperation_view(agent).mental().relation(order_goal);
-    return r != nullptr && !r->rows_with_first(kb::Term::symbol(order)).empty();
-  }
-
-  void taken_back(std::size_t agent, const Contract& contract) {
-    const std::size_t i = index_of(contract.task_id);
-    if (i < announced_.size() && office_.order(i).forklift == office_.agent_id(agent)) office_.take_back(i);
+  void taken_back(const std::string& task, std::size_t agent) {
+    const std::size_t i = index_of(task);
+    if (i < announced_.size() && office_.order(i).state == domains::OrderState::assigned &&
+        office_.order(i).forklift == office_.agent_id(agent))
+      office_.take_back(i);
   }
 
   // --- Conflicts: joint plans (section 3, the cooperative planning path) -------------------------------
@@ -665,7 +706,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     request.reply_with = e.conversation;
     request.reply_by = now + kAttemptSeconds;
     request.content = plan.to_term();
-    transport_.send(std::move(request), now);
+    joint_transport_.send(std::move(request), now);
     return true;
   }
 
@@ -707,7 +748,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     if (m.performative == Performative::request && plan->yielder == me) {
       commit(*e, agent, *plan);
       office_.tell_agent(agent, m.content);
-      transport_.send(make_reply(m, Performative::agree, me, m.content), now);
+      joint_transport_.send(make_reply(m, Performative::agree, me, m.content), now);
     } else if (m.performative == Performative::agree && plan->passer == me) {
       e->agreed = e->ever_agreed = true;
       commit(*e, agent, *plan);
@@ -720,7 +761,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
           inform.receivers.push_back(office_.agent_id(e->passers[k]));
         inform.conversation_id = e->conversation;
         inform.content = m.content;
-        transport_.send(std::move(inform), now);
+        joint_transport_.send(std::move(inform), now);
       }
     } else if (m.performative == Performative::inform && plan->passer != me && plan->yielder != me) {
       commit(*e, agent, *plan);
@@ -729,15 +770,23 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   }
 
   domains::OrderOffice& office_;
-  FaultyTransport transport_;
+  FaultyTransport transport_;        // the contract net's: the dock and the forklifts' WIFs
+  FaultyTransport joint_transport_;  // the joint plans' negotiation between the forklifts' CCs
   ContractNetManager manager_;
   planner::FloorGeometry geometry_;
-  std::vector<std::unique_ptr<ContractNetContractor>> contractors_;
   std::vector<bool> announced_;
+  std::vector<std::string> why_not_given_;  // per order: what it waited for when its award failed
   std::unordered_map<std::string, std::size_t> order_index_;  // order id -> order
+  std::unordered_map<std::string, std::size_t> agent_index_;  // forklift id -> forklift
+  std::vector<ContractEvent> events_;                         // the manager's decisions of this step
+  std::vector<Delivery> outbox_;                              // messages due for one forklift
+  std::uint64_t malformed_ = 0;                               // acl messages from forklifts not taken
+  // Per forklift: the rounds whose cfp it was given and whose answer it has not had, with when its offer
+  // lapses.
+  std::vector<std::vector<std::pair<std::string, double>>> open_bids_;
+  double offer_lifetime_;              // the forklifts' CCs' (ContractorPolicy::offer_lifetime)
   std::size_t first_unannounced_ = 0;  // every order before it is announced or has ended
   bool releases_sorted_ = true;        // the orders are released in the order they are listed
-  std::vector<Delivery> others_;       // this step's messages that are not the contract net's
   std::vector<domains::Cell> last_cell_;
   std::vector<double> still_since_;
   std::vector<Episode> episodes_;  // deadlocks open

@@ -34,8 +34,10 @@ struct ForksCooperationOptions {
                                      .accept_late_done = true,
                                      .record_bids = false};
   // A forklift renews its contract every 20 s while it works on the order (working(Id)): one held up
-  // for long keeps it, one that crashed loses it 120 s after its last renewal.
-  cooperation::ContractorPolicy contractor{.renew_interval = 20.0};
+  // for long keeps it, one that crashed loses it 120 s after its last renewal. Its reports go through
+  // its WIF and the dock's answers come back through it: three grid steps, so a report is repeated
+  // after 4 s without an acknowledgement, not after every step.
+  cooperation::ContractorPolicy contractor{.report_interval = 4.0, .renew_interval = 20.0};
 };
 
 /// The contract-net allocation of a run's orders (RunOptions::allocation).

@@ -3,6 +3,7 @@
 // and out-of-sequence messages recorded as anomalies.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -966,6 +967,25 @@ TEST(ContractNetTest, RemovedContractorsAreNotInvited) {
   net.manager.announce("o2", order(2), net.now);
   net.run_until(0.6);
   EXPECT_EQ(net.manager.task("o2")->current_award()->contractor, "a");
+}
+
+// The manager's owner hears every event as it is recorded, in the order of history(): how the dock acts
+// on an award, a failure report and a time-out.
+TEST(ContractNetTest, OnEventReportsEveryEventAsTheHistoryRecordsIt) {
+  Net net;
+  std::vector<std::string> heard;
+  net.manager.on_event([&](const ContractEvent& e) { heard.push_back(e.format()); });
+  net.add_cost("a", 5.0);
+  net.add_cost("b", 3.0);
+  ASSERT_TRUE(net.manager.announce("o1", order(1), 0.0));
+  net.run_until(0.3);
+  EXPECT_TRUE(net.contractor("b").report_failure("o1", "box missing", net.now));
+  net.run_until(1.0);
+  EXPECT_EQ(heard, net.history());
+  ASSERT_GE(heard.size(), 5u);
+  EXPECT_EQ(heard[3], "t=0.2 o1#1 awarded b cost 3");
+  EXPECT_NE(std::find(heard.begin(), heard.end(), "t=0.4 o1#1 failure_reported b box missing"), heard.end())
+      << ::testing::PrintToString(heard);
 }
 
 }  // namespace

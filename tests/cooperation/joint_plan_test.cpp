@@ -19,12 +19,14 @@
 #include <vector>
 
 #include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_contractor.h"
 #include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
 #include "kb/blackboard.h"
 #include "kb/printer.h"
 #include "tests/command_run.h"
+#include "tests/cooperation/aisle_dock.h"
 
 namespace interrap::cooperation {
 namespace {
@@ -62,17 +64,11 @@ std::vector<std::string> commitments(const kb::Blackboard& board) {
 // the yielder leaves). The head-on deadlock is joint#1; a later conflict (f1, without an order, parked
 // in front of the bay f2 comes to) has its own joint plan, which starts after joint#1 ended.
 TEST(JointPlanCommitments, BothSocialModelsHoldTheCommitmentWhileTheJointPlanRuns) {
-  kb::Diagnostics d;
-  const auto scenario = domains::load_scenario(source("tests/scenarios/aisle.yaml"), d);
-  ASSERT_TRUE(scenario) << d.format();
-  reactor::PatternLibrary library;
-  ASSERT_TRUE(domains::load_forklift_library(domains::WorldKind::grid, library, d, /*planned=*/true))
-      << d.format();
-  const auto plans = domains::ForksPlanLibrary::load(d);
-  ASSERT_TRUE(plans) << d.format();
+  const AisleDock dock;
+  ASSERT_TRUE(dock.loaded()) << dock.diagnostics.format();
 
   std::vector<domains::AgentContext*> contexts;
-  const domains::AgentLayersFactory planning = domains::forks_planning_layers(*plans);
+  const domains::AgentLayersFactory planning = domains::forks_cooperative_layers(*dock.plans);
   domains::RunOptions options;
   options.layers = [&](domains::AgentContext& context) {
     contexts.push_back(&context);
@@ -89,7 +85,7 @@ TEST(JointPlanCommitments, BothSocialModelsHoldTheCommitmentWhileTheJointPlanRun
     ASSERT_EQ(contexts.size(), 2u);
     seen.push_back(Seen{s.time, commitments(contexts[0]->blackboard), commitments(contexts[1]->blackboard)});
   };
-  domains::Simulation simulation(*scenario, library, options);
+  domains::Simulation simulation(*dock.scenario, dock.library, options);
   const domains::RunSummary summary = simulation.run();
   EXPECT_EQ(summary.orders_done, 2u) << summary.to_json();
   // Every joint plan freed its forklifts: one per deadlock, none given up.
@@ -157,7 +153,7 @@ TEST_P(CrowdedDock, CooperativeAgentsLeaveNoDeadlockUnresolved) {
   domains::RunOptions options;
   options.world = GetParam().world;
   options.seed = GetParam().seed;
-  options.layers = domains::forks_planning_layers(*plans);
+  options.layers = domains::forks_cooperative_layers(*plans);
   options.allocation = domains::contract_net_allocation();
   domains::Simulation simulation(*scenario, library, options);
   const domains::RunSummary summary = simulation.run();

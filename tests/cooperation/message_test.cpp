@@ -181,5 +181,32 @@ TEST(MessageTextTest, ReportsEveryBadMessageOfATraceWithItsLine) {
   EXPECT_NE(d.all()[1].message.find("unknown performative 'nonsense'"), std::string::npos);
 }
 
+// The term form that carries a message through an agent's WIF reads back to an equal message, with and
+// without the optional parts, and any other term is no message.
+TEST(MessageTermTest, TheAclTermReadsBackToAnEqualMessage) {
+  const Message full = full_message();
+  const kb::Term t = to_term(full);
+  EXPECT_EQ(t.functor().name(), "acl");
+  EXPECT_EQ(message_from_term(t), full);
+  Message bare;
+  bare.performative = Performative::inform_done;
+  bare.sender = "f1";
+  EXPECT_EQ(kb::to_string(to_term(bare)),
+            R"(acl('inform-done', f1, to, "", "", "", no_reply_by, no_content))");
+  EXPECT_EQ(message_from_term(to_term(bare)), bare);
+  Message one = bare;
+  one.receivers = {"dock"};
+  one.reply_by = 3.0;
+  one.content = kb::Term::real(4.5);
+  EXPECT_EQ(kb::to_string(to_term(one)),
+            R"(acl('inform-done', f1, to(dock), "", "", "", reply_by(3.0), content(4.5)))");
+  EXPECT_EQ(message_from_term(to_term(one)), one);
+  for (const char* other : {"order(o1, apples, a, t1)", "acl(cfp, f1, to, \"\", \"\", \"\", no_reply_by)",
+                            "acl(shout, f1, to, \"\", \"\", \"\", no_reply_by, no_content)",
+                            "acl(cfp, f1, to(1), \"\", \"\", \"\", no_reply_by, no_content)",
+                            "acl(cfp, f1, to, \"\", \"\", \"\", soon, no_content)"})
+    EXPECT_FALSE(message_from_term(term(other)).has_value()) << other;
+}
+
 }  // namespace
 }  // namespace interrap::cooperation

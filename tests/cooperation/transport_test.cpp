@@ -220,5 +220,32 @@ TEST(TransportTest, CountersBalanceUnderLoss) {
   EXPECT_EQ(c.in_flight(), t.pending("b") + t.pending("c"));
 }
 
+// One agent's end of a channel of its own (its WIF): what it sends goes to the channel at once, what
+// is posted for it is due at once, and only its owner receives.
+TEST(MailboxTransportTest, SendsThroughTheChannelAndReceivesWhatWasPosted) {
+  std::vector<std::pair<std::string, double>> out;
+  MailboxTransport t("f1", [&](const Message& m, double now) { out.emplace_back(to_string(m), now); });
+  EXPECT_TRUE(t.is_registered("f1"));
+  EXPECT_FALSE(t.is_registered("dock"));
+  Message m = numbered(7, {"dock", "f2"});
+  m.sender = "f1";
+  t.send(m, 2.5);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].first, to_string(m));
+  EXPECT_EQ(out[0].second, 2.5);
+  EXPECT_EQ(t.counters().sends, 1u);
+  EXPECT_EQ(t.counters().sent, 2u);
+  EXPECT_EQ(t.counters().in_flight(), 0u);
+  t.post(numbered(1, {"f1"}), 3.0);
+  t.post(numbered(2, {"f1"}), 3.0);
+  EXPECT_TRUE(t.receive("f2", 3.0).empty());
+  const std::vector<Delivery> got = t.receive("f1", 3.0);
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(number(got[0]), 1);
+  EXPECT_EQ(number(got[1]), 2);
+  EXPECT_EQ(got[0].receiver(), "f1");
+  EXPECT_TRUE(t.receive("f1", 4.0).empty());
+}
+
 }  // namespace
 }  // namespace interrap::cooperation

@@ -14,6 +14,7 @@
 #include <ompl/util/RandomNumbers.h>
 #include "domains/forks/dock_floor.h"
 #include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_contractor.h"
 #include "domains/forks/forks_cooperation.h"
 #include "domains/forks_problem.h"
 #include "domains/khepera/khepera_interface.h"
@@ -396,7 +397,7 @@ domains::RunSummary run_planned(const domains::Scenario& s, domains::WorldKind w
   domains::RunOptions options;
   options.world = world;
   options.trace = trace;
-  options.layers = forks_planning_layers(*plans);
+  options.layers = cooperative ? domains::forks_cooperative_layers(*plans) : forks_planning_layers(*plans);
   if (cooperative) options.allocation = domains::contract_net_allocation();
   domains::Simulation simulation(s, library, options);
   return simulation.run();
@@ -778,7 +779,7 @@ TEST(KheperaMotion, ACrowdedKheperaRunMakesOmplQueriesAndRepeatsItsTraceExactly)
     options.world = domains::WorldKind::khepera;
     options.trace = trace;
     options.steps = 3000;  // 300 s of the dock
-    options.layers = forks_planning_layers(*plans);
+    options.layers = domains::forks_cooperative_layers(*plans);
     options.allocation = domains::contract_net_allocation();
     domains::Simulation simulation(s, library, options);
     return simulation.run();

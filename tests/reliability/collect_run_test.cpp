@@ -10,6 +10,7 @@
 
 #include "domains/faults.h"
 #include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_contractor.h"
 #include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
@@ -39,7 +40,7 @@ Outcome run(domains::WorldKind world, std::size_t collect_after) {
   options.seed = 3;
   options.steps = world == domains::WorldKind::grid ? 6000 : 12000;
   options.trace = &sink;
-  options.layers = domains::forks_planning_layers(*plans);
+  options.layers = domains::forks_cooperative_layers(*plans);
   options.allocation = domains::contract_net_allocation();
   options.collect_terms_after = collect_after;
   for (const char* spec : {"crash:f3@100", "drop:0.1"}) {

@@ -16,6 +16,7 @@
 
 #include "domains/faults.h"
 #include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_contractor.h"
 #include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
@@ -76,7 +77,7 @@ FaultyRun run(const domains::Scenario& s, domains::WorldKind world, std::uint64_
     EXPECT_TRUE(f) << error;
     if (f) options.faults.push_back(*f);
   }
-  options.layers = domains::forks_planning_layers(plans());
+  options.layers = domains::forks_cooperative_layers(plans());
   options.allocation = domains::contract_net_allocation();
   FaultyRun r;
   options.observer = [&r](const domains::StepSnapshot& snapshot) {

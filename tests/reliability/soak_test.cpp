@@ -21,6 +21,7 @@
 
 #include "domains/faults.h"
 #include "domains/forks/forks_agent.h"
+#include "domains/forks/forks_contractor.h"
 #include "domains/forks/forks_cooperation.h"
 #include "domains/scenario.h"
 #include "domains/simulation.h"
@@ -188,7 +189,8 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
   }
   // The agents' contexts, to count the patterns their PBCs add to their libraries.
   std::vector<domains::AgentContext*> agents;
-  options.layers = [&agents, planning = domains::forks_planning_layers(plans())](domains::AgentContext& c) {
+  options.layers = [&agents,
+                    planning = domains::forks_cooperative_layers(plans())](domains::AgentContext& c) {
     agents.push_back(&c);
     return planning(c);
   };
