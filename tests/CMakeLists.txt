@@ -112,4 +112,9 @@ interrap_add_test(mqtt_transport_test SOURCES cooperation/mqtt_transport_test.cp
 # The warehouse fleet (issue 19): one-shot runs checked by the independent validator, and the CLI.
 interrap_add_test(fleet_test SOURCES mapf/fleet_test.cpp LIBS interrap::warehouse)
 interrap_add_test(mapf_cli_test SOURCES mapf/mapf_cli_test.cpp LIBS interrap::warehouse)
+interrap_add_test(step_negotiation_test SOURCES mapf/step_negotiation_test.cpp LIBS interrap::warehouse)
+interrap_add_test(lifelong_test SOURCES mapf/lifelong_test.cpp LIBS interrap::warehouse)
+interrap_add_test(mapf_threads_test SOURCES mapf/mapf_threads_test.cpp LIBS interrap::warehouse LABELS tsan)
+# The lifelong fleet's memory over 5,000 steps: label soak, out of the default run (ctest -L soak).
+interrap_add_test(lifelong_soak_test SOURCES mapf/lifelong_soak_test.cpp LIBS interrap::warehouse LABELS soak)
 add_dependencies(mapf_cli_test interrap)

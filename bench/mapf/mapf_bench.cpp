@@ -1,9 +1,12 @@
-// The warehouse fleet on movingai's warehouse-10-20-10-2-1 (161 x 63), scenario even-1: one one-shot run
-// (negotiation, then execution) of 100, 200 and 400 INTERRAP agents, with one and two threads. 1,000
-// agents (random_instance(map, 1000, seed 1): the scenario has 450 rows) are left out: the negotiation
-// does not converge within its restarts there yet (docs/warehouse.md).
+// The warehouse fleet on movingai's warehouse-10-20-10-2-1 (161 x 63), scenario even-1:
+// - BM_FleetOneShot: one one-shot run (negotiation, then execution) of 100, 200, 400 and 1,000
+//   INTERRAP agents (1,000: random_instance(map, 1000, seed 1), the scenario has 450 rows), with one
+//   and two threads; engine 0 is prioritised planning with the step negotiation as its fallback,
+//   engine 1 the step negotiation alone.
+// - BM_Lifelong: 1,000 steps of the lifelong fleet (lifelong.h) from the scenario's starts (1,000
+//   agents: seeded free cells), one and two threads.
 //
-//   build/release/bench/mapf/mapf_bench --benchmark_min_time=1
+//   build/release/bench/mapf/mapf_bench
 //
 // The time is one whole run (the process start and the files are not in it). Counters per run:
 // per_step (the run divided by its makespan: what one time step of the fleet costs, planning
@@ -17,6 +20,7 @@
 #include <string>
 
 #include "warehouse/fleet.h"
+#include "warehouse/lifelong.h"
 #include "warehouse/movingai.h"
 #include "warehouse/validator.h"
 
@@ -57,6 +61,7 @@ void BM_FleetOneShot(benchmark::State& state) {
   }
   FleetOptions options;
   options.threads = static_cast<unsigned>(state.range(1));
+  options.step_negotiation_only = state.range(2) == 1;
   FleetRun run;
   for (auto _ : state) {
     run = run_one_shot(instance->map, instance->starts, instance->goals, options);
@@ -67,6 +72,7 @@ void BM_FleetOneShot(benchmark::State& state) {
   state.counters["makespan"] = static_cast<double>(v.makespan);
   state.counters["soc_ratio"] = static_cast<double>(v.sum_of_costs) / static_cast<double>(v.sum_of_costs_lb);
   state.counters["restarts"] = static_cast<double>(run.statistics.restarts);
+  state.counters["fallback"] = run.statistics.fallback ? 1 : 0;
   state.counters["solved"] = run.solved && v.valid() ? 1 : 0;
   state.counters["negotiation_ms"] = run.statistics.negotiation_ms;
   state.counters["execution_ms"] = run.statistics.execution_ms;
@@ -79,8 +85,49 @@ void BM_FleetOneShot(benchmark::State& state) {
 }
 
 BENCHMARK(BM_FleetOneShot)
+    ->ArgNames({"agents", "threads", "engine"})
+    ->ArgsProduct({{100, 200, 400, 1000}, {1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1)
+    ->Repetitions(3);
+
+// kLifelongSteps: the steps of one lifelong benchmark run, long enough that the start (every agent
+// bidding for its first task at once) is a small part of it.
+constexpr int kLifelongSteps = 1000;
+
+void BM_Lifelong(benchmark::State& state) {
+  const int agents = static_cast<int>(state.range(0));
+  const std::optional<Instance> instance = load(agents);
+  if (!instance) {
+    state.SkipWithError(("no movingai data at " + kDir).c_str());
+    return;
+  }
+  LifelongOptions options;
+  options.threads = static_cast<unsigned>(state.range(1));
+  options.steps = kLifelongSteps;
+  options.seed = 1;
+  LifelongRun run;
+  for (auto _ : state) {
+    run = run_lifelong(instance->map, instance->starts, options);
+    benchmark::DoNotOptimize(run.statistics.tasks_finished);
+  }
+  const LifelongStatistics& s = run.statistics;
+  const double steps = static_cast<double>(kLifelongSteps);
+  state.counters["throughput"] = s.throughput;
+  state.counters["collisions"] = static_cast<double>(s.collisions);
+  state.counters["allocation_ms"] = s.allocation_ms;
+  state.counters["negotiation_ms"] = s.negotiation_ms;
+  state.counters["execution_ms"] = s.execution_ms;
+  state.counters["per_step"] =
+      benchmark::Counter(steps, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["per_agent_step"] = benchmark::Counter(
+      steps * agents, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+BENCHMARK(BM_Lifelong)
     ->ArgNames({"agents", "threads"})
-    ->ArgsProduct({{100, 200, 400}, {1, 2}})
+    ->ArgsProduct({{100, 200, 400, 1000}, {1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1)

@@ -8,11 +8,8 @@
 #include <random>
 #include <span>
 
-#include "kb/blackboard.h"
-#include "reactor/behaviour_component.h"
-#include "reactor/pattern_library.h"
-#include "reactor/selection.h"
-#include "reactor/world_interface.h"
+#include "warehouse/agent_body.h"
+#include "warehouse/configuration_search.h"
 #include "warehouse/route_planner.h"
 #include "warehouse/worker_pool.h"
 
@@ -25,63 +22,6 @@ using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
-
-// The BBC's library: the PBC posts move_to(D) for the next time step; the reactor drives the robot.
-constexpr const char* kDrivePatterns = R"(
-// Drive one cell in the direction the planning layer asked for this time step (or stay).
-(PoB drive
-  :type reactor
-  :args (d)
-  :activation msg(move_to(d))
-  :exec_body ex(move(d)))
-)";
-
-// Directions in the order of FloorGraph::neighbours, then staying put.
-constexpr int kStay = 4;
-constexpr std::array<const char*, 5> kDirectionNames = {"north", "east", "south", "west", "stay"};
-
-// The terms the agents exchange with their BBCs, made once before any thread starts.
-struct DriveVocabulary {
-  DriveVocabulary() {
-    for (std::size_t k = 0; k < kDirectionNames.size(); ++k) {
-      direction[k] = kb::Term::symbol(kDirectionNames[k]);
-      move_to[k] = kb::Term::compound("move_to", {direction[k]});
-    }
-  }
-  std::array<kb::Term, 5> direction;
-  std::array<kb::Term, 5> move_to;
-};
-
-// The agent's WIF: its drive. `move(D)` commands one step; the world carries it out at the end of the
-// time step, for every robot at once.
-class FloorDrive final : public reactor::WorldInterface {
- public:
-  explicit FloorDrive(const DriveVocabulary& vocabulary) : vocabulary_(vocabulary) {}
-  std::span<const reactor::PrimitiveSignature> primitives() const override { return signatures(); }
-  reactor::ActionStatus execute(kb::Symbol, std::span<const kb::Term> arguments) override {
-    for (int k = 0; k <= kStay; ++k) {
-      if (arguments[0] == vocabulary_.direction[k]) {
-        commanded = k;
-        ++executed;
-        return reactor::ActionStatus::success;
-      }
-    }
-    return reactor::ActionStatus::failure;
-  }
-  void perceive(kb::FactBase&) override {}
-
-  static std::span<const reactor::PrimitiveSignature> signatures() {
-    static const std::vector<reactor::PrimitiveSignature> table{
-        {"move", 1, "drive one cell north, east, south or west, or stay, in this time step"}};
-    return table;
-  }
-
-  int commanded = kStay;  ///< the step commanded in this time step, read by the world
-  std::uint64_t executed = 0;
-
- private:
-  const DriveVocabulary& vocabulary_;
-};
 
 constexpr std::uint32_t kNoMessage = 0xffffffff;
 
@@ -122,21 +62,14 @@ class WarehouseAgent {
  public:
   enum class Said : std::uint8_t { nothing, route, failed };
 
-  WarehouseAgent(std::uint32_t index, CellIndex start, CellIndex goal, std::size_t fleet,
-                 const reactor::PatternLibrary& library, const DriveVocabulary& vocabulary)
-      : index_(index),
-        start_(start),
-        goal_(goal),
-        known_(fleet, kNoMessage),
-        drive_(vocabulary),
-        vocabulary_(vocabulary),
-        bbc_(library, blackboard_.behaviour_view(), drive_,
-             std::make_unique<reactor::StaticPrioritySelection>()) {}
+  WarehouseAgent(std::uint32_t index, CellIndex start, CellIndex goal, std::size_t fleet)
+      : index_(index), start_(start), goal_(goal), known_(fleet, kNoMessage) {}
 
   // PBC: what it knows of the floor before the first plan, the distance of every cell to its goal.
   void learn_floor(const FloorGraph& graph) { distances_to(graph, goal_, distances_); }
   bool goal_reachable() const { return distances_[start_] != kUnreachable; }
   std::uint16_t distance() const { return distances_[start_]; }
+  std::span<const std::uint16_t> distances() const { return distances_; }
 
   // CC, one negotiation round: hear the announcements of the last round, decide whether the route
   // meets a higher-priority agent's, and if so have the PBC plan a new one against every route heard
@@ -193,35 +126,27 @@ class WarehouseAgent {
   void recheck_all() { check_all_ = true; }
   const Route& route() const { return route_; }
 
+  // The route the step negotiation found when prioritised planning did not converge.
+  void adopt(Route route) { route_ = std::move(route); }
+
   // One time step of execution: the PBC hands the BBC the next move of its route, the BBC runs it
   // through the WIF. An agent whose route is over stays where it is without a cycle.
   void act(std::uint32_t t) {
-    drive_.commanded = kStay;
-    if (t + 1 >= route_.size()) return;
-    const CellIndex here = route_[t];
-    const CellIndex next = route_[t + 1];
-    int k = kStay;
-    if (next + 1 == here)
-      k = 3;
-    else if (here + 1 == next)
-      k = 1;
-    else if (next < here)
-      k = 0;
-    else if (next > here)
-      k = 2;
-    bbc_.post_message(vocabulary_.move_to[k]);
-    bbc_.run_cycle();
-    ++cycles;
+    if (t + 1 >= route_.size()) {
+      body_.rest();
+      return;
+    }
+    body_.drive(direction_of_move(route_[t], route_[t + 1]));
   }
-  int commanded() const { return drive_.commanded; }
-  std::uint64_t executed() const { return drive_.executed; }
+  int commanded() const { return body_.commanded(); }
+  std::uint64_t executed() const { return body_.executed(); }
+  std::uint64_t cycles() const { return body_.cycles(); }
 
   Said said = Said::nothing;
   std::uint64_t replans = 0;
   std::uint64_t failed_plans = 0;
   std::uint64_t expansions = 0;
   std::uint64_t deliveries = 0;
-  std::uint64_t cycles = 0;
 
  private:
   std::uint32_t index_;
@@ -231,52 +156,15 @@ class WarehouseAgent {
   Route route_;
   std::vector<std::uint32_t> known_;  ///< the last announcement heard from each agent
   bool check_all_ = true;
-  kb::Blackboard blackboard_;
-  FloorDrive drive_;
-  const DriveVocabulary& vocabulary_;
-  reactor::BehaviourComponent bbc_;
+  AgentBody body_;
 };
-
-const reactor::PatternLibrary& drive_library() {
-  static const reactor::PatternLibrary library = [] {
-    reactor::PatternLibrary l;
-    kb::Diagnostics diagnostics;
-    const bool ok = l.add_text(kDrivePatterns, "warehouse/drive.pob", diagnostics) &&
-                    l.check(FloorDrive::signatures(), diagnostics);
-    assert(ok && "the drive library is part of the program");
-    (void)ok;
-    return l;
-  }();
-  return library;
-}
 
 }  // namespace
 
 void random_instance(const GridMap& map, int agents, std::uint64_t seed, std::vector<Cell>& starts,
                      std::vector<Cell>& goals) {
   const FloorGraph graph(map);
-  // The largest region, by a flood fill from every free cell not yet reached.
-  std::vector<std::uint32_t> region(graph.cells, 0);
-  std::vector<CellIndex> largest;
-  std::vector<CellIndex> frontier;
-  std::uint32_t label = 0;
-  for (CellIndex c = 0; c < graph.cells; ++c) {
-    if (graph.free[c] == 0 || region[c] != 0) continue;
-    ++label;
-    frontier.assign(1, c);
-    region[c] = label;
-    for (std::size_t head = 0; head < frontier.size(); ++head) {
-      for (int k = 0; k < 4; ++k) {
-        const CellIndex n = graph.neighbours[4 * static_cast<std::size_t>(frontier[head]) + k];
-        if (n != FloorGraph::kNone && region[n] == 0) {
-          region[n] = label;
-          frontier.push_back(n);
-        }
-      }
-    }
-    if (frontier.size() > largest.size()) largest = frontier;
-  }
-  std::sort(largest.begin(), largest.end());
+  const std::vector<CellIndex> largest = largest_region(graph);
   std::mt19937_64 generator(seed);
   // A Fisher-Yates shuffle written out, so the draw is the same with any standard library.
   auto shuffled = [&] {
@@ -306,8 +194,6 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   const auto negotiation_start = Clock::now();
   const FloorGraph graph(map);
   const std::size_t n = starts.size();
-  static const DriveVocabulary vocabulary;
-  const reactor::PatternLibrary& library = drive_library();
   WorkerPool pool(options.threads);
   std::vector<RouteScratch> scratch(pool.threads());
 
@@ -317,7 +203,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
       [&](std::size_t i, unsigned) {
         agents[i] = std::make_unique<WarehouseAgent>(
             static_cast<std::uint32_t>(i), static_cast<CellIndex>(map.index(starts[i].x, starts[i].y)),
-            static_cast<CellIndex>(map.index(goals[i].x, goals[i].y)), n, library, vocabulary);
+            static_cast<CellIndex>(map.index(goals[i].x, goals[i].y)), n);
         agents[i]->learn_floor(graph);
       },
       4);
@@ -355,7 +241,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   std::vector<std::uint32_t> failed;
   bool converged = false;
   std::uint32_t active = 0;
-  while (!converged) {
+  while (!converged && !options.step_negotiation_only) {
     ++stats.rounds;
     active = static_cast<std::uint32_t>(std::min<std::size_t>(n, active + kWave));
     pool.run(n, [&](std::size_t i, unsigned worker) {
@@ -397,9 +283,33 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     stats.expansions += agent->expansions;
     stats.deliveries += agent->deliveries;
   }
+  if (!converged && (options.step_negotiation_fallback || options.step_negotiation_only)) {
+    // Prioritised planning ran out of orders: the search over the agents' step negotiations instead.
+    stats.fallback = true;
+    std::vector<std::span<const std::uint16_t>> fields(n);
+    std::vector<CellIndex> from(n);
+    std::vector<CellIndex> to(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      fields[i] = agents[i]->distances();
+      from[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
+      to[i] = static_cast<CellIndex>(map.index(goals[i].x, goals[i].y));
+    }
+    std::vector<Route> routes;
+    ConfigurationSearchCounters counters;
+    converged = search_configurations(graph, from, to, fields, pool, routes, counters);
+    stats.configurations = counters.configurations;
+    stats.steps_negotiated = counters.negotiations;
+    stats.pushes = counters.steps.pushes;
+    stats.refusals = counters.steps.refusals;
+    for (std::size_t i = 0; i < n; ++i)
+      agents[i]->adopt(converged ? std::move(routes[i]) : Route{from[i]});
+  }
   stats.negotiation_ms = ms_since(negotiation_start);
   if (!converged) {
-    run.failure = "no conflict-free routes after " + std::to_string(stats.restarts) + " restarts";
+    run.failure = stats.fallback
+                      ? "the configuration search ended without a solution after " +
+                            std::to_string(stats.configurations) + " configurations"
+                      : "no conflict-free routes after " + std::to_string(stats.restarts) + " restarts";
   }
 
   // Execution: every agent acts, then the world moves every robot at once and observes conflicts.
@@ -408,51 +318,32 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   for (const auto& agent : agents)
     makespan = std::max(makespan, agent->route().size() - 1);
   std::vector<CellIndex> position(n);
-  std::vector<CellIndex> next(n);
   for (std::size_t i = 0; i < n; ++i)
     position[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
-  std::vector<std::uint32_t> occupant(graph.cells, kNoMessage);
-  std::vector<std::uint32_t> occupant_stamp(graph.cells, 0);
+  FloorWorld world(graph, position);
+  std::vector<int> commanded(n, kStay);
   run.plan.assign(makespan + 1, std::vector<Cell>(n));
   auto record = [&](std::size_t t) {
-    for (std::size_t i = 0; i < n; ++i) {
+    const std::span<const CellIndex> cells = world.cells();
+    for (std::size_t i = 0; i < n; ++i)
       run.plan[t][i] =
-          Cell{static_cast<int>(position[i] % graph.width), static_cast<int>(position[i] / graph.width)};
-    }
+          Cell{static_cast<int>(cells[i] % graph.width), static_cast<int>(cells[i] / graph.width)};
   };
   record(0);
   for (std::uint32_t t = 0; t < makespan; ++t) {
     pool.run(
-        n, [&](std::size_t i, unsigned) { agents[i]->act(t); }, 16);
-    // The previous cells, for swaps.
-    for (std::uint32_t i = 0; i < n; ++i) {
-      occupant[position[i]] = i;
-      occupant_stamp[position[i]] = 2 * t + 1;
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      const int k = agents[i]->commanded();
-      CellIndex to = position[i];
-      if (k != kStay) {
-        const CellIndex n4 = graph.neighbours[4 * static_cast<std::size_t>(position[i]) + k];
-        if (n4 != FloorGraph::kNone) to = n4;
-      }
-      next[i] = to;
-    }
-    for (std::uint32_t i = 0; i < n; ++i) {
-      if (next[i] != position[i] && occupant_stamp[next[i]] == 2 * t + 1) {
-        const std::uint32_t j = occupant[next[i]];
-        if (j != i && next[j] == position[i]) ++stats.collisions;  // counted once per agent of the pair
-      }
-    }
-    for (std::uint32_t i = 0; i < n; ++i) {
-      if (occupant_stamp[next[i]] == 2 * t + 2) ++stats.collisions;
-      occupant_stamp[next[i]] = 2 * t + 2;
-    }
-    position.swap(next);
+        n,
+        [&](std::size_t i, unsigned) {
+          agents[i]->act(t);
+          commanded[i] = agents[i]->commanded();
+        },
+        16);
+    world.step(commanded);
     record(t + 1);
   }
+  stats.collisions = world.collisions();
   for (const auto& agent : agents) {
-    stats.bbc_cycles += agent->cycles;
+    stats.bbc_cycles += agent->cycles();
     stats.moves += agent->executed();
   }
   stats.execution_ms = ms_since(execution_start);

@@ -29,22 +29,32 @@ namespace interrap::warehouse {
 inline constexpr int kDefaultMaxRestarts = 100;
 
 struct FleetOptions {
-  unsigned threads = 1;  ///< worker threads, counting the caller
-  int max_restarts = kDefaultMaxRestarts;
+  unsigned threads = 1;                    ///< worker threads, counting the caller
+  int max_restarts = kDefaultMaxRestarts;  ///< restarts of prioritised planning before the fallback
+  /// When prioritised planning does not converge: the search over the agents' step negotiations
+  /// (configuration_search.h) takes over; false gives up.
+  bool step_negotiation_fallback = true;
+  /// No prioritised planning at all: the configuration search from the start.
+  bool step_negotiation_only = false;
 };
 
 /// What the agents did, for the summary.
 struct FleetStatistics {
   std::uint64_t rounds = 0;  ///< negotiation rounds, over all restarts
   std::uint64_t restarts = 0;
-  std::uint64_t replans = 0;        ///< routes planned by the PBCs
-  std::uint64_t failed_plans = 0;   ///< searches that found no route
-  std::uint64_t announcements = 0;  ///< route announcements sent (each a broadcast)
-  std::uint64_t deliveries = 0;     ///< copies of messages received by agents
-  std::uint64_t expansions = 0;     ///< space-time states the PBCs expanded
-  std::uint64_t bbc_cycles = 0;     ///< BBC cycles run while moving
-  std::uint64_t moves = 0;          ///< primitives the WIFs executed (moves and waits)
-  std::uint64_t collisions = 0;     ///< vertex or swap conflicts the world observed while executing
+  std::uint64_t replans = 0;         ///< routes planned by the PBCs
+  std::uint64_t failed_plans = 0;    ///< searches that found no route
+  std::uint64_t announcements = 0;   ///< route announcements sent (each a broadcast)
+  std::uint64_t deliveries = 0;      ///< copies of messages received by agents
+  std::uint64_t expansions = 0;      ///< space-time states the PBCs expanded
+  std::uint64_t bbc_cycles = 0;      ///< BBC cycles run while moving
+  std::uint64_t moves = 0;           ///< primitives the WIFs executed (moves and waits)
+  std::uint64_t collisions = 0;      ///< vertex or swap conflicts the world observed while executing
+  bool fallback = false;             ///< prioritised planning did not converge: the configuration search ran
+  std::uint64_t configurations = 0;  ///< configurations the search reached
+  std::uint64_t steps_negotiated = 0;  ///< steps it asked of the step negotiation
+  std::uint64_t pushes = 0;            ///< its push messages
+  std::uint64_t refusals = 0;          ///< pushes answered "cannot yield"
   double negotiation_ms = 0;
   double execution_ms = 0;
 };

@@ -4,17 +4,11 @@
 
 namespace interrap::warehouse {
 
-namespace {
-
-// A colour per agent, spread round the hue circle by the golden angle so neighbours in the scenario
-// differ.
-std::string colour(std::size_t agent) {
+std::string agent_colour(std::size_t agent) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "hsl(%d,70%%,45%%)", static_cast<int>((agent * 137.508)) % 360);
   return buffer;
 }
-
-}  // namespace
 
 std::string replay_svg(const GridMap& map, const std::vector<Cell>& goals, const Plan& plan,
                        double seconds_per_step) {
@@ -49,7 +43,7 @@ std::string replay_svg(const GridMap& map, const std::vector<Cell>& goals, const
   std::snprintf(duration, sizeof duration, "%gs", seconds_per_step * static_cast<double>(steps));
   const auto centre = [](int v) { return std::to_string(v * kCellPixels + kCellPixels / 2); };
   for (std::size_t i = 0; i < agents && i < goals.size(); ++i) {
-    const std::string c = colour(i);
+    const std::string c = agent_colour(i);
     const int gx = goals[i].x * kCellPixels;
     const int gy = goals[i].y * kCellPixels;
     out += "<path d=\"M" + std::to_string(gx + 1) + " " + std::to_string(gy + 1) + "l" +
@@ -69,8 +63,8 @@ std::string replay_svg(const GridMap& map, const std::vector<Cell>& goals, const
       ys += centre(plan[t][i].y);
     }
     out += "<circle id=\"a" + std::to_string(i) + "\" cx=\"" + centre(plan[0][i].x) + "\" cy=\"" +
-           centre(plan[0][i].y) + "\" r=\"" + std::to_string(kCellPixels * 2 / 5) + "\" fill=\"" + colour(i) +
-           "\">";
+           centre(plan[0][i].y) + "\" r=\"" + std::to_string(kCellPixels * 2 / 5) + "\" fill=\"" +
+           agent_colour(i) + "\">";
     if (steps > 1) {
       out += "<animate attributeName=\"cx\" dur=\"" + std::string(duration) + "\" values=\"" + xs +
              "\" fill=\"freeze\"/><animate attributeName=\"cy\" dur=\"" + std::string(duration) +

@@ -14,6 +14,10 @@ namespace interrap::warehouse {
 /// kCellPixels: the side of a cell in the picture; the 161 x 63 warehouse is then 1,288 x 504.
 inline constexpr int kCellPixels = 8;
 
+/// Agent i's colour, `hsl(H,70%,45%)`, hues spread round the circle by the golden angle so that
+/// neighbours in the scenario differ.
+std::string agent_colour(std::size_t agent);
+
 /// The SVG text of `plan` (plan[t][i]) on `map`, goals from `goals`.
 std::string replay_svg(const GridMap& map, const std::vector<Cell>& goals, const Plan& plan,
                        double seconds_per_step = 0.1);

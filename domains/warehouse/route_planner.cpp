@@ -58,6 +58,32 @@ void distances_to(const FloorGraph& graph, CellIndex goal, std::vector<std::uint
   }
 }
 
+std::vector<CellIndex> largest_region(const FloorGraph& graph) {
+  // A flood fill from every free cell not yet reached.
+  std::vector<std::uint32_t> region(graph.cells, 0);
+  std::vector<CellIndex> largest;
+  std::vector<CellIndex> frontier;
+  std::uint32_t label = 0;
+  for (CellIndex c = 0; c < graph.cells; ++c) {
+    if (graph.free[c] == 0 || region[c] != 0) continue;
+    ++label;
+    frontier.assign(1, c);
+    region[c] = label;
+    for (std::size_t head = 0; head < frontier.size(); ++head) {
+      for (int k = 0; k < kDirections; ++k) {
+        const CellIndex n = graph.neighbours[4 * static_cast<std::size_t>(frontier[head]) + k];
+        if (n != FloorGraph::kNone && region[n] == 0) {
+          region[n] = label;
+          frontier.push_back(n);
+        }
+      }
+    }
+    if (frontier.size() > largest.size()) largest = frontier;
+  }
+  std::sort(largest.begin(), largest.end());
+  return largest;
+}
+
 void RouteScratch::begin(const FloorGraph& graph) {
   if (cells_ != graph.cells) {
     cells_ = graph.cells;
@@ -124,18 +150,8 @@ void RouteScratch::reserve(std::span<const CellIndex> route) {
       moves_out_[at] = 0;
     }
     if (t < last && route[t + 1] != c) {
-      // Moves are between 4-neighbours (the PBC plans no other); the direction is found from the graph's
-      // layout: north is -width, east +1, south +width, west -1.
-      const CellIndex n = route[t + 1];
-      int k = -1;
-      if (n + 1 == c)
-        k = 3;
-      else if (c + 1 == n)
-        k = 1;
-      else if (n < c)
-        k = 0;
-      else
-        k = 2;
+      // Moves are between 4-neighbours: the PBC plans no other.
+      const int k = direction_of_move(c, route[t + 1]);
       moves_out_[at] |= static_cast<std::uint8_t>(1u << k);
     }
     if (visit_stamp_[c] != stamp_) {

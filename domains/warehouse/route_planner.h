@@ -34,9 +34,25 @@ struct FloorGraph {
   static constexpr CellIndex kNone = 0xffffffff;
 };
 
+/// kStay: the direction index of waiting, after north, east, south and west (FloorGraph::neighbours).
+inline constexpr int kStay = 4;
+
+/// The direction (0 north, 1 east, 2 south, 3 west, kStay) of a step from `from` to `to`, two equal or
+/// 4-neighbouring cells of a FloorGraph (north is -width, east +1, south +width, west -1).
+inline int direction_of_move(CellIndex from, CellIndex to) {
+  if (to == from) return kStay;
+  if (to + 1 == from) return 3;
+  if (from + 1 == to) return 1;
+  return to < from ? 0 : 2;
+}
+
 /// Distances of every cell to `goal` (breadth-first search); kUnreachable where no path exists. Writes
 /// into `distances`, resized to the cells of the graph.
 void distances_to(const FloorGraph& graph, CellIndex goal, std::vector<std::uint16_t>& distances);
+
+/// The free cells of the largest 4-connected region of the graph, in index order (the first found of
+/// the largest when two are as large).
+std::vector<CellIndex> largest_region(const FloorGraph& graph);
 
 /// kMaxExpansions: a search that expands this many space-time states gives up (the agent then asks the
 /// fleet for a higher priority). A route of the 161 x 63 warehouse with 400 agents expands a few

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "tests/command_run.h"
 #include "warehouse/lacam_result.h"
@@ -136,12 +137,11 @@ TEST(MapfCli, SvgReplayHasTheMapAndOneAnimatedDotPerAgent) {
   EXPECT_NE(text.find("<rect x=\"8\" y=\"8\" width=\"16\" height=\"8\"/>"), std::string::npos) << text;
 }
 
-TEST(MapfCli, LifelongModeIsRefusedUntilBuilt) {
-  const CliRun r = mapf("good.map good.scen --agents 1 --lifelong --steps 10 --seed 1");
+TEST(MapfCli, LifelongFlagsWithoutTheirModeOrStepsAreErrors) {
+  const CliRun r = mapf("good.map good.scen --agents 1 --lifelong");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_EQ(r.err,
-            "interrap mapf: error: --lifelong is not built yet; only the one-shot mode runs "
-            "(docs/warehouse.md)\n");
+  EXPECT_EQ(r.err, "interrap mapf: error: --lifelong needs --steps S, the time steps to run\n");
+  EXPECT_EQ(r.out, "");
   // The lifelong mode's options mean nothing without it: an error, not a silent ignore.
   const CliRun steps = mapf("good.map good.scen --agents 1 --steps 10");
   EXPECT_EQ(steps.exit_code, 2);
@@ -151,6 +151,86 @@ TEST(MapfCli, LifelongModeIsRefusedUntilBuilt) {
   EXPECT_EQ(seed.exit_code, 2);
   EXPECT_EQ(seed.err,
             "interrap: error: --seed requires --lifelong (interrap mapf --help lists the options)\n");
+  const CliRun zero = mapf("good.map good.scen --agents 1 --lifelong --steps 0");
+  EXPECT_EQ(zero.exit_code, 2);
+  EXPECT_NE(zero.err.find("--steps: expected a whole number from 1"), std::string::npos) << zero.err;
+  // More agents than the map has room for, in lifelong mode (where rows beyond the file are drawn).
+  const CliRun crowd = mapf("good.map good.scen --agents 30 --lifelong --steps 5");
+  EXPECT_EQ(crowd.exit_code, 2);
+  EXPECT_EQ(crowd.err,
+            "good.map:1:1: error: expected room for 30 agents, the largest region of the map has 20 free "
+            "cells\n");
+}
+
+TEST(MapfCli, LifelongRunPrintsThroughputAndWritesSummaryAndResult) {
+  const std::string json = temp_file("lifelong.json");
+  const std::string out = temp_file("lifelong.txt");
+  const CliRun r = mapf("good.map good.scen --agents 3 --lifelong --steps 300 --seed 2 --summary-json " +
+                        json + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| steps | 300 |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| collisions (world) | 0 |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" tasks per 1,000 steps |"), std::string::npos) << r.out;
+  const std::string summary = slurp(json);
+  EXPECT_NE(summary.find("\"mode\": \"lifelong\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"steps\": 300"), std::string::npos) << summary;
+  EXPECT_EQ(summary.find("\"tasks_finished\": 0,"), std::string::npos) << summary;
+  // The result file in LaCAM3's shape: 301 steps of 3 cells, the figures as extra keys.
+  interrap::kb::Diagnostics d;
+  auto result = interrap::warehouse::load_lacam_result(out, d);
+  ASSERT_TRUE(result) << d.format();
+  EXPECT_EQ(result->agents, 3);
+  EXPECT_EQ(result->solver, "interrap-fleet-lifelong");
+  ASSERT_EQ(result->solution.size(), 301u);
+  EXPECT_EQ(result->solution.front(), result->starts);
+  bool has_throughput = false;
+  for (const auto& [key, value] : result->extra)
+    has_throughput = has_throughput || key == "throughput";
+  EXPECT_TRUE(has_throughput);
+}
+
+// The frames of a replay page: the lines between "frames":[ and ]}; each [c,c,...] with one cell per agent.
+std::vector<std::string> replay_frames(const std::string& page) {
+  std::vector<std::string> frames;
+  const std::size_t begin = page.find("\"frames\":[\n");
+  const std::size_t end = page.find("]};", begin);
+  if (begin == std::string::npos || end == std::string::npos) return frames;
+  std::istringstream in(page.substr(begin + 11, end - begin - 11));
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty()) frames.push_back(line);
+  return frames;
+}
+
+TEST(MapfCli, HtmlReplayHasControlsAndOneFramePerStepWithEveryAgent) {
+  const std::string html = temp_file("replay.html");
+  const std::string out = temp_file("replay_result.txt");
+  const CliRun r = mapf("good.map good.scen --agents 3 --html " + html + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string page = slurp(html);
+  EXPECT_TRUE(page.starts_with("<!DOCTYPE html>")) << page.substr(0, 100);
+  EXPECT_NE(page.find("<button id=\"play\""), std::string::npos);
+  EXPECT_NE(page.find("<input id=\"step\" type=\"range\""), std::string::npos);
+  EXPECT_NE(page.find("<select id=\"speed\">"), std::string::npos);
+  // Self-contained: nothing fetched.
+  EXPECT_EQ(page.find("src="), std::string::npos);
+  EXPECT_EQ(page.find("http"), std::string::npos);
+  interrap::kb::Diagnostics d;
+  auto result = interrap::warehouse::load_lacam_result(out, d);
+  ASSERT_TRUE(result) << d.format();
+  const std::size_t steps = result->solution.size();
+  EXPECT_NE(page.find("\"agents\":3,\"steps\":" + std::to_string(steps) + ","), std::string::npos);
+  const std::vector<std::string> frames = replay_frames(page);
+  ASSERT_EQ(frames.size(), steps);
+  // Step 0: agents at (0, 0), (5, 0), (3, 2): cells 0, 5 and 2 * 6 + 3.
+  EXPECT_EQ(frames.front(), "[0,5,15],");
+  // The last step: the goals (5, 2), (0, 3), (1, 0).
+  EXPECT_EQ(frames.back(), "[17,18,1]");
+  const CliRun lifelong = mapf("good.map good.scen --agents 2 --lifelong --steps 40 --html " + html);
+  ASSERT_EQ(lifelong.exit_code, 0) << lifelong.err;
+  const std::string lifelong_page = slurp(html);
+  EXPECT_NE(lifelong_page.find("\"agents\":2,\"steps\":41,"), std::string::npos);
+  EXPECT_EQ(replay_frames(lifelong_page).size(), 41u);
 }
 
 TEST(MapfCli, WarehouseResultFileIsByteIdenticalForOneAndTwoThreads) {

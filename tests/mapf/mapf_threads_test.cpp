@@ -1,0 +1,68 @@
+// Label tsan: the warehouse fleets' phases on two workers give the same result as on one, under
+// ThreadSanitizer too. The step negotiation (one-shot fallback) and the lifelong fleet.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "warehouse/fleet.h"
+#include "warehouse/lifelong.h"
+#include "warehouse/movingai.h"
+#include "warehouse/validator.h"
+
+namespace {
+
+using namespace interrap::warehouse;
+
+const std::string kMap = std::string(INTERRAP_DATA_DIR) + "/mapf/warehouse-10-20-10-2-1.map";
+
+TEST(MapfThreads, StepNegotiationGivesTheSamePlanOnTwoThreadsAsOnOne) {
+  if (!std::filesystem::exists(kMap)) GTEST_SKIP() << "no movingai data at " << kMap;
+  interrap::kb::Diagnostics d;
+  const auto map = load_map(kMap, d);
+  ASSERT_TRUE(map) << d.format();
+  std::vector<Cell> starts;
+  std::vector<Cell> goals;
+  random_instance(*map, 100, 1, starts, goals);
+  FleetOptions one;
+  one.max_restarts = 0;
+  one.step_negotiation_only = true;
+  FleetOptions two = one;
+  two.threads = 2;
+  const FleetRun a = run_one_shot(*map, starts, goals, one);
+  const FleetRun b = run_one_shot(*map, starts, goals, two);
+  ASSERT_TRUE(a.solved) << a.failure;
+  EXPECT_TRUE(a.statistics.fallback);
+  EXPECT_EQ(a.plan, b.plan);
+  EXPECT_EQ(a.statistics.pushes, b.statistics.pushes);
+  EXPECT_EQ(a.statistics.refusals, b.statistics.refusals);
+  EXPECT_EQ(a.statistics.bbc_cycles, b.statistics.bbc_cycles);
+  EXPECT_EQ(validate(*map, starts, goals, a.plan).violation_count, 0u);
+}
+
+TEST(MapfThreads, LifelongRunIsTheSameOnTwoThreadsAsOnOne) {
+  if (!std::filesystem::exists(kMap)) GTEST_SKIP() << "no movingai data at " << kMap;
+  interrap::kb::Diagnostics d;
+  const auto map = load_map(kMap, d);
+  ASSERT_TRUE(map) << d.format();
+  std::vector<Cell> starts;
+  std::vector<Cell> goals;
+  random_instance(*map, 200, 4, starts, goals);
+  LifelongOptions one;
+  one.steps = 200;
+  one.seed = 4;
+  one.record_plan = true;
+  LifelongOptions two = one;
+  two.threads = 2;
+  const LifelongRun a = run_lifelong(*map, starts, one);
+  const LifelongRun b = run_lifelong(*map, starts, two);
+  EXPECT_EQ(a.plan, b.plan);
+  EXPECT_EQ(a.statistics.tasks_finished, b.statistics.tasks_finished);
+  EXPECT_EQ(a.statistics.messages, b.statistics.messages);
+  EXPECT_EQ(a.statistics.pushes, b.statistics.pushes);
+  EXPECT_EQ(a.statistics.collisions, 0u);
+  EXPECT_GT(a.statistics.tasks_finished, 0u);
+}
+
+}  // namespace
