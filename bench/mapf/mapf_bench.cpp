@@ -1,8 +1,9 @@
 // The warehouse fleet on movingai's warehouse-10-20-10-2-1 (161 x 63), scenario even-1:
-// - BM_FleetOneShot: one one-shot run (negotiation, then execution) of 100, 200, 400 and 1,000
-//   INTERRAP agents (1,000: random_instance(map, 1000, seed 1), the scenario has 450 rows), with one
-//   and two threads; engine 0 is prioritised planning with the step negotiation as its fallback,
-//   engine 1 the step negotiation alone.
+// - BM_FleetOneShot: one one-shot run (negotiation, then execution) of 100, 200 and 400 INTERRAP
+//   agents, with one and two threads; engine 0 is prioritised planning (with the configuration search
+//   as its fallback), engine 1 the configuration search over the step negotiation alone, at 100
+//   agents only: at 200 it does not find a solution (docs/warehouse.md), nor does either engine at
+//   1,000 in a time a benchmark can wait.
 // - BM_Lifelong: 1,000 steps of the lifelong fleet (lifelong.h) from the scenario's starts (1,000
 //   agents: seeded free cells), one and two threads.
 //
@@ -86,7 +87,9 @@ void BM_FleetOneShot(benchmark::State& state) {
 
 BENCHMARK(BM_FleetOneShot)
     ->ArgNames({"agents", "threads", "engine"})
-    ->ArgsProduct({{100, 200, 400, 1000}, {1, 2}, {0, 1}})
+    ->ArgsProduct({{100, 200, 400}, {1, 2}, {0}})
+    ->Args({100, 1, 1})
+    ->Args({100, 2, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1)

@@ -285,7 +285,8 @@ LifelongRun run_lifelong(const GridMap& map, const std::vector<Cell>& starts,
     const double now = static_cast<double>(t);
     // Allocation: new tasks are revealed, the idle agents bid, the dispatcher awards, the winners hear.
     auto allocation_start = Clock::now();
-    while (open.size() < revealed) {
+    // A task needs two distinct cells: a floor of one free cell has none to offer.
+    while (open.size() < revealed && region.size() >= 2) {
       std::uniform_int_distribution<std::size_t> cell(0, region.size() - 1);
       const CellIndex pickup = region[cell(draw)];
       CellIndex dropoff = region[cell(draw)];

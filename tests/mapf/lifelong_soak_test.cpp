@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/mapf/seeded_fleet.h"
 #include "warehouse/fleet.h"
 #include "warehouse/lifelong.h"
 #include "warehouse/movingai.h"
@@ -17,16 +18,11 @@ namespace {
 
 using namespace interrap::warehouse;
 
-const std::string kMap = std::string(INTERRAP_DATA_DIR) + "/mapf/warehouse-10-20-10-2-1.map";
-
 TEST(LifelongSoak, TwoHundredAgentsFiveThousandStepsMemoryFlat) {
-  if (!std::filesystem::exists(kMap)) GTEST_SKIP() << "no movingai data at " << kMap;
-  interrap::kb::Diagnostics d;
-  const auto map = load_map(kMap, d);
-  ASSERT_TRUE(map) << d.format();
-  std::vector<Cell> starts;
-  std::vector<Cell> goals;
-  random_instance(*map, 200, 9, starts, goals);
+  const auto fleet = test_fleets::seeded_warehouse_fleet(200, 9);
+  if (!fleet) GTEST_SKIP() << "no movingai data at " << test_fleets::kWarehouseMap;
+  const GridMap* map = &fleet->map;
+  const std::vector<Cell>& starts = fleet->starts;
   LifelongOptions options;
   options.steps = 5000;
   options.seed = 9;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/mapf/seeded_fleet.h"
 #include "warehouse/fleet.h"
 #include "warehouse/lifelong.h"
 #include "warehouse/movingai.h"
@@ -14,8 +15,6 @@
 namespace {
 
 using namespace interrap::warehouse;
-
-const std::string kMap = std::string(INTERRAP_DATA_DIR) + "/mapf/warehouse-10-20-10-2-1.map";
 
 GridMap room() {
   interrap::kb::Diagnostics d;
@@ -60,6 +59,18 @@ TEST(Lifelong, SixAgentsInARoomFinishTasksWithNoCollision) {
   expect_no_conflict(map, run.plan);
 }
 
+TEST(Lifelong, AFloorOfOneCellHasNoTasksAndEnds) {
+  interrap::kb::Diagnostics d;
+  const auto map = parse_map("type octile\nheight 1\nwidth 2\nmap\n.@\n", "one.map", d);
+  ASSERT_TRUE(map) << d.format();
+  LifelongOptions options;
+  options.steps = 10;
+  const LifelongRun run = run_lifelong(*map, {{0, 0}}, options);
+  EXPECT_EQ(run.statistics.steps, 10u);
+  EXPECT_EQ(run.statistics.tasks_revealed, 0u);
+  EXPECT_EQ(run.statistics.moves, 0u);
+}
+
 TEST(Lifelong, TheSameSeedGivesTheSameRunAndAnotherSeedAnother) {
   const GridMap map = room();
   const std::vector<Cell> starts = {{0, 0}, {7, 0}, {0, 5}, {7, 5}};
@@ -78,13 +89,10 @@ TEST(Lifelong, TheSameSeedGivesTheSameRunAndAnotherSeedAnother) {
 }
 
 TEST(Lifelong, FourHundredAgentsOnTheWarehouseServeTasks) {
-  if (!std::filesystem::exists(kMap)) GTEST_SKIP() << "no movingai data at " << kMap;
-  interrap::kb::Diagnostics d;
-  const auto map = load_map(kMap, d);
-  ASSERT_TRUE(map) << d.format();
-  std::vector<Cell> starts;
-  std::vector<Cell> goals;
-  random_instance(*map, 400, 2, starts, goals);
+  const auto fleet = test_fleets::seeded_warehouse_fleet(400, 2);
+  if (!fleet) GTEST_SKIP() << "no movingai data at " << test_fleets::kWarehouseMap;
+  const GridMap* map = &fleet->map;
+  const std::vector<Cell>& starts = fleet->starts;
   LifelongOptions options;
   options.steps = 500;
   options.seed = 2;

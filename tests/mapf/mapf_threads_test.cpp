@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/mapf/seeded_fleet.h"
 #include "warehouse/fleet.h"
 #include "warehouse/lifelong.h"
 #include "warehouse/movingai.h"
@@ -15,16 +16,12 @@ namespace {
 
 using namespace interrap::warehouse;
 
-const std::string kMap = std::string(INTERRAP_DATA_DIR) + "/mapf/warehouse-10-20-10-2-1.map";
-
 TEST(MapfThreads, StepNegotiationGivesTheSamePlanOnTwoThreadsAsOnOne) {
-  if (!std::filesystem::exists(kMap)) GTEST_SKIP() << "no movingai data at " << kMap;
-  interrap::kb::Diagnostics d;
-  const auto map = load_map(kMap, d);
-  ASSERT_TRUE(map) << d.format();
-  std::vector<Cell> starts;
-  std::vector<Cell> goals;
-  random_instance(*map, 100, 1, starts, goals);
+  const auto fleet = test_fleets::seeded_warehouse_fleet(100, 1);
+  if (!fleet) GTEST_SKIP() << "no movingai data at " << test_fleets::kWarehouseMap;
+  const GridMap* map = &fleet->map;
+  const std::vector<Cell>& starts = fleet->starts;
+  const std::vector<Cell>& goals = fleet->goals;
   FleetOptions one;
   one.max_restarts = 0;
   one.step_negotiation_only = true;
@@ -42,13 +39,10 @@ TEST(MapfThreads, StepNegotiationGivesTheSamePlanOnTwoThreadsAsOnOne) {
 }
 
 TEST(MapfThreads, LifelongRunIsTheSameOnTwoThreadsAsOnOne) {
-  if (!std::filesystem::exists(kMap)) GTEST_SKIP() << "no movingai data at " << kMap;
-  interrap::kb::Diagnostics d;
-  const auto map = load_map(kMap, d);
-  ASSERT_TRUE(map) << d.format();
-  std::vector<Cell> starts;
-  std::vector<Cell> goals;
-  random_instance(*map, 200, 4, starts, goals);
+  const auto fleet = test_fleets::seeded_warehouse_fleet(200, 4);
+  if (!fleet) GTEST_SKIP() << "no movingai data at " << test_fleets::kWarehouseMap;
+  const GridMap* map = &fleet->map;
+  const std::vector<Cell>& starts = fleet->starts;
   LifelongOptions one;
   one.steps = 200;
   one.seed = 4;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/mapf/seeded_fleet.h"
 #include "warehouse/fleet.h"
 #include "warehouse/movingai.h"
 #include "warehouse/route_planner.h"
@@ -18,8 +19,6 @@
 namespace {
 
 using namespace interrap::warehouse;
-
-const std::string kMap = std::string(INTERRAP_DATA_DIR) + "/mapf/warehouse-10-20-10-2-1.map";
 
 GridMap parse(const std::string& rows, int width, int height) {
   interrap::kb::Diagnostics d;
@@ -132,13 +131,11 @@ TEST(StepNegotiation, NoVertexOrSwapConflictInACrowdedRoom) {
 // push each other up and down the bottom corridor for ever under the negotiation alone (their goals lie
 // on each other's side, with no side cell between); the search leaves that loop.
 TEST(StepNegotiation, HundredAgentsOnTheWarehouseByTheConfigurationSearch) {
-  if (!std::filesystem::exists(kMap)) GTEST_SKIP() << "no movingai data at " << kMap;
-  interrap::kb::Diagnostics d;
-  const auto map = load_map(kMap, d);
-  ASSERT_TRUE(map) << d.format();
-  std::vector<Cell> starts;
-  std::vector<Cell> goals;
-  random_instance(*map, 100, 1, starts, goals);
+  const auto fleet = test_fleets::seeded_warehouse_fleet(100, 1);
+  if (!fleet) GTEST_SKIP() << "no movingai data at " << test_fleets::kWarehouseMap;
+  const GridMap* map = &fleet->map;
+  const std::vector<Cell>& starts = fleet->starts;
+  const std::vector<Cell>& goals = fleet->goals;
   const Plan alone = negotiate(*map, starts, goals, 1000, 1);
   EXPECT_NE(alone.back(), goals);
   FleetOptions options;
