@@ -236,9 +236,10 @@ int run_mapf(const MapfOptions& options) {
         << "| conflicts (validator) | " << validation.violation_count << " |\n"
         << "| negotiation | " << s.rounds << " rounds, " << s.restarts << " restarts, " << s.replans
         << " routes planned (" << s.failed_plans << " failed), " << s.expansions << " states expanded |\n"
-        << "| step negotiation | "
-        << (s.fallback ? std::to_string(s.steps_negotiated) + " steps, " + std::to_string(s.pushes) +
-                             " pushes, " + std::to_string(s.refusals) + " refused"
+        << "| fallback (configuration search) | "
+        << (s.fallback ? std::to_string(s.configurations) + " configurations, " +
+                             std::to_string(s.steps_negotiated) + " step negotiations, " +
+                             std::to_string(s.pushes) + " pushes, " + std::to_string(s.refusals) + " refused"
                        : std::string("not needed"))
         << " |\n"
         << "| messages | " << s.announcements << " broadcasts, " << s.deliveries << " received |\n"
@@ -268,8 +269,9 @@ int run_mapf(const MapfOptions& options) {
     j["replans"] = s.replans;
     j["failed_plans"] = s.failed_plans;
     j["expansions"] = s.expansions;
-    j["step_negotiation"] = s.fallback;
-    j["steps_negotiated"] = s.steps_negotiated;
+    j["fallback"] = s.fallback;
+    j["configurations"] = s.configurations;
+    j["step_negotiations"] = s.steps_negotiated;
     j["pushes"] = s.pushes;
     j["refusals"] = s.refusals;
     j["broadcasts"] = s.announcements;

@@ -97,6 +97,7 @@ TEST(MapfCli, SolvesGoodScenarioWritesResultAndSummary) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("| solved | yes |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("| conflicts (validator) | 0 |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| fallback (configuration search) | not needed |"), std::string::npos) << r.out;
   interrap::kb::Diagnostics d;
   auto result = interrap::warehouse::load_lacam_result(out, d);
   ASSERT_TRUE(result) << d.format();
