@@ -29,6 +29,7 @@ struct Names {
   kb::Symbol my_pos = kb::Symbol::intern("my_pos");
   kb::Symbol heading = kb::Symbol::intern("heading");
   kb::Symbol object_in_front = kb::Symbol::intern("object_in_front");
+  kb::Symbol object_behind = kb::Symbol::intern("object_behind");
   kb::Symbol free = kb::Symbol::intern("free");
   kb::Symbol distance_to_nearest = kb::Symbol::intern("distance_to_nearest");
   kb::Symbol collision_imminent = kb::Symbol::intern("collision_imminent");
@@ -222,8 +223,12 @@ reactor::ActionStatus KheperaInterface::execute(kb::Symbol name, std::span<const
   if (name == n.turn_left || name == n.turn_right) {
     if (turn_) finish_turn(ActionStatus::failure);  // a new turn replaces the one under way
     const double quarter = name == n.turn_left ? kPi / 2 : -kPi / 2;
+    // With a box, back onto the centre first (kTurnCentreTolerance), unless something is behind.
+    const double ahead = ahead_of_centre();
+    const bool back =
+        world_.dock().carried(robot_).has_value() && ahead > kTurnCentreTolerance && !last_.object_behind;
     turn_ = Turn{name, std::remainder(heading_angle(world_.heading_of(robot_)) + quarter, 2 * kPi),
-                 world_.time()};
+                 world_.time(), back};
     control_turn();
     return turn_ ? ActionStatus::running : statuses_.back().second;
   }
@@ -265,7 +270,28 @@ void KheperaInterface::step() {
   if (turn_) control_turn();
 }
 
+double KheperaInterface::ahead_of_centre() const {
+  const Heading heading = world_.heading_of(robot_);
+  const auto centre = world_.centre_of(world_.cell_of(robot_));
+  return (world_.x(robot_) - centre[0]) * (heading == Heading::east   ? 1.0
+                                           : heading == Heading::west ? -1.0
+                                                                      : 0.0) +
+         (world_.y(robot_) - centre[1]) * (heading == Heading::north   ? 1.0
+                                           : heading == Heading::south ? -1.0
+                                                                       : 0.0);
+}
+
 void KheperaInterface::control_turn() {
+  if (turn_->backing) {
+    // Stop backing on the centre, at something behind (as last perceived), or once the robot stalls.
+    if (ahead_of_centre() > kTurnCentreTolerance && !last_.object_behind && !world_.stalled(robot_) &&
+        world_.time() - turn_->started < kTurnTimeout) {
+      drive(-kTurnBackSpeed, -kTurnBackSpeed);
+      return;
+    }
+    turn_->backing = false;
+    turn_->started = world_.time();  // the turn's own timeout starts now
+  }
   const double error = std::remainder(turn_->target - world_.theta(robot_), 2 * kPi);
   if (std::abs(error) <= kTurnTolerance) {
     drive(0, 0);
@@ -312,6 +338,7 @@ void KheperaInterface::perceive(kb::FactBase& world) {
     return false;
   };
   now.object_in_front = unexplained(0);
+  now.object_behind = unexplained(2);
   for (Heading h : kHeadings) {
     // 0 ahead, 1 right, 2 behind, 3 left of the heading.
     const auto towards =
@@ -342,13 +369,7 @@ void KheperaInterface::perceive(kb::FactBase& world) {
   now.speed = hardware_.read_speed();
   {
     const auto centre = world_.centre_of(now.cell);
-    const double along = (world_.x(robot_) - centre[0]) * (now.heading == Heading::east   ? 1.0
-                                                           : now.heading == Heading::west ? -1.0
-                                                                                          : 0.0) +
-                         (world_.y(robot_) - centre[1]) * (now.heading == Heading::north   ? 1.0
-                                                           : now.heading == Heading::south ? -1.0
-                                                                                           : 0.0);
-    now.ahead_of_centre = static_cast<int>(std::lround(along * 1000.0));
+    now.ahead_of_centre = static_cast<int>(std::lround(ahead_of_centre() * 1000.0));
     now.centred = std::abs(world_.x(robot_) - centre[0]) < kCentredTolerance &&
                   std::abs(world_.y(robot_) - centre[1]) < kCentredTolerance;
     // The stretch walk_ahead drives next: to this field's centre while approaching it, else to the
@@ -386,6 +407,7 @@ void KheperaInterface::perceive(kb::FactBase& world) {
                  {kb::Term::integer(now.cell.x), kb::Term::integer(now.cell.y)});
   write_value<1>(world, n.heading, {direction(last_.heading)}, had, {direction(now.heading)});
   write_flag(world, n.object_in_front, now.object_in_front);
+  write_flag(world, n.object_behind, now.object_behind);
   for (Heading h : kHeadings) {
     const std::array<kb::Term, 1> args{direction(h)};
     const bool present = world.contains(n.free, args);

@@ -14,6 +14,8 @@
 //                           truck bays the robot knows would give at its believed pose): something that
 //                           is not on the map, another robot or the box it carries, within the sensors'
 //                           5 cm.
+//   object_behind           the same for the back IR sensors (6 and 7): something behind the robot that
+//                           the map does not explain, which a robot backing up would drive into.
 //   free(D)                 one fact for each direction D whose neighbouring cell is inside the dock and
 //                           no wall, shelf or truck bay on the robot's map, and in which the IR sensors
 //                           looking that way (front 1-4, right 4-5, back 6-7, left 0-1) see nothing
@@ -74,6 +76,14 @@ inline constexpr int kTurnSpeed = 15;
 inline constexpr double kTurnTolerance = 3.14159265358979323846 / 180.0;
 /// A turn that has not finished after this many seconds (something blocks the robot) fails.
 inline constexpr double kTurnTimeout = 3.0;
+/// A robot carrying a box turns only within this of its cell's centre along its heading (1.5 mm). The
+/// disc sweeps nothing as it turns, but the box swings from the front to the side 44 mm from the
+/// centre, and the next cell begins 50 mm from it: from further ahead (a move that stopped early, a box
+/// grasped past the centre) it swings into that cell's shelf, truck or forklift. So the turn first backs
+/// onto the centre, unless the back sensors see something the map does not explain.
+inline constexpr double kTurnCentreTolerance = 0.0015;
+/// Wheel speed of that backing (2 units, 16 mm/s): 1.6 mm a period, so it stops within the tolerance.
+inline constexpr int kTurnBackSpeed = 2;
 
 /// A robot counts as standing on its cell (`centred`) within 12 mm of the cell's centre on both axes:
 /// the gripper (35 mm reach) then reaches a shelf or truck on the next cell. Modelling choice.
@@ -124,12 +134,14 @@ class KheperaInterface : public reactor::WorldInterface {
     kb::Symbol primitive;
     double target = 0.0;   // radians
     double started = 0.0;  // seconds
+    bool backing = false;  // still backing onto the cell's centre (kTurnCentreTolerance)
   };
   struct Perceived {
     bool written = false;
     Cell cell;
     Heading heading = Heading::east;
     bool object_in_front = false;
+    bool object_behind = false;
     std::array<bool, 4> free{};
     std::optional<double> distance;
     bool collision_imminent = false;
@@ -145,6 +157,9 @@ class KheperaInterface : public reactor::WorldInterface {
   };
 
   void control_turn();
+  /// Metres the robot's centre is past its cell's centre along its heading (negative before it).
+  double ahead_of_centre() const;
+
   // Sets the wheel speeds and remembers them: the robot knows what it commands.
   void drive(int left, int right);
   // stretch_blocked: the footprint from `pose` to the centre of the field ahead against the static map

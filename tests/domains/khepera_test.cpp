@@ -740,6 +740,32 @@ TEST(KheperaInterfaceTest, ObjectInFrontAndCollisionImminentAreFacts) {
   EXPECT_TRUE(facts.contains(sym("free"), std::array{kb::Term::symbol("east")}));
 }
 
+// A robot backing up (a turn with a box, khepera.pob) asks object_behind: the back sensors see another
+// robot, which the map does not explain, but not a wall, which it does.
+TEST(KheperaInterfaceTest, ObjectBehindIsWhatTheBackSensorsSeeOffTheMap) {
+  Scenario s = dock(10, 10);
+  add_wall_column(s, 2);
+  add_robot(s, Cell{3, 5});
+  add_robot(s, Cell{6, 5});
+  KheperaWorld world(s);
+  KheperaInterface wif(world, 1);
+  kb::FactBase facts;
+  world.set_pose(0, Pose{0.555, 0.55, 0.0});  // robot 0 just behind robot 1 (its back sensors, 18 mm)
+  world.set_pose(1, Pose{0.63, 0.55, 0.0});
+  world.step_physics();
+  wif.perceive(facts);
+  EXPECT_TRUE(facts.contains(sym("object_behind"), {})) << world.hardware(1).read_proximity_sensors()[6];
+  EXPECT_FALSE(facts.contains(sym("object_in_front"), {}));
+  // Robot 1 backs onto the wall of column 2 instead: the map explains the reading.
+  world.set_pose(0, Pose{0.85, 0.55, 0.0});
+  world.set_pose(1, Pose{0.335, 0.55, 0.0});
+  world.step_physics();
+  facts.begin_cycle();
+  wif.perceive(facts);
+  EXPECT_GT(world.hardware(1).read_proximity_sensors()[6], 0);
+  EXPECT_FALSE(facts.contains(sym("object_behind"), {}));
+}
+
 // A wall ahead is on the robot's map: it is no object in front, only a collision to come when close,
 // and it blocks the stretch to the field ahead, which is the wall's.
 TEST(KheperaInterfaceTest, WhatTheMapExplainsIsNoObjectInFront) {
