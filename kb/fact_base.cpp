@@ -1,13 +1,47 @@
 #include "kb/fact_base.h"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <type_traits>
+#include <utility>
 
 namespace interrap::kb {
 
+Journal::Journal(Journal&& other) noexcept
+    : changes_(std::move(other.changes_)),
+      changes_size_(std::exchange(other.changes_size_, 0)),
+      changes_capacity_(std::exchange(other.changes_capacity_, 0)),
+      arguments_(std::move(other.arguments_)),
+      arguments_size_(std::exchange(other.arguments_size_, 0)),
+      arguments_capacity_(std::exchange(other.arguments_capacity_, 0)),
+      changed_predicates_(std::move(other.changed_predicates_)),
+      changed_relations_(std::move(other.changed_relations_)),
+      epoch_(other.epoch_),
+      holds_compounds_(std::exchange(other.holds_compounds_, false)) {
+  other.changed_predicates_.clear();
+  other.changed_relations_.clear();
+}
+
+Journal& Journal::operator=(Journal&& other) noexcept {
+  if (this != &other) {
+    Journal moved(std::move(other));
+    std::swap(changes_, moved.changes_);
+    std::swap(changes_size_, moved.changes_size_);
+    std::swap(changes_capacity_, moved.changes_capacity_);
+    std::swap(arguments_, moved.arguments_);
+    std::swap(arguments_size_, moved.arguments_size_);
+    std::swap(arguments_capacity_, moved.arguments_capacity_);
+    std::swap(changed_predicates_, moved.changed_predicates_);
+    std::swap(changed_relations_, moved.changed_relations_);
+    std::swap(epoch_, moved.epoch_);
+    std::swap(holds_compounds_, moved.holds_compounds_);
+  }
+  return *this;
+}
+
 void Journal::clear() {
-  changes_.clear();
+  changes_size_ = 0;
   // The terms of the last cycle are given up, so that a collection can free what only they held; a
   // journal of numbers and symbols skips the loop. From here on no slot holds a compound term.
   if (holds_compounds_) {
@@ -21,17 +55,26 @@ void Journal::clear() {
   ++epoch_;
 }
 
-Term* Journal::append_arguments(std::size_t n) {
-  if (arguments_size_ + n > arguments_capacity_) {
-    const std::size_t capacity = std::max<std::size_t>(64, 2 * (arguments_size_ + n));
+void Journal::grow(std::size_t changes, std::size_t terms) {
+  if (changes_size_ + changes > changes_capacity_) {
+    const std::size_t capacity = std::max<std::size_t>(32, 2 * (changes_size_ + changes));
+    auto grown = std::make_unique<Change[]>(capacity);
+    std::copy(changes_.get(), changes_.get() + changes_size_, grown.get());
+    changes_ = std::move(grown);
+    changes_capacity_ = capacity;
+  }
+  if (arguments_size_ + terms > arguments_capacity_) {
+    const std::size_t capacity = std::max<std::size_t>(64, 2 * (arguments_size_ + terms));
     auto grown = std::make_unique<Term[]>(capacity);
     std::move(arguments_.get(), arguments_.get() + arguments_size_, grown.get());
     arguments_ = std::move(grown);
     arguments_capacity_ = capacity;
   }
-  Term* at = arguments_.get() + arguments_size_;
-  arguments_size_ += n;
-  return at;
+}
+
+void Journal::note_first_change(PredicateKey predicate, std::uint32_t relation) {
+  changed_predicates_.push_back(predicate);
+  changed_relations_.push_back(relation);
 }
 
 namespace {
@@ -104,33 +147,35 @@ __attribute__((always_inline)) inline bool record_terms(std::span<const Term> fr
 
 void Journal::record(ChangeKind kind, PredicateKey predicate, std::uint32_t relation,
                      std::span<const Term> arguments, bool first_change) {
-  changes_.push_back(Change{kind, predicate, static_cast<std::uint32_t>(arguments_size_), relation});
-  if (record_terms(arguments, append_arguments(arguments.size()))) holds_compounds_ = true;
-  if (first_change) {
-    changed_predicates_.push_back(predicate);
-    changed_relations_.push_back(relation);
-  }
+  reserve_more(1, arguments.size());
+  changes_[changes_size_++] = Change{kind, predicate, static_cast<std::uint32_t>(arguments_size_), relation};
+  if (record_terms(arguments, arguments_.get() + arguments_size_)) holds_compounds_ = true;
+  arguments_size_ += arguments.size();
+  if (first_change) note_first_change(predicate, relation);
 }
 
-void Journal::record_replace(PredicateKey predicate, std::uint32_t relation,
-                             std::span<const Term> old_arguments, std::span<const Term> new_arguments,
-                             bool first_change, bool plain) {
+__attribute__((always_inline)) inline void Journal::record_replace(PredicateKey predicate,
+                                                                   std::uint32_t relation,
+                                                                   std::span<const Term> old_arguments,
+                                                                   std::span<const Term> new_arguments,
+                                                                   bool first_change, bool plain) {
+  const std::size_t n = old_arguments.size();
+  reserve_more(2, 2 * n);
   const auto offset = static_cast<std::uint32_t>(arguments_size_);
-  changes_.push_back(Change{ChangeKind::retracted, predicate, offset, relation, true});
-  changes_.push_back(Change{ChangeKind::asserted, predicate,
-                            offset + static_cast<std::uint32_t>(old_arguments.size()), relation, true});
-  Term* at = append_arguments(old_arguments.size() + new_arguments.size());
-  if (plain && old_arguments.size() <= 3) {
-    copy_bits(old_arguments.data(), at, old_arguments.size());
-    copy_bits(new_arguments.data(), at + old_arguments.size(), new_arguments.size());
+  Change* c = changes_.get() + changes_size_;
+  c[0] = Change{ChangeKind::retracted, predicate, offset, relation, true};
+  c[1] = Change{ChangeKind::asserted, predicate, offset + static_cast<std::uint32_t>(n), relation, true};
+  changes_size_ += 2;
+  Term* at = arguments_.get() + arguments_size_;
+  arguments_size_ += 2 * n;
+  if (plain && n <= 3) {
+    copy_bits(old_arguments.data(), at, n);
+    copy_bits(new_arguments.data(), at + n, n);
   } else {
     const bool old_compound = record_terms(old_arguments, at);
-    if (record_terms(new_arguments, at + old_arguments.size()) || old_compound) holds_compounds_ = true;
+    if (record_terms(new_arguments, at + n) || old_compound) holds_compounds_ = true;
   }
-  if (first_change) {
-    changed_predicates_.push_back(predicate);
-    changed_relations_.push_back(relation);
-  }
+  if (first_change) note_first_change(predicate, relation);
 }
 
 std::span<const std::uint32_t> Relation::rows_with_first(const Term& first) const {
@@ -263,39 +308,54 @@ void Relation::remove_from_group(std::uint32_t id) {
   }
 }
 
+unsigned Relation::Bucket::match(std::uint16_t tag) const {
+  // A lane of x is zero exactly where the tag is; (x & low) + low sets a lane's top bit when its low
+  // 15 bits are not all zero, so the complement of that, x and low together has the top bit of
+  // exactly the zero lanes (no borrow crosses lanes, unlike the shorter (x - 1) & ~x test).
+  constexpr std::uint64_t kLow = 0x7fff7fff7fff7fffULL;
+  const std::uint64_t broadcast = std::uint64_t{tag} * 0x0001000100010001ULL;
+  unsigned lanes = 0;
+  for (unsigned w = 0; w < 2; ++w) {
+    const std::uint64_t x = tags[w] ^ broadcast;
+    const std::uint64_t zero = ~(((x & kLow) + kLow) | x | kLow);
+    // Bits 15, 31, 47 and 63 down to bits 0-3 (multiplying moves each to 48-51 and nothing else
+    // there), then to the word's four lanes of the mask.
+    lanes |= static_cast<unsigned>((((zero >> 15) * 0x0001000200040008ULL) >> 48) & 0xf) << (4 * w);
+  }
+  return lanes;
+}
+
 __attribute__((always_inline)) inline std::int64_t Relation::find_slot(std::span<const Term> arguments,
                                                                        std::size_t h) const {
-  if (table_.empty() || arguments.size() != arity()) return -1;
-  const std::size_t mask = table_.size() - 1;
-  const std::uint32_t tag = tag_of(h);
-  for (std::size_t i = probe_start(h);; i = (i + 1) & mask) {
-    const Slot s = table_[i];
-    if (s.id == kEmpty) return -1;
-    if (s.tag == tag && std::equal(arguments.begin(), arguments.end(), row(s.id).begin())) {
-      return static_cast<std::int64_t>(i);
+  if (buckets_.empty() || arguments.size() != arity()) return -1;
+  const std::size_t mask = buckets_.size() - 1;
+  const std::uint16_t tag = tag_of(h);
+  for (std::size_t b = h & mask;; b = (b + 1) & mask) {
+    const Bucket& bucket = buckets_[b];
+    for (unsigned lanes = bucket.match(tag); lanes != 0; lanes &= lanes - 1) {
+      const auto lane = static_cast<unsigned>(std::countr_zero(lanes));
+      if (std::equal(arguments.begin(), arguments.end(), row(bucket.ids[lane]).begin()))
+        return static_cast<std::int64_t>(b * kBucketSlots + lane);
     }
+    if (bucket.overflow == 0) return -1;
   }
 }
 
 std::int64_t Relation::find(std::span<const Term> arguments) const {
   const std::int64_t slot = find_slot(arguments, hash_terms(arguments));
-  return slot < 0 ? std::int64_t{-1} : std::int64_t{table_[static_cast<std::size_t>(slot)].id};
+  if (slot < 0) return -1;
+  const auto s = static_cast<std::size_t>(slot);
+  return std::int64_t{buckets_[s / kBucketSlots].ids[s % kBucketSlots]};
 }
 
 void Relation::grow_table() {
   // Keep the load under one half; a relation of one to four facts has a table of one cache line.
-  std::size_t capacity = 8;
-  while (capacity < live_.size() * 4)
-    capacity *= 2;
-  table_.assign(capacity, Slot{});
-  const std::size_t mask = capacity - 1;
-  for (std::uint32_t id : live_) {
-    const std::size_t h = hash_terms(row(id));
-    std::size_t i = probe_start(h);
-    while (table_[i].id != kEmpty)
-      i = (i + 1) & mask;
-    table_[i] = Slot{id, tag_of(h)};
-  }
+  std::size_t buckets = 1;
+  while (buckets * kBucketSlots < live_.size() * 4)
+    buckets *= 2;
+  buckets_.assign(buckets, Bucket{});
+  for (std::uint32_t id : live_)
+    link_into_table(id, hash_terms(row(id)));
 }
 
 bool Relation::insert(std::span<const Term> arguments) {
@@ -314,24 +374,30 @@ bool Relation::insert(std::span<const Term> arguments) {
   }
   row_info_[id].live_position = static_cast<std::uint32_t>(live_.size());
   live_.push_back(id);
-  link_into_table(id, h);
+  if (live_.size() * 2 > buckets_.size() * kBucketSlots) {
+    grow_table();  // places every row of live_, this one too
+  } else {
+    link_into_table(id, h);
+  }
   if (arity() > 0) add_to_group(key_slot_for(arguments[0]), id);
   return true;
 }
 
-int Relation::replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments, bool plain) {
-  const std::size_t new_hash = hash_terms(new_arguments);
-  const std::size_t old_hash = hash_terms(old_arguments);
+__attribute__((always_inline)) inline int Relation::replace(std::span<const Term> old_arguments,
+                                                            std::size_t old_hash,
+                                                            std::span<const Term> new_arguments,
+                                                            std::size_t new_hash, bool plain) {
   if (find_slot(new_arguments, new_hash) >= 0) return -1;
   const std::int64_t slot = find_slot(old_arguments, old_hash);
   if (slot < 0) return 0;
-  const std::uint32_t id = table_[static_cast<std::size_t>(slot)].id;
-  vacate(static_cast<std::size_t>(slot));
+  const auto s = static_cast<std::size_t>(slot);
+  const std::uint32_t id = buckets_[s / kBucketSlots].ids[s % kBucketSlots];
+  vacate(s, old_hash);
   const bool same_first = arity() == 0 || old_arguments[0] == new_arguments[0];
   if (!same_first) remove_from_group(id);
   if (!plain && !holds_compounds_ && any_compound(new_arguments)) holds_compounds_ = true;
   copy_terms(new_arguments, cells_.data() + std::size_t{id} * arity(), plain);
-  link_into_table(id, new_hash);
+  link_into_table(id, new_hash);  // the row count is the same: no growth
   if (!same_first) add_to_group(key_slot_for(new_arguments[0]), id);
   return 1;
 }
@@ -343,43 +409,34 @@ void Relation::release_freed_row() {
     cells_[std::size_t{id} * arity() + i] = Term();
 }
 
-void Relation::vacate(std::size_t slot) {
-  // Backward-shift deletion: every later slot of the chain whose home position is not between the
-  // hole and itself moves into the hole, until an empty slot ends the chain.
-  const std::size_t mask = table_.size() - 1;
-  std::size_t hole = slot;
-  for (std::size_t j = (hole + 1) & mask;; j = (j + 1) & mask) {
-    const Slot s = table_[j];
-    if (s.id == kEmpty) break;
-    const std::size_t home = s.tag & mask;
-    // Distance from home to j versus from the hole to j (cyclically): the entry may move to the
-    // hole when the hole lies on its probe path, at or after its home.
-    if (((j - home) & mask) >= ((j - hole) & mask)) {
-      table_[hole] = s;
-      hole = j;
+__attribute__((always_inline)) inline void Relation::vacate(std::size_t slot, std::size_t hash) {
+  const std::size_t mask = buckets_.size() - 1;
+  const std::size_t found = slot / kBucketSlots;
+  buckets_[found].set(static_cast<unsigned>(slot % kBucketSlots), 0, kEmpty);
+  // The buckets the fact's insert found full counted it; it no longer passes them.
+  for (std::size_t b = hash & mask; b != found; b = (b + 1) & mask)
+    --buckets_[b].overflow;
+}
+
+__attribute__((always_inline)) inline void Relation::link_into_table(std::uint32_t id, std::size_t hash) {
+  const std::size_t mask = buckets_.size() - 1;
+  const std::uint16_t tag = tag_of(hash);
+  for (std::size_t b = hash & mask;; b = (b + 1) & mask) {
+    Bucket& bucket = buckets_[b];
+    if (const unsigned empty = bucket.match(0); empty != 0) {
+      bucket.set(static_cast<unsigned>(std::countr_zero(empty)), tag, id);
+      return;
     }
+    ++bucket.overflow;  // at most half the slots are used, so a bucket with room comes
   }
-  table_[hole].id = kEmpty;
 }
 
-void Relation::link_into_table(std::uint32_t id, std::size_t hash) {
-  // Called with id already in live_, so grow_table() places it too.
-  if (live_.size() * 2 > table_.size()) {
-    grow_table();
-    return;
-  }
-  const std::size_t mask = table_.size() - 1;
-  std::size_t i = probe_start(hash);
-  while (table_[i].id != kEmpty)
-    i = (i + 1) & mask;
-  table_[i] = Slot{id, tag_of(hash)};
-}
-
-bool Relation::erase(std::span<const Term> arguments) {
-  const std::int64_t slot = find_slot(arguments, hash_terms(arguments));
+bool Relation::erase(std::span<const Term> arguments, std::size_t h) {
+  const std::int64_t slot = find_slot(arguments, h);
   if (slot < 0) return false;
-  const std::uint32_t id = table_[static_cast<std::size_t>(slot)].id;
-  vacate(static_cast<std::size_t>(slot));
+  const auto s = static_cast<std::size_t>(slot);
+  const std::uint32_t id = buckets_[s / kBucketSlots].ids[s % kBucketSlots];
+  vacate(s, h);
   if (arity() > 0) remove_from_group(id);
   const std::uint32_t position = row_info_[id].live_position;
   live_[position] = live_.back();
@@ -431,8 +488,8 @@ Relation& FactBase::find_or_create_relation(PredicateKey key) {
 
 void FactBase::prefetch() const {
   // After begin_cycle() the journal is written from its start: a few lines of changes and arguments.
-  const auto* changes = reinterpret_cast<const char*>(journal_.changes_.data());
-  for (std::size_t at = 0; at < 256 && at < journal_.changes_.capacity() * sizeof(Change); at += 64)
+  const auto* changes = reinterpret_cast<const char*>(journal_.changes_.get());
+  for (std::size_t at = 0; at < 256 && at < journal_.changes_capacity_ * sizeof(Change); at += 64)
     __builtin_prefetch(changes + at, 1);
   const auto* arguments = reinterpret_cast<const char*>(journal_.arguments_.get());
   for (std::size_t at = 0; at < 512 && at < journal_.arguments_capacity_ * sizeof(Term); at += 64)
@@ -472,7 +529,7 @@ bool FactBase::retract_fact(Symbol predicate, std::span<const Term> arguments) {
   if (found == nullptr) return false;
   last_written_ = found->index_;
   Relation& r = *found;
-  if (!r.erase(arguments)) return false;
+  if (!r.erase(arguments, hash_terms(arguments))) return false;
   --size_;
   record_change(ChangeKind::retracted, r, arguments);
   r.release_freed_row();
@@ -484,14 +541,23 @@ bool FactBase::replace_fact(Symbol predicate, std::span<const Term> old_argument
   assert(old_arguments.size() == new_arguments.size());
   const PredicateKey key{predicate, static_cast<std::uint32_t>(new_arguments.size())};
   Relation& r = relation_for(key);
+  const std::size_t new_hash = hash_terms(new_arguments);
+  if (std::equal(old_arguments.begin(), old_arguments.end(), new_arguments.begin())) {
+    // Replacing a fact by itself changes nothing, one probe; an absent one is asserted.
+    if (r.find_slot(new_arguments, new_hash) >= 0) return false;
+    return assert_fact(predicate, new_arguments);
+  }
+  const std::size_t old_hash = hash_terms(old_arguments);
+  // The two probes are independent: when the relation went cold their misses overlap.
+  r.prefetch_bucket(new_hash);
+  r.prefetch_bucket(old_hash);
   // Plain: the relation never held a compound term (so neither do the old arguments, when present), and
   // the new ones are none.
   const bool plain = !r.holds_compounds_ && !any_compound(new_arguments);
-  const int replaced = r.replace(old_arguments, new_arguments, plain);
+  const int replaced = r.replace(old_arguments, old_hash, new_arguments, new_hash, plain);
   if (replaced < 0) {
-    // Replacing a fact by itself changes nothing; else the old value goes and the new one stays.
-    if (!std::equal(old_arguments.begin(), old_arguments.end(), new_arguments.begin()) &&
-        r.erase(old_arguments)) {
+    // The new fact was there already: the old value goes and the new one stays.
+    if (r.erase(old_arguments, old_hash)) {
       --size_;
       record_change(ChangeKind::retracted, r, old_arguments);
       r.release_freed_row();

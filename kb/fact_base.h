@@ -30,9 +30,18 @@ struct Change {
 
 /// The changes of one cycle, in the order they happened, indexed by predicate. Its cost is proportional
 /// to the number of changes: clearing and scanning never touch the facts themselves.
+///
+/// Storage is two append-only arenas, one of changes and one of their arguments, kept from cycle to
+/// cycle: a change is written in place after one capacity check for the change and its terms, and a
+/// steady cycle allocates nothing.
 class Journal {
  public:
-  std::span<const Change> changes() const { return changes_; }
+  Journal() = default;
+  /// The moved-from journal is empty.
+  Journal(Journal&& other) noexcept;
+  Journal& operator=(Journal&& other) noexcept;
+
+  std::span<const Change> changes() const { return {changes_.get(), changes_size_}; }
   /// The arguments of the fact a change asserted or retracted.
   std::span<const Term> arguments(const Change& change) const {
     return {arguments_.get() + change.arguments_offset, change.predicate.arity};
@@ -43,8 +52,8 @@ class Journal {
   std::span<const std::uint32_t> changed_relations() const { return changed_relations_; }
   /// The number of the current cycle's epoch; it grows by one at every clear().
   std::uint64_t epoch() const { return epoch_; }
-  std::size_t size() const { return changes_.size(); }
-  bool empty() const { return changes_.empty(); }
+  std::size_t size() const { return changes_size_; }
+  bool empty() const { return changes_size_ == 0; }
 
   /// Starts a new cycle: forgets the recorded changes.
   void clear();
@@ -53,15 +62,22 @@ class Journal {
   friend class FactBase;
   void record(ChangeKind kind, PredicateKey predicate, std::uint32_t relation,
               std::span<const Term> arguments, bool first_change);
-  // Room for `n` more argument terms; returns where they go. The storage is raw, not a vector: a
-  // fact's few terms are copied in place without a capacity check per term.
-  Term* append_arguments(std::size_t n);
   // The retract and the assert of a replace_fact, recorded at once. `plain`: no argument is a compound
   // term.
   void record_replace(PredicateKey predicate, std::uint32_t relation, std::span<const Term> old_arguments,
                       std::span<const Term> new_arguments, bool first_change, bool plain);
+  // Room for `changes` more changes and `terms` more argument terms: one check, and a growth out of
+  // line when it fails.
+  void reserve_more(std::size_t changes, std::size_t terms) {
+    if (changes_size_ + changes > changes_capacity_ || arguments_size_ + terms > arguments_capacity_)
+      grow(changes, terms);
+  }
+  void grow(std::size_t changes, std::size_t terms);
+  void note_first_change(PredicateKey predicate, std::uint32_t relation);
 
-  std::vector<Change> changes_;
+  std::unique_ptr<Change[]> changes_;
+  std::size_t changes_size_ = 0;
+  std::size_t changes_capacity_ = 0;
   std::unique_ptr<Term[]> arguments_;
   std::size_t arguments_size_ = 0;
   std::size_t arguments_capacity_ = 0;
@@ -103,33 +119,55 @@ class alignas(64) Relation {
  private:
   friend class FactBase;
   bool insert(std::span<const Term> arguments);
-  bool erase(std::span<const Term> arguments);
+  // `hash` is hash_terms(arguments).
+  bool erase(std::span<const Term> arguments, std::size_t hash);
   // Gives up the terms of the row erase() freed last (the caller no longer reads them as arguments):
   // a retracted fact holds no term (kb/term.h).
   void release_freed_row();
-  // 1 replaced, 0 old fact absent, -1 new fact already present (nothing changed).
-  // `plain`: the relation holds no compound term and neither does `new_arguments`.
-  int replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments, bool plain);
-  // The table slot holding the fact with these arguments and hash, or -1.
+  // 1 replaced, 0 old fact absent, -1 new fact already present (nothing changed). `new_hash` and
+  // `old_hash` are hash_terms of the two. `plain`: the relation holds no compound term and neither does
+  // `new_arguments`.
+  int replace(std::span<const Term> old_arguments, std::size_t old_hash, std::span<const Term> new_arguments,
+              std::size_t new_hash, bool plain);
+  // Asks for the bucket a probe with this hash reads first (FactBase::replace_fact overlaps the probes
+  // of the old and the new fact).
+  void prefetch_bucket(std::size_t hash) const {
+    if (!buckets_.empty()) __builtin_prefetch(&buckets_[hash & (buckets_.size() - 1)]);
+  }
+  // The slot (bucket * kBucketSlots + lane) holding the fact with these arguments and hash, or -1.
   std::int64_t find_slot(std::span<const Term> arguments, std::size_t hash) const;
-  void vacate(std::size_t slot);
+  // Empties a slot found for `hash`, and takes back the overflow counts of the buckets before it.
+  void vacate(std::size_t slot, std::size_t hash);
   void link_into_table(std::uint32_t id, std::size_t hash);
   void grow_table();
-  std::size_t probe_start(std::size_t hash) const { return hash & (table_.size() - 1); }
-  // The part of a hash a table slot keeps: its low bits give the slot's home position (tables stay
-  // far below 2^32 slots), and the whole of it lets a probe compare arguments only on a likely match,
-  // never reading a row's memory for the slots it passes.
-  static std::uint32_t tag_of(std::size_t hash) { return static_cast<std::uint32_t>(hash); }
+  // The tag a slot keeps of a hash: its high 16 bits, never 0 (0 marks an empty slot). The bucket is
+  // picked by the low bits, so the two are independent.
+  static std::uint16_t tag_of(std::size_t hash) {
+    return static_cast<std::uint16_t>((static_cast<std::uint64_t>(hash) >> 48) | 1u);
+  }
 
   static constexpr std::uint32_t kEmpty = 0xffffffffu;
 
-  // A slot of the open-addressing table over whole facts (linear probing): a row id (or kEmpty) and
-  // the tag of its hash, side by side so that a probe touches one cache line. Removal shifts the rest
-  // of the probe chain back instead of leaving a tombstone, so churn (perception replacing values
-  // every cycle) never lengthens the chains.
-  struct Slot {
-    std::uint32_t id = kEmpty;
-    std::uint32_t tag = 0;
+  // The table over whole facts: buckets of eight slots, each a row id and a 16-bit tag of its fact's
+  // hash (0: empty), one cache line a bucket. A probe reads the bucket of the hash's low bits,
+  // compares its eight tags at once (four to a 64-bit word) and reads a row only for a matching tag.
+  // An insert into a full bucket goes on to the next and counts itself in `overflow` of every bucket
+  // it passed, so a lookup stops at the first bucket that neither matches nor ever overflowed, and a
+  // removal only clears its tag and takes those counts back: no tombstones, no shifting, and in the
+  // usual case no probe loop, so perception replacing values every cycle mispredicts no branch (the
+  // chunks of folly's F14 tables; kept at most half full, so a bucket is rarely full).
+  static constexpr std::size_t kBucketSlots = 8;
+  struct alignas(64) Bucket {
+    std::uint64_t tags[2] = {0, 0};  // lanes 0-3 and 4-7, 16 bits each
+    std::uint32_t ids[kBucketSlots] = {};
+    std::uint32_t overflow = 0;  // inserts that found this bucket full and went on
+    // The lanes holding `tag` (0: the empty lanes), as a mask of bits 0-7.
+    unsigned match(std::uint16_t tag) const;
+    void set(unsigned lane, std::uint16_t tag, std::uint32_t id) {
+      const unsigned shift = 16 * (lane % 4);
+      tags[lane / 4] = (tags[lane / 4] & ~(std::uint64_t{0xffff} << shift)) | (std::uint64_t{tag} << shift);
+      ids[lane] = id;
+    }
   };
 
   // Per row: where it is in live_ (kEmpty when free), its first argument's key slot and its position
@@ -172,8 +210,8 @@ class alignas(64) Relation {
   // symbols only, whose copies need no counting (kb/term.h).
   bool holds_compounds_ = false;
   std::uint64_t changed_epoch_ = 0;
-  std::vector<Slot> table_;  // keyed by whole facts
-  std::vector<Term> cells_;  // row id * arity -> arguments
+  std::vector<Bucket> buckets_;  // keyed by whole facts; a power of two of them, or none
+  std::vector<Term> cells_;      // row id * arity -> arguments
   std::vector<KeySlot> first_keys_;
   std::vector<RowInfo> row_info_;
   std::vector<std::uint32_t> live_;
