@@ -308,23 +308,6 @@ void Relation::remove_from_group(std::uint32_t id) {
   }
 }
 
-unsigned Relation::Bucket::match(std::uint16_t tag) const {
-  // A lane of x is zero exactly where the tag is; (x & low) + low sets a lane's top bit when its low
-  // 15 bits are not all zero, so the complement of that, x and low together has the top bit of
-  // exactly the zero lanes (no borrow crosses lanes, unlike the shorter (x - 1) & ~x test).
-  constexpr std::uint64_t kLow = 0x7fff7fff7fff7fffULL;
-  const std::uint64_t broadcast = std::uint64_t{tag} * 0x0001000100010001ULL;
-  unsigned lanes = 0;
-  for (unsigned w = 0; w < 2; ++w) {
-    const std::uint64_t x = tags[w] ^ broadcast;
-    const std::uint64_t zero = ~(((x & kLow) + kLow) | x | kLow);
-    // Bits 15, 31, 47 and 63 down to bits 0-3 (multiplying moves each to 48-51 and nothing else
-    // there), then to the word's four lanes of the mask.
-    lanes |= static_cast<unsigned>((((zero >> 15) * 0x0001000200040008ULL) >> 48) & 0xf) << (4 * w);
-  }
-  return lanes;
-}
-
 __attribute__((always_inline)) inline std::int64_t Relation::find_slot(std::span<const Term> arguments,
                                                                        std::size_t h) const {
   if (buckets_.empty() || arguments.size() != arity()) return -1;
@@ -539,6 +522,28 @@ bool FactBase::retract_fact(Symbol predicate, std::span<const Term> arguments) {
 bool FactBase::replace_fact(Symbol predicate, std::span<const Term> old_arguments,
                             std::span<const Term> new_arguments) {
   assert(old_arguments.size() == new_arguments.size());
+  // The usual arities get a copy of the write path of their own, where every loop over the arguments
+  // (hashing, comparing, copying) has a known length and is unrolled.
+  switch (new_arguments.size()) {
+    case 1:
+      return replace_in<1>(predicate, old_arguments, new_arguments);
+    case 2:
+      return replace_in<2>(predicate, old_arguments, new_arguments);
+    case 3:
+      return replace_in<3>(predicate, old_arguments, new_arguments);
+    default:
+      return replace_in<0>(predicate, old_arguments, new_arguments);
+  }
+}
+
+template <std::size_t Arity>
+__attribute__((always_inline)) inline bool FactBase::replace_in(Symbol predicate,
+                                                                std::span<const Term> old_arguments,
+                                                                std::span<const Term> new_arguments) {
+  if constexpr (Arity != 0) {
+    old_arguments = std::span<const Term>(old_arguments.data(), Arity);
+    new_arguments = std::span<const Term>(new_arguments.data(), Arity);
+  }
   const PredicateKey key{predicate, static_cast<std::uint32_t>(new_arguments.size())};
   Relation& r = relation_for(key);
   const std::size_t new_hash = hash_terms(new_arguments);

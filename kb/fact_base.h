@@ -162,7 +162,22 @@ class alignas(64) Relation {
     std::uint32_t ids[kBucketSlots] = {};
     std::uint32_t overflow = 0;  // inserts that found this bucket full and went on
     // The lanes holding `tag` (0: the empty lanes), as a mask of bits 0-7.
-    unsigned match(std::uint16_t tag) const;
+    unsigned match(std::uint16_t tag) const {
+      // A lane of x is zero exactly where the tag is; (x & low) + low sets a lane's top bit when its
+      // low 15 bits are not all zero, so the complement of that, x and low together has the top bit
+      // of exactly the zero lanes (no borrow crosses lanes, unlike the shorter (x - 1) & ~x test).
+      constexpr std::uint64_t kLow = 0x7fff7fff7fff7fffULL;
+      const std::uint64_t broadcast = std::uint64_t{tag} * 0x0001000100010001ULL;
+      unsigned lanes = 0;
+      for (unsigned w = 0; w < 2; ++w) {
+        const std::uint64_t x = tags[w] ^ broadcast;
+        const std::uint64_t zero = ~(((x & kLow) + kLow) | x | kLow);
+        // Bits 15, 31, 47 and 63 down to bits 0-3: the multiply moves each to bits 48-51 and
+        // nothing else there.
+        lanes |= static_cast<unsigned>((((zero >> 15) * 0x0001000200040008ULL) >> 48) & 0xf) << (4 * w);
+      }
+      return lanes;
+    }
     void set(unsigned lane, std::uint16_t tag, std::uint32_t id) {
       const unsigned shift = 16 * (lane % 4);
       tags[lane / 4] = (tags[lane / 4] & ~(std::uint64_t{0xffff} << shift)) | (std::uint64_t{tag} << shift);
@@ -286,6 +301,9 @@ class FactBase {
   Relation& find_or_create_relation(PredicateKey key);
   Relation* find_relation(std::uint64_t packed) const;
   void record_change(ChangeKind kind, Relation& r, std::span<const Term> arguments);
+  // replace_fact for facts of `Arity` arguments (0: any number).
+  template <std::size_t Arity>
+  bool replace_in(Symbol predicate, std::span<const Term> old_arguments, std::span<const Term> new_arguments);
 
   std::vector<std::unique_ptr<Relation>> relations_;
   // Open addressing from PredicateKey::packed() to relation; keys are never removed. Key and relation
