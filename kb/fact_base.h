@@ -4,6 +4,7 @@
 // journal of the changes since the last cycle began.
 
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <span>
 #include <unordered_map>
@@ -158,29 +159,29 @@ class alignas(64) Relation {
   // chunks of folly's F14 tables; kept at most half full, so a bucket is rarely full).
   static constexpr std::size_t kBucketSlots = 8;
   struct alignas(64) Bucket {
-    std::uint64_t tags[2] = {0, 0};  // lanes 0-3 and 4-7, 16 bits each
+    std::uint16_t tags[kBucketSlots] = {};
     std::uint32_t ids[kBucketSlots] = {};
     std::uint32_t overflow = 0;  // inserts that found this bucket full and went on
-    // The lanes holding `tag` (0: the empty lanes), as a mask of bits 0-7.
+    // The lanes holding `tag` (0: the empty lanes), as a mask of bits 0-7: one vector compare of the
+    // eight tags (GCC's and Clang's vector extension: SSE2 on x86-64, NEON on ARM).
     unsigned match(std::uint16_t tag) const {
-      // A lane of x is zero exactly where the tag is; (x & low) + low sets a lane's top bit when its
-      // low 15 bits are not all zero, so the complement of that, x and low together has the top bit
-      // of exactly the zero lanes (no borrow crosses lanes, unlike the shorter (x - 1) & ~x test).
-      constexpr std::uint64_t kLow = 0x7fff7fff7fff7fffULL;
-      const std::uint64_t broadcast = std::uint64_t{tag} * 0x0001000100010001ULL;
-      unsigned lanes = 0;
-      for (unsigned w = 0; w < 2; ++w) {
-        const std::uint64_t x = tags[w] ^ broadcast;
-        const std::uint64_t zero = ~(((x & kLow) + kLow) | x | kLow);
-        // Bits 15, 31, 47 and 63 down to bits 0-3: the multiply moves each to bits 48-51 and
-        // nothing else there.
-        lanes |= static_cast<unsigned>((((zero >> 15) * 0x0001000200040008ULL) >> 48) & 0xf) << (4 * w);
+      using Lanes = std::uint16_t __attribute__((vector_size(16)));
+      Lanes lanes;
+      std::memcpy(&lanes, tags, sizeof lanes);
+      const auto equal = lanes == tag;  // 0xffff in each lane that matches
+      std::uint64_t halves[2];
+      std::memcpy(halves, &equal, sizeof halves);
+      unsigned mask = 0;
+      for (unsigned h = 0; h < 2; ++h) {
+        // One bit of each lane (bits 0, 16, 32, 48) to bits 0-3: the multiply moves them to bits
+        // 48-51 and nothing else there.
+        const std::uint64_t bits = halves[h] & 0x0001000100010001ULL;
+        mask |= static_cast<unsigned>(((bits * 0x0001000200040008ULL) >> 48) & 0xf) << (4 * h);
       }
-      return lanes;
+      return mask;
     }
     void set(unsigned lane, std::uint16_t tag, std::uint32_t id) {
-      const unsigned shift = 16 * (lane % 4);
-      tags[lane / 4] = (tags[lane / 4] & ~(std::uint64_t{0xffff} << shift)) | (std::uint64_t{tag} << shift);
+      tags[lane] = tag;
       ids[lane] = id;
     }
   };
