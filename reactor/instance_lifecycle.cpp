@@ -9,14 +9,16 @@ namespace interrap::reactor {
 
 void BehaviourComponent::Impl::set_status(kb::Symbol name, const kb::Term& value) {
   auto [it, inserted] = status_of.try_emplace(name.id(), value);
-  if (!inserted) {
-    if (it->second == value) return;
-    const std::array<kb::Term, 2> old{kb::Term::symbol(name), it->second};
-    world.retract_fact(return_status, old);
-    it->second = value;
-  }
   const std::array<kb::Term, 2> fact{kb::Term::symbol(name), value};
-  world.assert_fact(return_status, fact);
+  if (inserted) {
+    world.assert_fact(return_status, fact);
+    return;
+  }
+  if (it->second == value) return;
+  // In place: the journal records the retract and the assert as two writes would.
+  const std::array<kb::Term, 2> old{kb::Term::symbol(name), it->second};
+  world.replace_fact(return_status, old, fact);
+  it->second = value;
 }
 
 void BehaviourComponent::Impl::set_status(kb::Symbol name, ActionStatus s) {
