@@ -310,8 +310,8 @@ void Relation::remove_from_group(std::uint32_t id) {
 
 __attribute__((always_inline)) inline std::int64_t Relation::find_slot(std::span<const Term> arguments,
                                                                        std::size_t h) const {
-  if (buckets_.empty() || arguments.size() != arity()) return -1;
-  const std::size_t mask = buckets_.size() - 1;
+  if (arguments.size() != arity()) return -1;
+  const std::size_t mask = bucket_mask_;
   const std::uint16_t tag = tag_of(h);
   for (std::size_t b = h & mask;; b = (b + 1) & mask) {
     const Bucket& bucket = buckets_[b];
@@ -337,6 +337,7 @@ void Relation::grow_table() {
   while (buckets * kBucketSlots < live_.size() * 4)
     buckets *= 2;
   buckets_.assign(buckets, Bucket{});
+  bucket_mask_ = buckets - 1;
   for (std::uint32_t id : live_)
     link_into_table(id, hash_terms(row(id)));
 }
@@ -393,7 +394,7 @@ void Relation::release_freed_row() {
 }
 
 __attribute__((always_inline)) inline void Relation::vacate(std::size_t slot, std::size_t hash) {
-  const std::size_t mask = buckets_.size() - 1;
+  const std::size_t mask = bucket_mask_;
   const std::size_t found = slot / kBucketSlots;
   buckets_[found].set(static_cast<unsigned>(slot % kBucketSlots), 0, kEmpty);
   // The buckets the fact's insert found full counted it; it no longer passes them.
@@ -402,7 +403,7 @@ __attribute__((always_inline)) inline void Relation::vacate(std::size_t slot, st
 }
 
 __attribute__((always_inline)) inline void Relation::link_into_table(std::uint32_t id, std::size_t hash) {
-  const std::size_t mask = buckets_.size() - 1;
+  const std::size_t mask = bucket_mask_;
   const std::uint16_t tag = tag_of(hash);
   for (std::size_t b = hash & mask;; b = (b + 1) & mask) {
     Bucket& bucket = buckets_[b];

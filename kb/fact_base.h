@@ -132,9 +132,7 @@ class alignas(64) Relation {
               std::size_t new_hash, bool plain);
   // Asks for the bucket a probe with this hash reads first (FactBase::replace_fact overlaps the probes
   // of the old and the new fact).
-  void prefetch_bucket(std::size_t hash) const {
-    if (!buckets_.empty()) __builtin_prefetch(&buckets_[hash & (buckets_.size() - 1)]);
-  }
+  void prefetch_bucket(std::size_t hash) const { __builtin_prefetch(&buckets_[hash & bucket_mask_]); }
   // The slot (bucket * kBucketSlots + lane) holding the fact with these arguments and hash, or -1.
   std::int64_t find_slot(std::span<const Term> arguments, std::size_t hash) const;
   // Empties a slot found for `hash`, and takes back the overflow counts of the buckets before it.
@@ -226,8 +224,11 @@ class alignas(64) Relation {
   // symbols only, whose copies need no counting (kb/term.h).
   bool holds_compounds_ = false;
   std::uint64_t changed_epoch_ = 0;
-  std::vector<Bucket> buckets_;  // keyed by whole facts; a power of two of them, or none
-  std::vector<Term> cells_;      // row id * arity -> arguments
+  // Keyed by whole facts: a power of two of them, one from the start, so that a probe needs no check
+  // for an empty table; bucket_mask_ is their number less one.
+  std::vector<Bucket> buckets_ = std::vector<Bucket>(1);
+  std::size_t bucket_mask_ = 0;
+  std::vector<Term> cells_;  // row id * arity -> arguments
   std::vector<KeySlot> first_keys_;
   std::vector<RowInfo> row_info_;
   std::vector<std::uint32_t> live_;
