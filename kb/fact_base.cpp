@@ -316,7 +316,7 @@ __attribute__((always_inline)) inline std::int64_t Relation::find_slot(std::span
   for (std::size_t b = h & mask;; b = (b + 1) & mask) {
     const Bucket& bucket = buckets_[b];
     for (unsigned lanes = bucket.match(tag); lanes != 0; lanes &= lanes - 1) {
-      const auto lane = static_cast<unsigned>(std::countr_zero(lanes));
+      const auto lane = static_cast<unsigned>(std::countr_zero(lanes)) / 2;
       if (std::equal(arguments.begin(), arguments.end(), row(bucket.ids[lane]).begin()))
         return static_cast<std::int64_t>(b * kBucketSlots + lane);
     }
@@ -408,7 +408,7 @@ __attribute__((always_inline)) inline void Relation::link_into_table(std::uint32
   for (std::size_t b = hash & mask;; b = (b + 1) & mask) {
     Bucket& bucket = buckets_[b];
     if (const unsigned empty = bucket.match(0); empty != 0) {
-      bucket.set(static_cast<unsigned>(std::countr_zero(empty)), tag, id);
+      bucket.set(static_cast<unsigned>(std::countr_zero(empty)) / 2, tag, id);
       return;
     }
     ++bucket.overflow;  // at most half the slots are used, so a bucket with room comes

@@ -12,6 +12,10 @@
 
 #include "kb/term.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace interrap::kb {
 
 enum class ChangeKind : std::uint8_t { asserted, retracted };
@@ -160,9 +164,15 @@ class alignas(64) Relation {
     std::uint16_t tags[kBucketSlots] = {};
     std::uint32_t ids[kBucketSlots] = {};
     std::uint32_t overflow = 0;  // inserts that found this bucket full and went on
-    // The lanes holding `tag` (0: the empty lanes), as a mask of bits 0-7: one vector compare of the
-    // eight tags (GCC's and Clang's vector extension: SSE2 on x86-64, NEON on ARM).
+    // The lanes holding `tag` (0: the empty lanes), as a mask with bit 2 * lane set for each: one
+    // compare of the eight tags at once (SSE2 on x86-64, where a movemask gives the short latency a
+    // lookup that hits waits for; elsewhere GCC's and Clang's vector extension and a multiply).
     unsigned match(std::uint16_t tag) const {
+#if defined(__SSE2__)
+      const __m128i lanes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(tags));
+      const __m128i equal = _mm_cmpeq_epi16(lanes, _mm_set1_epi16(static_cast<short>(tag)));
+      return static_cast<unsigned>(_mm_movemask_epi8(equal)) & 0x5555u;
+#else
       using Lanes = std::uint16_t __attribute__((vector_size(16)));
       Lanes lanes;
       std::memcpy(&lanes, tags, sizeof lanes);
@@ -171,12 +181,13 @@ class alignas(64) Relation {
       std::memcpy(halves, &equal, sizeof halves);
       unsigned mask = 0;
       for (unsigned h = 0; h < 2; ++h) {
-        // One bit of each lane (bits 0, 16, 32, 48) to bits 0-3: the multiply moves them to bits
-        // 48-51 and nothing else there.
+        // One bit of each lane (bits 0, 16, 32, 48) to bits 0, 2, 4 and 6: the multiply moves them
+        // to bits 48, 50, 52 and 54 and nothing else to bits 48-55.
         const std::uint64_t bits = halves[h] & 0x0001000100010001ULL;
-        mask |= static_cast<unsigned>(((bits * 0x0001000200040008ULL) >> 48) & 0xf) << (4 * h);
+        mask |= static_cast<unsigned>(((bits * 0x0001000400100040ULL) >> 48) & 0x55) << (8 * h);
       }
       return mask;
+#endif
     }
     void set(unsigned lane, std::uint16_t tag, std::uint32_t id) {
       tags[lane] = tag;
