@@ -4,12 +4,17 @@
 // journal of the changes since the last cycle began.
 
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <span>
 #include <unordered_map>
 #include <vector>
 
 #include "kb/term.h"
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace interrap::kb {
 
@@ -30,9 +35,18 @@ struct Change {
 
 /// The changes of one cycle, in the order they happened, indexed by predicate. Its cost is proportional
 /// to the number of changes: clearing and scanning never touch the facts themselves.
+///
+/// Storage is two append-only arenas, one of changes and one of their arguments, kept from cycle to
+/// cycle: a change is written in place after one capacity check for the change and its terms, and a
+/// steady cycle allocates nothing.
 class Journal {
  public:
-  std::span<const Change> changes() const { return changes_; }
+  Journal() = default;
+  /// The moved-from journal is empty.
+  Journal(Journal&& other) noexcept;
+  Journal& operator=(Journal&& other) noexcept;
+
+  std::span<const Change> changes() const { return {changes_.get(), changes_size_}; }
   /// The arguments of the fact a change asserted or retracted.
   std::span<const Term> arguments(const Change& change) const {
     return {arguments_.get() + change.arguments_offset, change.predicate.arity};
@@ -43,8 +57,8 @@ class Journal {
   std::span<const std::uint32_t> changed_relations() const { return changed_relations_; }
   /// The number of the current cycle's epoch; it grows by one at every clear().
   std::uint64_t epoch() const { return epoch_; }
-  std::size_t size() const { return changes_.size(); }
-  bool empty() const { return changes_.empty(); }
+  std::size_t size() const { return changes_size_; }
+  bool empty() const { return changes_size_ == 0; }
 
   /// Starts a new cycle: forgets the recorded changes.
   void clear();
@@ -53,15 +67,22 @@ class Journal {
   friend class FactBase;
   void record(ChangeKind kind, PredicateKey predicate, std::uint32_t relation,
               std::span<const Term> arguments, bool first_change);
-  // Room for `n` more argument terms; returns where they go. The storage is raw, not a vector: a
-  // fact's few terms are copied in place without a capacity check per term.
-  Term* append_arguments(std::size_t n);
   // The retract and the assert of a replace_fact, recorded at once. `plain`: no argument is a compound
   // term.
   void record_replace(PredicateKey predicate, std::uint32_t relation, std::span<const Term> old_arguments,
                       std::span<const Term> new_arguments, bool first_change, bool plain);
+  // Room for `changes` more changes and `terms` more argument terms: one check, and a growth out of
+  // line when it fails.
+  void reserve_more(std::size_t changes, std::size_t terms) {
+    if (changes_size_ + changes > changes_capacity_ || arguments_size_ + terms > arguments_capacity_)
+      grow(changes, terms);
+  }
+  void grow(std::size_t changes, std::size_t terms);
+  void note_first_change(PredicateKey predicate, std::uint32_t relation);
 
-  std::vector<Change> changes_;
+  std::unique_ptr<Change[]> changes_;
+  std::size_t changes_size_ = 0;
+  std::size_t changes_capacity_ = 0;
   std::unique_ptr<Term[]> arguments_;
   std::size_t arguments_size_ = 0;
   std::size_t arguments_capacity_ = 0;
@@ -103,33 +124,75 @@ class alignas(64) Relation {
  private:
   friend class FactBase;
   bool insert(std::span<const Term> arguments);
-  bool erase(std::span<const Term> arguments);
+  // `hash` is hash_terms(arguments).
+  bool erase(std::span<const Term> arguments, std::size_t hash);
   // Gives up the terms of the row erase() freed last (the caller no longer reads them as arguments):
   // a retracted fact holds no term (kb/term.h).
   void release_freed_row();
-  // 1 replaced, 0 old fact absent, -1 new fact already present (nothing changed).
-  // `plain`: the relation holds no compound term and neither does `new_arguments`.
-  int replace(std::span<const Term> old_arguments, std::span<const Term> new_arguments, bool plain);
-  // The table slot holding the fact with these arguments and hash, or -1.
+  // 1 replaced, 0 old fact absent, -1 new fact already present (nothing changed). `new_hash` and
+  // `old_hash` are hash_terms of the two. `plain`: the relation holds no compound term and neither does
+  // `new_arguments`.
+  int replace(std::span<const Term> old_arguments, std::size_t old_hash, std::span<const Term> new_arguments,
+              std::size_t new_hash, bool plain);
+  // Asks for the bucket a probe with this hash reads first (FactBase::replace_fact overlaps the probes
+  // of the old and the new fact).
+  void prefetch_bucket(std::size_t hash) const { __builtin_prefetch(&buckets_[hash & bucket_mask_]); }
+  // The slot (bucket * kBucketSlots + lane) holding the fact with these arguments and hash, or -1.
   std::int64_t find_slot(std::span<const Term> arguments, std::size_t hash) const;
-  void vacate(std::size_t slot);
+  // Empties a slot found for `hash`, and takes back the overflow counts of the buckets before it.
+  void vacate(std::size_t slot, std::size_t hash);
   void link_into_table(std::uint32_t id, std::size_t hash);
   void grow_table();
-  std::size_t probe_start(std::size_t hash) const { return hash & (table_.size() - 1); }
-  // The part of a hash a table slot keeps: its low bits give the slot's home position (tables stay
-  // far below 2^32 slots), and the whole of it lets a probe compare arguments only on a likely match,
-  // never reading a row's memory for the slots it passes.
-  static std::uint32_t tag_of(std::size_t hash) { return static_cast<std::uint32_t>(hash); }
+  // The tag a slot keeps of a hash: its high 16 bits, never 0 (0 marks an empty slot). The bucket is
+  // picked by the low bits, so the two are independent.
+  static std::uint16_t tag_of(std::size_t hash) {
+    return static_cast<std::uint16_t>((static_cast<std::uint64_t>(hash) >> 48) | 1u);
+  }
 
   static constexpr std::uint32_t kEmpty = 0xffffffffu;
 
-  // A slot of the open-addressing table over whole facts (linear probing): a row id (or kEmpty) and
-  // the tag of its hash, side by side so that a probe touches one cache line. Removal shifts the rest
-  // of the probe chain back instead of leaving a tombstone, so churn (perception replacing values
-  // every cycle) never lengthens the chains.
-  struct Slot {
-    std::uint32_t id = kEmpty;
-    std::uint32_t tag = 0;
+  // The table over whole facts: buckets of eight slots, each a row id and a 16-bit tag of its fact's
+  // hash (0: empty), one cache line a bucket. A probe reads the bucket of the hash's low bits,
+  // compares its eight tags at once (four to a 64-bit word) and reads a row only for a matching tag.
+  // An insert into a full bucket goes on to the next and counts itself in `overflow` of every bucket
+  // it passed, so a lookup stops at the first bucket that neither matches nor ever overflowed, and a
+  // removal only clears its tag and takes those counts back: no tombstones, no shifting, and in the
+  // usual case no probe loop, so perception replacing values every cycle mispredicts no branch (the
+  // chunks of folly's F14 tables; kept at most half full, so a bucket is rarely full).
+  static constexpr std::size_t kBucketSlots = 8;
+  struct alignas(64) Bucket {
+    std::uint16_t tags[kBucketSlots] = {};
+    std::uint32_t ids[kBucketSlots] = {};
+    std::uint32_t overflow = 0;  // inserts that found this bucket full and went on
+    // The lanes holding `tag` (0: the empty lanes), as a mask with bit 2 * lane set for each: one
+    // compare of the eight tags at once (SSE2 on x86-64, where a movemask gives the short latency a
+    // lookup that hits waits for; elsewhere GCC's and Clang's vector extension and a multiply).
+    unsigned match(std::uint16_t tag) const {
+#if defined(__SSE2__)
+      const __m128i lanes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(tags));
+      const __m128i equal = _mm_cmpeq_epi16(lanes, _mm_set1_epi16(static_cast<short>(tag)));
+      return static_cast<unsigned>(_mm_movemask_epi8(equal)) & 0x5555u;
+#else
+      using Lanes = std::uint16_t __attribute__((vector_size(16)));
+      Lanes lanes;
+      std::memcpy(&lanes, tags, sizeof lanes);
+      const auto equal = lanes == tag;  // 0xffff in each lane that matches
+      std::uint64_t halves[2];
+      std::memcpy(halves, &equal, sizeof halves);
+      unsigned mask = 0;
+      for (unsigned h = 0; h < 2; ++h) {
+        // One bit of each lane (bits 0, 16, 32, 48) to bits 0, 2, 4 and 6: the multiply moves them
+        // to bits 48, 50, 52 and 54 and nothing else to bits 48-55.
+        const std::uint64_t bits = halves[h] & 0x0001000100010001ULL;
+        mask |= static_cast<unsigned>(((bits * 0x0001000400100040ULL) >> 48) & 0x55) << (8 * h);
+      }
+      return mask;
+#endif
+    }
+    void set(unsigned lane, std::uint16_t tag, std::uint32_t id) {
+      tags[lane] = tag;
+      ids[lane] = id;
+    }
   };
 
   // Per row: where it is in live_ (kEmpty when free), its first argument's key slot and its position
@@ -172,7 +235,10 @@ class alignas(64) Relation {
   // symbols only, whose copies need no counting (kb/term.h).
   bool holds_compounds_ = false;
   std::uint64_t changed_epoch_ = 0;
-  std::vector<Slot> table_;  // keyed by whole facts
+  // Keyed by whole facts: a power of two of them, one from the start, so that a probe needs no check
+  // for an empty table; bucket_mask_ is their number less one.
+  std::vector<Bucket> buckets_ = std::vector<Bucket>(1);
+  std::size_t bucket_mask_ = 0;
   std::vector<Term> cells_;  // row id * arity -> arguments
   std::vector<KeySlot> first_keys_;
   std::vector<RowInfo> row_info_;
@@ -248,6 +314,9 @@ class FactBase {
   Relation& find_or_create_relation(PredicateKey key);
   Relation* find_relation(std::uint64_t packed) const;
   void record_change(ChangeKind kind, Relation& r, std::span<const Term> arguments);
+  // replace_fact for facts of `Arity` arguments (0: any number).
+  template <std::size_t Arity>
+  bool replace_in(Symbol predicate, std::span<const Term> old_arguments, std::span<const Term> new_arguments);
 
   std::vector<std::unique_ptr<Relation>> relations_;
   // Open addressing from PredicateKey::packed() to relation; keys are never removed. Key and relation
