@@ -7,17 +7,35 @@
 // work: per order in the second half of the stream.
 //
 // Not in the default run: ctest label `soak` (ctest -L soak; the default invocations use -LE soak).
+#if defined(__SANITIZE_ADDRESS__)
+#define INTERRAP_SOAK_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define INTERRAP_SOAK_ASAN 1
+#endif
+#endif
+#ifndef INTERRAP_SOAK_ASAN
+#define INTERRAP_SOAK_ASAN 0
+#endif
+
 #include <gtest/gtest.h>
 #include <malloc.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstddef>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <string>
 #include <vector>
+
+#if INTERRAP_SOAK_ASAN
+// The sanitizer runtime's count of the bytes its allocator has handed out and not taken back (GCC
+// ships no header for it; sanitizer/allocator_interface.h declares the same function for clang).
+extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
+#endif
 
 #include "domains/faults.h"
 #include "domains/forks/forks_agent.h"
@@ -126,8 +144,13 @@ struct Memory {
 
 Memory memory_now() {
   Memory m;
+#if INTERRAP_SOAK_ASAN
+  // AddressSanitizer's allocator replaces malloc's, so mallinfo2 reads 0: ask it for the bytes in use.
+  m.heap = static_cast<double>(__sanitizer_get_current_allocated_bytes());
+#else
   const struct mallinfo2 info = mallinfo2();
   m.heap = static_cast<double>(info.uordblks + info.hblkhd);
+#endif
   std::ifstream status("/proc/self/status");
   for (std::string line; std::getline(status, line);) {
     if (line.rfind("VmRSS:", 0) == 0) m.rss = std::stod(line.substr(6)) * 1024.0;
@@ -328,7 +351,11 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
                     << " s, while the fleet should idle";
     }
   }
-  EXPECT_LT(rss_growth, kMaxRssGrowthBytes) << label << ": the resident set grew after the warm-up";
+  // Under AddressSanitizer freed blocks wait in its quarantine (256 MiB by default) and stay resident,
+  // so only the heap in use says whether memory is flat.
+  if (!INTERRAP_SOAK_ASAN) {
+    EXPECT_LT(rss_growth, kMaxRssGrowthBytes) << label << ": the resident set grew after the warm-up";
+  }
 }
 
 TEST(Soak, CrowdedGridTenThousandSecondsWithFaults) {
