@@ -2,7 +2,7 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.h 
 
 # What the commands compute, apart from parsing flags: pictures and replays, the progress bar, the
 # benchmark report. A library of its own so tests/cli can call it directly; not installed.
-add_library(interrap_cli_support STATIC render.cpp progress.cpp bench_report.cpp)
+add_library(interrap_cli_support STATIC render.cpp progress.cpp bench_report.cpp paired_comparison.cpp)
 target_link_libraries(interrap_cli_support PUBLIC interrap::domains PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(interrap main.cpp check_command.cpp run_command.cpp plan_command.cpp compile_command.cpp

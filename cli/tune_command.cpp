@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "cli/paired_comparison.h"
 #include "domains/embedded.h"
 #include "domains/forks/forks_agent.h"
 #include "domains/forks/forks_contractor.h"
@@ -627,20 +628,28 @@ int tune(const TuneCommandOptions& options) {
     out << "\nnote: every seed gave the same run: without faults the seed changes nothing in the grid world\n"
            "(it seeds the KHEPERA noise and the faults), so the held-out seeds repeat the training runs;\n"
            "add --fault drop:0.05 (or another seeded fault) or --world khepera to vary them\n";
-  auto verdict = [&](const Evaluation& other, std::string_view name) {
-    const bool beats = better(test_tuned, other), worse = better(other, test_tuned);
-    out << "tuned "
-        << (beats   ? "beats"
-            : worse ? "is worse than"
-                    : "ties with")
-        << " " << name
-        << " on the held-out seeds: " << signed_fixed(test_tuned.mean_done - other.mean_done, 2)
-        << " orders done per seed, " << signed_fixed(test_tuned.mean_collisions - other.mean_collisions, 1)
-        << " collisions per seed, " << signed_fixed(test_tuned.mean_order_time - other.mean_order_time, 1)
-        << " s mean order time\n";
-    return worse;
+  // The verdict of each comparison: the paired differences per held-out seed, with their 95%
+  // intervals, so that a difference smaller than the seeds' scatter is not called a win.
+  auto per_seed = [](const Evaluation& e, bool collisions) {
+    std::vector<double> v;
+    for (const SeedResult& s : e.seeds)
+      v.push_back(static_cast<double>(collisions ? s.collisions : s.done));
+    return v;
   };
-  out << "\n";
+  auto interval = [](const PairedDifference& d, int digits) {
+    return signed_fixed(d.mean, digits) + " [" + signed_fixed(d.low, digits) + ", " +
+           signed_fixed(d.high, digits) + "]";
+  };
+  auto verdict = [&](const Evaluation& other, std::string_view name) {
+    const PairedDifference done = paired_difference(per_seed(test_tuned, false), per_seed(other, false));
+    const PairedDifference collisions = paired_difference(per_seed(test_tuned, true), per_seed(other, true));
+    const PairedVerdict v = paired_verdict(done, collisions);
+    out << "tuned " << to_string(v) << " " << name
+        << " on the held-out seeds (per seed, 95% interval): " << interval(done, 2) << " orders done, "
+        << interval(collisions, 1) << " collisions, "
+        << signed_fixed(test_tuned.mean_order_time - other.mean_order_time, 1) << " s mean order time\n";
+    return v == PairedVerdict::worse;
+  };
   const bool worse = verdict(test_static, "static selection");
   verdict(test_defaults, "the default parameters");
 
@@ -678,9 +687,10 @@ void add_tune_command(CLI::App& app, int& exit_code) {
   tune_app->footer(
       "Tunes the DynamicPrioritySelection parameters over the training seeds (score: orders done, then\n"
       "fewer collisions, then the lower mean order time), then compares static selection, the defaults\n"
-      "and tuned on the held-out test seeds. Without SCENARIO, tunes on\n"
-      "domains/forks/scenarios/crowded.yaml (built in). Exit 0 when tuned is at least as good as static\n"
-      "selection on the test seeds, 1 when it is worse, 2 for input errors.\n\n"
+      "and tuned on the held-out test seeds by the paired differences per seed and their 95% intervals\n"
+      "(a difference within the seeds' scatter is no win). Without SCENARIO, tunes on\n"
+      "domains/forks/scenarios/crowded.yaml (built in). Exit 0 when tuned is not significantly worse\n"
+      "than static selection on the test seeds, 1 when it is, 2 for input errors.\n\n"
       "Examples:\n  interrap tune -o tuned.yaml\n"
       "  interrap tune domains/forks/scenarios/tiny.yaml --budget 10 --train-seeds 1..3 --test-seeds 11..13\n"
       "  interrap tune --params tuned.yaml --algorithm LN_BOBYQA --budget 30 -o tuned2.yaml");

@@ -103,6 +103,7 @@ gtest_discover_tests(soak_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3600 LABE
 interrap_add_test(compiled_query_test SOURCES kb/compiled_query_test.cpp LIBS interrap::kb)
 # interrap tune: the parameter file, a tiny tuning run on tiny.yaml, deterministic evaluations.
 interrap_add_test(cli_tune_test SOURCES cli/tune_test.cpp LIBS interrap::reactor)
+interrap_add_test(paired_comparison_test SOURCES cli/paired_comparison_test.cpp LIBS interrap_cli_support)
 add_dependencies(cli_tune_test interrap)
 interrap_add_test(movingai_test SOURCES domains/movingai_test.cpp LIBS interrap::warehouse)
 # MqttTransport against a real mosquitto each test starts on a free loopback port (cooperation/mqtt/);

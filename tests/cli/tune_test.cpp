@@ -198,10 +198,21 @@ TEST(Tune, EvaluationIsDeterministic) {
   EXPECT_NE(table.find("| seed | static: done | collisions | time (s) | defaults: done |"), std::string::npos)
       << table;
   // The verdict is against static selection, which a run without a parameter file uses.
-  EXPECT_NE(
-      first.out.find(first.exit_code == 0 ? "tuned beats static selection" : "tuned is worse than static"),
-      std::string::npos)
-      << first.out;
+  // Exit 1 exactly when the paired comparison finds tuned significantly worse.
+  const bool beats = first.out.find(
+                         "tuned beats static selection on the held-out seeds (per seed, 95% "
+                         "interval): ") != std::string::npos;
+  const bool unclear = first.out.find(
+                           "tuned does not differ significantly from static selection on the "
+                           "held-out seeds (per seed, 95% interval): ") != std::string::npos;
+  const bool worse = first.out.find(
+                         "tuned is worse than static selection on the held-out seeds (per "
+                         "seed, 95% interval): ") != std::string::npos;
+  const bool tie = first.out.find(
+                       "tuned ties with static selection on the held-out seeds (per seed, 95% "
+                       "interval): ") != std::string::npos;
+  EXPECT_EQ(int(beats) + int(unclear) + int(worse) + int(tie), 1) << first.out;
+  EXPECT_EQ(first.exit_code, worse ? 1 : 0) << first.out;
   EXPECT_EQ(held_out_table(second.out), table);
   EXPECT_EQ(parameters_of(read_file(a)), parameters_of(read_file(b)));
   // The message drops make the two seeds differ, so the comparison is not trivially one run.
