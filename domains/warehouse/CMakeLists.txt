@@ -5,7 +5,7 @@
 find_package(Threads REQUIRED)
 interrap_add_layer(warehouse
   SOURCES movingai.cpp validator.cpp lacam_result.cpp route_planner.cpp worker_pool.cpp agent_body.cpp
-          step_negotiation.cpp configuration_search.cpp fleet.cpp lifelong.cpp
+          step_negotiation.cpp guide_paths.cpp configuration_search.cpp fleet.cpp lifelong.cpp
           replay_svg.cpp replay_html.cpp
   DEPENDS interrap::kb interrap::reactor interrap::cooperation Threads::Threads)
 target_include_directories(interrap_warehouse PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/domains>)

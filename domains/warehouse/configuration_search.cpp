@@ -39,13 +39,16 @@ std::uint64_t hash_cells(std::span<const CellIndex> cells) {
 
 bool search_configurations(const FloorGraph& graph, std::span<const CellIndex> starts,
                            std::span<const CellIndex> goals,
-                           std::span<const std::span<const std::uint16_t>> fields, WorkerPool& pool,
-                           std::vector<Route>& routes, ConfigurationSearchCounters& counters) {
+                           std::span<const std::span<const std::uint16_t>> fields,
+                           std::span<const Route> guides, WorkerPool& pool, std::vector<Route>& routes,
+                           ConfigurationSearchCounters& counters) {
   const std::size_t n = starts.size();
   routes.clear();
   StepNegotiation negotiation(graph, n, 1);
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i < n; ++i) {
     negotiation.set_distances(i, fields[i]);
+    if (!guides.empty()) negotiation.set_guide(i, guides[i]);
+  }
   std::mt19937_64 draw(1);
   std::vector<Configuration> reached;
   std::vector<Constraint> constraints;

@@ -41,10 +41,12 @@ struct ConfigurationSearchCounters {
 
 /// Routes for agents from `starts` to the cells where their fields (distances_to their goals) are 0:
 /// routes[i] is agent i's cell at t = 0, 1, ..., cut after it arrived for good. False, with routes
-/// empty, when the search ran out of room (kMaxSearchCells) or tried every configuration.
+/// empty, when the search ran out of room (kMaxSearchCells) or tried every configuration. `guides`
+/// (guide_paths.h), when not empty, are the agents' guide paths for the negotiation.
 bool search_configurations(const FloorGraph& graph, std::span<const CellIndex> starts,
                            std::span<const CellIndex> goals,
-                           std::span<const std::span<const std::uint16_t>> fields, WorkerPool& pool,
-                           std::vector<Route>& routes, ConfigurationSearchCounters& counters);
+                           std::span<const std::span<const std::uint16_t>> fields,
+                           std::span<const Route> guides, WorkerPool& pool, std::vector<Route>& routes,
+                           ConfigurationSearchCounters& counters);
 
 }  // namespace interrap::warehouse

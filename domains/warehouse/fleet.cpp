@@ -10,6 +10,7 @@
 
 #include "warehouse/agent_body.h"
 #include "warehouse/configuration_search.h"
+#include "warehouse/guide_paths.h"
 #include "warehouse/route_planner.h"
 #include "warehouse/worker_pool.h"
 
@@ -276,6 +277,13 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
       continue;
     }
     converged = news.empty() && active == n;
+    if (!converged) {
+      // Over budget: the floor is too full for this negotiation to converge soon.
+      std::uint64_t expanded = 0;
+      for (const auto& agent : agents)
+        expanded += agent->expansions;
+      if (expanded > options.planning_budget * n) break;
+    }
   }
   for (const auto& agent : agents) {
     stats.replans += agent->replans;
@@ -294,13 +302,18 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
       from[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
       to[i] = static_cast<CellIndex>(map.index(goals[i].x, goals[i].y));
     }
+    GuideCounters guide_counters;
+    const std::vector<Route> guides = plan_guide_paths(graph, from, to, fields, 1, pool, guide_counters);
     std::vector<Route> routes;
     ConfigurationSearchCounters counters;
-    converged = search_configurations(graph, from, to, fields, pool, routes, counters);
+    converged = search_configurations(graph, from, to, fields, guides, pool, routes, counters);
     stats.configurations = counters.configurations;
     stats.steps_negotiated = counters.negotiations;
     stats.pushes = counters.steps.pushes;
     stats.refusals = counters.steps.refusals;
+    stats.swaps = counters.steps.swaps;
+    stats.guide_passes = static_cast<std::uint64_t>(guide_counters.passes);
+    stats.guide_meetings = guide_counters.meetings_last;
     for (std::size_t i = 0; i < n; ++i)
       agents[i]->adopt(converged ? std::move(routes[i]) : Route{from[i]});
   }

@@ -28,9 +28,20 @@ namespace interrap::warehouse {
 /// fleet gives up. A restart costs about one negotiation; 100 bounds a hopeless instance at seconds.
 inline constexpr int kDefaultMaxRestarts = 100;
 
+/// kDefaultPlanningBudget: space-time states the PBCs may expand in prioritised planning, per agent,
+/// before the fleet turns to the configuration search over the step negotiation (about 70 ms a million
+/// on the 2-core VM). Prioritised planning gives the better sums of costs (1.003 - 1.02 x the lower
+/// bound at 100 and 200 agents of the warehouse, 1.07 - 1.14 at 400) but needs restarts as the floor
+/// fills; the guided search (1.005 at 100, 1.19 - 1.34 at 400) takes about 100 ms at 400 agents. At
+/// 12,500 a agent the warehouse's 200-agent fleets (0.16 - 0.45 M states) stay with prioritised
+/// planning, its 400-agent ones (3.7 - 12.6 M) give up after at most about 0.35 s.
+inline constexpr std::uint64_t kDefaultPlanningBudget = 8'000;
+
 struct FleetOptions {
   unsigned threads = 1;                    ///< worker threads, counting the caller
   int max_restarts = kDefaultMaxRestarts;  ///< restarts of prioritised planning before the fallback
+  /// States expanded per agent, summed over the fleet and the restarts, before the fallback.
+  std::uint64_t planning_budget = kDefaultPlanningBudget;
   /// When prioritised planning does not converge: the search over the agents' step negotiations
   /// (configuration_search.h) takes over; false gives up.
   bool step_negotiation_fallback = true;
@@ -51,10 +62,13 @@ struct FleetStatistics {
   std::uint64_t moves = 0;           ///< primitives the WIFs executed (moves and waits)
   std::uint64_t collisions = 0;      ///< vertex or swap conflicts the world observed while executing
   bool fallback = false;             ///< prioritised planning did not converge: the configuration search ran
+  std::uint64_t guide_passes = 0;    ///< passes of the guide paths (guide_paths.h)
+  std::uint64_t guide_meetings = 0;  ///< meetings of the guide paths after the last pass
   std::uint64_t configurations = 0;  ///< configurations the search reached
   std::uint64_t steps_negotiated = 0;  ///< steps it asked of the step negotiation
   std::uint64_t pushes = 0;            ///< its push messages
   std::uint64_t refusals = 0;          ///< pushes answered "cannot yield"
+  std::uint64_t swaps = 0;             ///< agents that backed off for a head-on partner (the swap)
   double negotiation_ms = 0;
   double execution_ms = 0;
 };

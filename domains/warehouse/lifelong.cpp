@@ -251,6 +251,10 @@ LifelongRun run_lifelong(const GridMap& map, const std::vector<Cell>& starts,
   std::uint64_t task_number = 0;
 
   StepNegotiation negotiation(graph, n, options.seed);
+  // The swap is for agents that must reach fixed goals: with goals that change every few steps it
+  // lowered the throughput (400 agents of even-1, 1,000 steps: 2,165 tasks against 2,208; the room of
+  // Lifelong.SixAgentsInARoom...: 35 against more than 50).
+  negotiation.set_swap(false);
   FloorWorld world(graph, here);
   std::vector<CellIndex> next(n);
   std::vector<int> commanded(n, kStay);

@@ -21,6 +21,7 @@ StepNegotiation::StepNegotiation(const FloorGraph& graph, std::size_t agents, st
     : graph_(graph),
       agents_(agents),
       distances_(agents),
+      guides_(agents),
       tie_breaker_(agents),
       waited_(agents, 0),
       order_(agents),
@@ -30,7 +31,12 @@ StepNegotiation::StepNegotiation(const FloorGraph& graph, std::size_t agents, st
       occupant_stamp_(graph.cells, 0),
       claim_stamp_(graph.cells, 0),
       claim_owner_(graph.cells, kNoAgent),
-      decided_stamp_(agents, 0) {
+      decided_stamp_(agents, 0),
+      degree_(graph.cells, 0) {
+  for (std::size_t c = 0; c < graph.cells; ++c) {
+    for (int k = 0; k < 4; ++k)
+      degree_[c] += graph.neighbours[4 * c + k] != FloorGraph::kNone ? 1 : 0;
+  }
   for (std::size_t i = 0; i < agents; ++i) {
     tie_breaker_[i] = mix(seed ^ mix(i));
     order_[i] = static_cast<std::uint32_t>(i);
@@ -40,6 +46,10 @@ StepNegotiation::StepNegotiation(const FloorGraph& graph, std::size_t agents, st
 void StepNegotiation::set_distances(std::size_t agent, std::span<const std::uint16_t> distances) {
   assert(distances.size() == graph_.cells);
   distances_[agent] = distances;
+}
+
+void StepNegotiation::set_guide(std::size_t agent, std::span<const CellIndex> guide) {
+  guides_[agent] = guide;
 }
 
 void StepNegotiation::step(std::span<const CellIndex> here, std::span<CellIndex> next, WorkerPool& pool) {
@@ -81,6 +91,13 @@ bool StepNegotiation::decide(std::span<const CellIndex> here, std::span<CellInde
       [&](std::size_t a, unsigned) {
         const std::span<const std::uint16_t> d = distances_[a];
         const CellIndex from = here[a];
+        // The next cell of its guide, when it stands on it, comes first.
+        CellIndex guided = FloorGraph::kNone;
+        const std::span<const CellIndex> guide = guides_[a];
+        if (!guide.empty()) {
+          const auto on = std::find(guide.begin(), guide.end() - 1, from);
+          if (on != guide.end() - 1) guided = *(on + 1);
+        }
         std::uint64_t keys[5];
         CellIndex cells[5];
         int count = 0;
@@ -91,6 +108,7 @@ bool StepNegotiation::decide(std::span<const CellIndex> here, std::span<CellInde
           // Distance first, then a free cell, then the agent's draw for this step (16 bits).
           keys[count] = (static_cast<std::uint64_t>(d[c]) << 20) | (taken << 16) |
                         (mix(tie_breaker_[a] ^ draw ^ c) & 0xffff);
+          if (c == guided) keys[count] = 0;
           cells[count] = c;
           ++count;
         }
@@ -129,8 +147,17 @@ bool StepNegotiation::decide(std::span<const CellIndex> here, std::span<CellInde
 
 bool StepNegotiation::negotiate(std::uint32_t agent, std::uint32_t pusher) {
   decided_stamp_[agent] = stamp_;
-  const CellIndex* mine = &candidates_[5 * static_cast<std::size_t>(agent)];
-  for (int k = 0; k < candidate_count_[agent]; ++k) {
+  const int count = candidate_count_[agent];
+  CellIndex mine[5] = {};
+  std::copy_n(&candidates_[5 * static_cast<std::size_t>(agent)], count, mine);
+  // A head-on meeting in a corridor that pushing cannot resolve: back off (the candidates reversed) and
+  // pull the partner into the cell left.
+  const std::uint32_t partner = swap_partner(agent, mine[0]);
+  if (partner != kNoAgent) {
+    std::reverse(mine, mine + count);
+    ++counters_.swaps;
+  }
+  for (int k = 0; k < count; ++k) {
     const CellIndex c = mine[k];
     if (claim_stamp_[c] == stamp_) continue;
     if (pusher != kNoAgent && c == here_[pusher]) continue;  // that would be a swap with the pusher
@@ -152,6 +179,15 @@ bool StepNegotiation::negotiate(std::uint32_t agent, std::uint32_t pusher) {
         }
       }
     }
+    // Backed off as planned: the partner follows into the cell this agent leaves, when still free.
+    const CellIndex own = here_[agent];
+    if (k == 0 && partner != kNoAgent && decided_stamp_[partner] != stamp_ && claim_stamp_[own] != stamp_) {
+      decided_stamp_[partner] = stamp_;
+      next_[partner] = own;
+      claim_stamp_[own] = stamp_;
+      claim_owner_[own] = partner;
+      ++counters_.pulls;
+    }
     return true;
   }
   // No cell: it stays. Its own cell can be claimed only by its pusher (who tries another then) or,
@@ -164,6 +200,88 @@ bool StepNegotiation::negotiate(std::uint32_t agent, std::uint32_t pusher) {
   claim_owner_[own] = agent;
   ++counters_.stuck;
   return false;
+}
+
+std::uint32_t StepNegotiation::occupant(CellIndex cell) const {
+  return occupant_stamp_[cell] == stamp_ ? occupant_[cell] : kNoAgent;
+}
+
+bool StepNegotiation::blocks_pull(CellIndex cell) const {
+  // A dead end whose agent is home (it answers so when asked) cannot take a pulled agent.
+  if (degree_[cell] != 1) return false;
+  const std::uint32_t a = occupant(cell);
+  return a != kNoAgent && distances_[a][cell] == 0;
+}
+
+int StepNegotiation::ways_on(CellIndex from, CellIndex to, CellIndex& way) const {
+  // The cells an agent moving from `from` to `to` may go on to: the neighbours of `to` but `from`
+  // and home dead ends. `way` is the last of them.
+  int ways = 0;
+  for (int k = 0; k < 4; ++k) {
+    const CellIndex u = graph_.neighbours[4 * static_cast<std::size_t>(to) + k];
+    if (u == FloorGraph::kNone || u == from || blocks_pull(u)) continue;
+    ++ways;
+    way = u;
+  }
+  return ways;
+}
+
+bool StepNegotiation::swap_required(std::uint32_t pusher, std::uint32_t puller, CellIndex at_pusher,
+                                    CellIndex at_puller) const {
+  // Walk the corridor ahead of the pusher while the puller's side brings it nearer its goal; a cell
+  // with two ways on is a passing place, where pushing works.
+  const std::span<const std::uint16_t> d_pusher = distances_[pusher];
+  const std::span<const std::uint16_t> d_puller = distances_[puller];
+  CellIndex v_pusher = at_pusher;
+  CellIndex v_puller = at_puller;
+  while (d_pusher[v_puller] < d_pusher[v_pusher]) {
+    CellIndex way = FloorGraph::kNone;
+    const int ways = ways_on(v_pusher, v_puller, way);
+    if (ways >= 2) return false;
+    if (ways == 0) break;
+    v_pusher = v_puller;
+    v_puller = way;
+  }
+  // The puller (asked) wants the pusher's side, and the pusher the puller's side or it is home.
+  return d_puller[v_pusher] < d_puller[v_puller] &&
+         (d_pusher[v_pusher] == 0 || d_pusher[v_puller] < d_pusher[v_pusher]);
+}
+
+bool StepNegotiation::swap_possible(CellIndex at_pusher, CellIndex at_puller) const {
+  // Walk back along the corridor behind the puller until a cell with two ways on (room to let the
+  // other pass) or a dead end (none).
+  CellIndex v_pusher = at_pusher;
+  CellIndex v_puller = at_puller;
+  while (v_puller != at_pusher) {
+    CellIndex way = FloorGraph::kNone;
+    const int ways = ways_on(v_pusher, v_puller, way);
+    if (ways >= 2) return true;
+    if (ways == 0) return false;
+    v_pusher = v_puller;
+    v_puller = way;
+  }
+  return false;
+}
+
+std::uint32_t StepNegotiation::swap_partner(std::uint32_t agent, CellIndex best) const {
+  if (!swap_) return kNoAgent;
+  const CellIndex from = here_[agent];
+  if (best == from) return kNoAgent;  // it wants to stay: nothing to pass
+  // Head on: the agent on the wanted cell wants this agent's side, and the corridor behind this agent
+  // has room for it to back into.
+  const std::uint32_t ahead = occupant(best);
+  if (ahead != kNoAgent && decided_stamp_[ahead] != stamp_ && swap_required(agent, ahead, from, best) &&
+      swap_possible(best, from))
+    return ahead;
+  // Clearing the way: an agent behind that wants to pass through this agent's cell towards `best`.
+  for (int k = 0; k < 4; ++k) {
+    const CellIndex u = graph_.neighbours[4 * static_cast<std::size_t>(from) + k];
+    if (u == FloorGraph::kNone || u == best) continue;
+    const std::uint32_t behind = occupant(u);
+    if (behind == kNoAgent) continue;
+    if (swap_required(behind, agent, from, best) && swap_possible(best, from)) return behind;
+  }
+  return kNoAgent;
 }
 
 }  // namespace interrap::warehouse

@@ -43,6 +43,8 @@ struct StepNegotiationCounters {
   std::uint64_t pushes = 0;    ///< push messages: an agent asked the agent on its cell to yield
   std::uint64_t refusals = 0;  ///< pushes answered "cannot yield": the pusher backtracked
   std::uint64_t stuck = 0;     ///< agents that found no cell and stayed
+  std::uint64_t swaps = 0;     ///< agents that backed off to let a head-on partner through
+  std::uint64_t pulls = 0;     ///< of them, partners pulled into the cell left
 };
 
 /// One fleet's step negotiation. It keeps its buffers between steps: no allocation per step once warm.
@@ -54,6 +56,10 @@ class StepNegotiation {
   /// Agent i's distance field to its current goal (distances_to), read by its PBC; not owned, must stay
   /// valid while steps run. Changing it (a new goal) is the caller's, between steps.
   void set_distances(std::size_t agent, std::span<const std::uint16_t> distances);
+
+  /// Agent i's guide path (guide_paths.h), whose next cell its PBC ranks first when it stands on it;
+  /// not owned, must stay valid while steps run; empty: none.
+  void set_guide(std::size_t agent, std::span<const CellIndex> guide);
 
   /// One time step: every agent's next cell from `here` (distinct cells), written to `next`, on
   /// `pool`'s workers for the ranking. `next` holds no vertex and no swap conflict. The priorities are
@@ -67,6 +73,10 @@ class StepNegotiation {
               std::span<const std::uint32_t> order, std::span<const Commitment> commitments,
               WorkerPool& pool);
 
+  /// The swap (Okumura, "Improving LaCAM for Scalable Eventually Optimal Multi-Agent Pathfinding",
+  /// IJCAI 2023): on (the default) or off, for comparison.
+  void set_swap(bool on) { swap_ = on; }
+
   /// True when agent i stood on its goal (distance 0) after the last step.
   bool at_goal(std::size_t agent, CellIndex cell) const { return distances_[agent][cell] == 0; }
   /// The counters so far.
@@ -74,10 +84,18 @@ class StepNegotiation {
 
  private:
   bool negotiate(std::uint32_t agent, std::uint32_t pusher);
+  std::uint32_t occupant(CellIndex cell) const;
+  bool blocks_pull(CellIndex cell) const;
+  int ways_on(CellIndex from, CellIndex to, CellIndex& way) const;
+  bool swap_required(std::uint32_t pusher, std::uint32_t puller, CellIndex at_pusher,
+                     CellIndex at_puller) const;
+  bool swap_possible(CellIndex at_pusher, CellIndex at_puller) const;
+  std::uint32_t swap_partner(std::uint32_t agent, CellIndex best) const;
 
   const FloorGraph& graph_;
   std::size_t agents_;
   std::vector<std::span<const std::uint16_t>> distances_;
+  std::vector<std::span<const CellIndex>> guides_;
   std::vector<std::uint64_t> tie_breaker_;  ///< per agent, fixed
   std::vector<std::uint64_t> waited_;       ///< per agent: steps since it last stood on its goal
   std::vector<std::uint32_t> order_;        ///< agents by priority, highest first
@@ -88,9 +106,11 @@ class StepNegotiation {
   std::vector<std::uint32_t> claim_stamp_;    ///< [cell]: claimed for the next step in this step
   std::vector<std::uint32_t> claim_owner_;    ///< [cell]: by whom
   std::vector<std::uint32_t> decided_stamp_;  ///< [agent]: its next cell is decided in this step
+  std::vector<std::uint8_t> degree_;          ///< [cell]: its free neighbours
   std::span<const CellIndex> here_;
   std::span<CellIndex> next_;
   std::uint32_t stamp_ = 0;
+  bool swap_ = true;
   bool failed_ = false;  ///< a commitment left an agent no cell, not even its own
   StepNegotiationCounters counters_;
 };

@@ -31,11 +31,12 @@ GridMap parse(const std::string& rows, int width, int height) {
 
 // Runs the step negotiation alone from `starts` to `goals` for at most `steps` steps; plan[t][i].
 Plan negotiate(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals, int steps,
-               unsigned threads, StepNegotiationCounters* counters = nullptr) {
+               unsigned threads, StepNegotiationCounters* counters = nullptr, bool swap = true) {
   const FloorGraph graph(map);
   const std::size_t n = starts.size();
   std::vector<std::vector<std::uint16_t>> fields(n);
   StepNegotiation negotiation(graph, n, 1);
+  negotiation.set_swap(swap);
   std::vector<CellIndex> here(n);
   for (std::size_t i = 0; i < n; ++i) {
     distances_to(graph, static_cast<CellIndex>(map.index(goals[i].x, goals[i].y)), fields[i]);
@@ -87,20 +88,43 @@ TEST(StepNegotiation, AgentOnItsGoalIsPushedAsideAndReturns) {
   EXPECT_GE(counters.pushes, 1u);
 }
 
-// Two agents swap the ends of a corridor with one passing place. The negotiation alone cannot: the
-// corridor's ends are dead ends, outside the paper's guarantee, and the agent pushed back into one has
-// no cell to yield to, so the two wait on each other. The configuration search over the negotiation's
-// steps finds the way through the pocket (4, 0).
+// Two agents swap the ends of a corridor with one passing place. Without the swap the negotiation
+// alone cannot: the corridor's ends are dead ends, outside the paper's guarantee, and the agent pushed
+// back into one has no cell to yield to, so the two wait on each other; the configuration search over
+// the negotiation's steps finds the way through the pocket (4, 0). With the swap the agent that meets
+// the other head-on backs off and pulls it along until one of them can step into the pocket.
 //   0 1 2 3 4 5
 // 0 @ @ @ @ . @
 // 1 . . . . . .
-TEST(StepNegotiation, CorridorWithDeadEndsNeedsTheConfigurationSearch) {
+TEST(StepNegotiation, CorridorWithDeadEndsIsPassedByTheSwapAlone) {
   const GridMap map = parse("@@@@.@\n......\n", 6, 2);
   const std::vector<Cell> starts = {{0, 1}, {5, 1}};
   const std::vector<Cell> goals = {{5, 1}, {0, 1}};
-  const Plan alone = negotiate(map, starts, goals, 60, 1);
+  StepNegotiationCounters counters;
+  const Plan swapped = negotiate(map, starts, goals, 60, 1, &counters);
+  ASSERT_EQ(swapped.back(), goals);
+  const Validation v = validate(map, starts, goals, swapped);
+  ASSERT_TRUE(v.valid()) << v.violations.front();
+  // 9 steps where 5 suffice without the other agent: one of them went through the pocket.
+  EXPECT_EQ(swapped.size(), 10u);
+  bool pocket = false;
+  for (const auto& step : swapped)
+    pocket = pocket || step[0] == Cell{4, 0} || step[1] == Cell{4, 0};
+  EXPECT_TRUE(pocket);
+  EXPECT_GE(counters.swaps, 1u);
+  EXPECT_GE(counters.pulls, 1u);
+
+  const Plan alone = negotiate(map, starts, goals, 60, 1, nullptr, /*swap=*/false);
   EXPECT_EQ(alone.size(), 61u);
   EXPECT_NE(alone.back(), goals);
+}
+
+// The same corridor by the configuration search over the negotiation's steps
+// (here with the swap, as the fleet runs it) solves it with no conflict.
+TEST(StepNegotiation, CorridorWithDeadEndsByTheConfigurationSearch) {
+  const GridMap map = parse("@@@@.@\n......\n", 6, 2);
+  const std::vector<Cell> starts = {{0, 1}, {5, 1}};
+  const std::vector<Cell> goals = {{5, 1}, {0, 1}};
   FleetOptions options;
   options.step_negotiation_only = true;
   const FleetRun run = run_one_shot(map, starts, goals, options);
@@ -112,7 +136,7 @@ TEST(StepNegotiation, CorridorWithDeadEndsNeedsTheConfigurationSearch) {
   for (const auto& step : run.plan)
     pocket = pocket || step[0] == Cell{4, 0} || step[1] == Cell{4, 0};
   EXPECT_TRUE(pocket);
-  EXPECT_GT(run.statistics.configurations, 2u);
+  EXPECT_GE(run.statistics.configurations, 2u);
   EXPECT_EQ(run.statistics.moves, static_cast<std::uint64_t>(v.sum_of_costs));
 }
 
@@ -127,17 +151,27 @@ TEST(StepNegotiation, NoVertexOrSwapConflictInACrowdedRoom) {
   EXPECT_EQ(plan.back(), goals);
 }
 
-// A seeded 100-agent fleet on the warehouse from the configuration search alone: two of its agents
-// push each other up and down the bottom corridor for ever under the negotiation alone (their goals lie
-// on each other's side, with no side cell between); the search leaves that loop.
-TEST(StepNegotiation, HundredAgentsOnTheWarehouseByTheConfigurationSearch) {
+// A seeded 100-agent fleet on the warehouse. Without the swap two of its agents push each other up and
+// down the bottom corridor for ever under the negotiation alone (their goals lie on each other's side,
+// with no side cell between); with the swap the negotiation alone brings every agent home. The
+// configuration search over the guided negotiation (the fleet's fallback) solves it with no conflict
+// and no backtracking: one configuration a time step.
+TEST(StepNegotiation, HundredAgentsOnTheWarehouseByTheSwapAndByTheConfigurationSearch) {
   const auto fleet = test_fleets::seeded_warehouse_fleet(100, 1);
   if (!fleet) GTEST_SKIP() << "no movingai data at " << test_fleets::kWarehouseMap;
   const GridMap* map = &fleet->map;
   const std::vector<Cell>& starts = fleet->starts;
   const std::vector<Cell>& goals = fleet->goals;
-  const Plan alone = negotiate(*map, starts, goals, 1000, 1);
+  const Plan alone = negotiate(*map, starts, goals, 1000, 1, nullptr, /*swap=*/false);
   EXPECT_NE(alone.back(), goals);
+  StepNegotiationCounters counters;
+  const Plan swapped = negotiate(*map, starts, goals, 1000, 1, &counters);
+  EXPECT_EQ(swapped.back(), goals);
+  EXPECT_LT(swapped.size(), 1000u);
+  EXPECT_GT(counters.swaps, 0u);
+  const Validation alone_v = validate(*map, starts, goals, swapped);
+  EXPECT_EQ(alone_v.violation_count, 0u) << (alone_v.violations.empty() ? "" : alone_v.violations.front());
+
   FleetOptions options;
   options.threads = 2;
   options.step_negotiation_only = true;
@@ -148,7 +182,10 @@ TEST(StepNegotiation, HundredAgentsOnTheWarehouseByTheConfigurationSearch) {
   EXPECT_EQ(run.plan.back(), goals);
   EXPECT_EQ(run.statistics.collisions, 0u);
   EXPECT_EQ(run.statistics.moves, static_cast<std::uint64_t>(v.sum_of_costs));
-  EXPECT_GT(run.statistics.pushes, 0u);
+  EXPECT_EQ(run.statistics.configurations, run.plan.size());
+  EXPECT_GT(run.statistics.guide_passes, 0u);
+  // The guides keep it near the lower bound (unguided: 1.27 x).
+  EXPECT_LE(static_cast<double>(v.sum_of_costs), 1.05 * static_cast<double>(v.sum_of_costs_lb));
 }
 
 }  // namespace

@@ -1,0 +1,185 @@
+#include "warehouse/guide_paths.h"
+
+#include <algorithm>
+#include <cassert>
+#include <queue>
+#include <random>
+
+namespace interrap::warehouse {
+
+namespace {
+
+constexpr std::uint32_t kNever = 0xffffffff;
+
+// The guide paths announced so far: how many are on each cell at each time, how many leave each cell
+// at each time in each direction, and since when an agent's path has parked on its goal.
+class GuideTable {
+ public:
+  GuideTable(const FloorGraph& graph, std::uint32_t horizon)
+      : cells_(graph.cells),
+        horizon_(horizon),
+        on_(static_cast<std::size_t>(horizon) * graph.cells, 0),
+        out_(static_cast<std::size_t>(horizon) * graph.cells, 0),
+        parked_(graph.cells, kNever) {}
+
+  void enrol(std::span<const CellIndex> path, int sign) {
+    for (std::size_t t = 0; t < path.size(); ++t) {
+      on_[t * cells_ + path[t]] = static_cast<std::uint16_t>(on_[t * cells_ + path[t]] + sign);
+      if (t + 1 < path.size()) {
+        const int k = direction_of_move(path[t], path[t + 1]);
+        out_[t * cells_ + path[t]] += static_cast<std::uint32_t>(sign * (1 << (8 * k)));
+      }
+    }
+    parked_[path.back()] = sign > 0 ? static_cast<std::uint32_t>(path.size() - 1) : kNever;
+  }
+
+  // The meetings of a step from `from` at `t` to `to` (direction k) with the paths announced, the
+  // agent's own old path `own` left out.
+  std::uint32_t meetings(CellIndex from, CellIndex to, int k, std::uint32_t t, std::span<const CellIndex> own,
+                         CellIndex own_goal) const {
+    std::uint32_t m = 0;
+    const std::uint32_t next = t + 1;
+    if (next < horizon_) {
+      m += on_[static_cast<std::size_t>(next) * cells_ + to];
+      if (next < own.size() && own[next] == to) --m;
+      // A swap: another path leaves `to` at t towards `from`.
+      const int back = (k + 2) % 4;
+      m += (out_[static_cast<std::size_t>(t) * cells_ + to] >> (8 * back)) & 0xff;
+      if (next < own.size() && own[t] == to && own[next] == from) --m;
+    }
+    if (parked_[to] != kNever && to != own_goal && next > parked_[to]) ++m;
+    return m;
+  }
+
+ private:
+  std::uint32_t cells_;
+  std::uint32_t horizon_;
+  std::vector<std::uint16_t> on_;   ///< [t * cells + c]
+  std::vector<std::uint32_t> out_;  ///< [t * cells + c]: four 8-bit counts, one a direction
+  std::vector<std::uint32_t> parked_;
+};
+
+// One worker's search buffers.
+struct GuideScratch {
+  struct Entry {
+    std::uint32_t meetings;
+    std::uint32_t f;
+    CellIndex cell;
+    std::uint32_t g;
+    CellIndex parent;
+    bool operator>(const Entry& o) const {
+      if (meetings != o.meetings) return meetings > o.meetings;
+      if (f != o.f) return f > o.f;
+      return cell > o.cell;
+    }
+  };
+  std::vector<std::uint32_t> closed_stamp;
+  std::vector<CellIndex> parent;
+  std::vector<Entry> heap;
+  std::uint32_t stamp = 0;
+  std::uint64_t expansions = 0;
+};
+
+// A guide for one agent: the fewest meetings, then the shortest, within the margin (a search over
+// cells, each closed when first taken; the time at a cell is the steps to it).
+Route plan_guide(const FloorGraph& graph, const GuideTable& table, CellIndex start, CellIndex goal,
+                 std::span<const std::uint16_t> d, std::span<const CellIndex> own, GuideScratch& s,
+                 std::uint32_t* meetings_out) {
+  if (s.closed_stamp.size() != graph.cells) {
+    s.closed_stamp.assign(graph.cells, 0);
+    s.parent.assign(graph.cells, FloorGraph::kNone);
+  }
+  if (++s.stamp == 0) {
+    std::fill(s.closed_stamp.begin(), s.closed_stamp.end(), 0);
+    s.stamp = 1;
+  }
+  const std::uint32_t bound = static_cast<std::uint32_t>(d[start]) + kGuideMargin;
+  auto greater = [](const GuideScratch::Entry& a, const GuideScratch::Entry& b) { return a > b; };
+  s.heap.clear();
+  s.heap.push_back({0, d[start], start, 0, FloorGraph::kNone});
+  while (!s.heap.empty()) {
+    std::pop_heap(s.heap.begin(), s.heap.end(), greater);
+    const GuideScratch::Entry e = s.heap.back();
+    s.heap.pop_back();
+    if (s.closed_stamp[e.cell] == s.stamp) continue;
+    s.closed_stamp[e.cell] = s.stamp;
+    s.parent[e.cell] = e.parent;
+    ++s.expansions;
+    if (e.cell == goal) {
+      Route path;
+      for (CellIndex c = goal; c != FloorGraph::kNone; c = s.parent[c])
+        path.push_back(c);
+      std::reverse(path.begin(), path.end());
+      *meetings_out = e.meetings;
+      return path;
+    }
+    for (int k = 0; k < 4; ++k) {
+      const CellIndex u = graph.neighbours[4 * static_cast<std::size_t>(e.cell) + k];
+      if (u == FloorGraph::kNone || u == start || s.closed_stamp[u] == s.stamp) continue;
+      if (e.g + 1 + d[u] > bound) continue;
+      s.heap.push_back(
+          {e.meetings + table.meetings(e.cell, u, k, e.g, own, goal), e.g + 1 + d[u], u, e.g + 1, e.cell});
+      std::push_heap(s.heap.begin(), s.heap.end(), greater);
+    }
+  }
+  // Not reached within the bound (cannot be: the shortest path is within it); the caller keeps the old.
+  *meetings_out = 0;
+  return {};
+}
+
+}  // namespace
+
+std::vector<Route> plan_guide_paths(const FloorGraph& graph, std::span<const CellIndex> starts,
+                                    std::span<const CellIndex> goals,
+                                    std::span<const std::span<const std::uint16_t>> fields,
+                                    std::uint64_t seed, WorkerPool& pool, GuideCounters& counters) {
+  const std::size_t n = starts.size();
+  std::uint32_t longest = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    longest = std::max<std::uint32_t>(longest, fields[i][starts[i]]);
+  GuideTable table(graph, longest + kGuideMargin + 2);
+  std::vector<Route> guides(n);
+  std::vector<Route> fresh(n);
+  std::vector<std::uint32_t> meetings(n, 0);
+  std::vector<GuideScratch> scratch(pool.threads());
+  std::vector<std::uint32_t> order(n);
+  for (std::uint32_t i = 0; i < n; ++i)
+    order[i] = i;
+  std::mt19937_64 draw(seed);
+  std::uint64_t last = ~0ULL;
+  for (int pass = 0; pass < kMaxGuidePasses; ++pass) {
+    // A Fisher-Yates shuffle written out, the same with any standard library.
+    for (std::size_t i = n; i > 1; --i)
+      std::swap(order[i - 1], order[draw() % i]);
+    std::uint64_t total = 0;
+    for (std::size_t begin = 0; begin < n; begin += kGuideBatch) {
+      const std::size_t end = std::min(n, begin + kGuideBatch);
+      pool.run(
+          end - begin,
+          [&](std::size_t k, unsigned worker) {
+            const std::uint32_t a = order[begin + k];
+            fresh[a] = plan_guide(graph, table, starts[a], goals[a], fields[a], guides[a], scratch[worker],
+                                  &meetings[a]);
+          },
+          1);
+      for (std::size_t k = begin; k < end; ++k) {
+        const std::uint32_t a = order[k];
+        if (fresh[a].empty()) continue;
+        if (!guides[a].empty()) table.enrol(guides[a], -1);
+        guides[a] = std::move(fresh[a]);
+        table.enrol(guides[a], +1);
+        total += meetings[a];
+      }
+    }
+    ++counters.passes;
+    if (pass == 0) counters.meetings_first = total;
+    counters.meetings_last = total;
+    if (total == 0 || total >= last) break;
+    last = total;
+  }
+  for (const GuideScratch& s : scratch)
+    counters.expansions += s.expansions;
+  return guides;
+}
+
+}  // namespace interrap::warehouse
