@@ -7,6 +7,7 @@
 #include <string>
 #include <tuple>
 
+#include "tests/mapf/seeded_fleet.h"
 #include "warehouse/fleet.h"
 #include "warehouse/movingai.h"
 #include "warehouse/validator.h"
@@ -121,6 +122,56 @@ INSTANTIATE_TEST_SUITE_P(EvenScenarios, WarehouseFleet,
                            return "even" + std::to_string(std::get<0>(info.param)) + "_agents" +
                                   std::to_string(std::get<1>(info.param));
                          });
+
+// Fleets of the same family as the scenarios but not from any file: starts and goals drawn from a seed
+// over the warehouse's largest region (random_instance). The same bounds hold: nothing is tuned to the
+// five files.
+class SeededWarehouseFleet : public ::testing::TestWithParam<std::tuple<int, int>> {};
+
+TEST_P(SeededWarehouseFleet, AllAtGoalsNoConflictsSocWithinOneAndAHalfTimesTheBound) {
+  const auto [seed, agents] = GetParam();
+  const auto fleet = interrap::warehouse::test_fleets::seeded_warehouse_fleet(agents, seed);
+  if (!fleet) GTEST_SKIP() << "no movingai data at " << kWarehouseDir;
+  FleetOptions options;
+  options.threads = 2;
+  const FleetRun run = run_one_shot(fleet->map, fleet->starts, fleet->goals, options);
+  ASSERT_TRUE(run.solved) << run.failure;
+  const Validation v = validate(fleet->map, fleet->starts, fleet->goals, run.plan);
+  EXPECT_EQ(v.violation_count, 0u) << (v.violations.empty() ? "" : v.violations.front());
+  EXPECT_EQ(run.plan.back(), fleet->goals);
+  EXPECT_LE(static_cast<double>(v.sum_of_costs), 1.5 * static_cast<double>(v.sum_of_costs_lb));
+  EXPECT_EQ(run.statistics.collisions, 0u);
+  EXPECT_EQ(run.statistics.moves, static_cast<std::uint64_t>(v.sum_of_costs));
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, SeededWarehouseFleet,
+                         ::testing::Combine(::testing::Values(11, 12, 13), ::testing::Values(100, 200, 400)),
+                         [](const auto& info) {
+                           return "seed" + std::to_string(std::get<0>(info.param)) + "_agents" +
+                                  std::to_string(std::get<1>(info.param));
+                         });
+
+// 1,000 agents, more than any scenario file of the map holds (431 - 461 rows): prioritised planning
+// spends its budget and the configuration search over the guided step negotiation (with the swap)
+// brings every agent home with no conflict, checked by the independent validator.
+TEST(WarehouseFleetThousand, ThousandSeededAgentsFinishWithZeroConflicts) {
+  for (const int seed : {1, 2}) {
+    const auto fleet = interrap::warehouse::test_fleets::seeded_warehouse_fleet(1000, seed);
+    if (!fleet) GTEST_SKIP() << "no movingai data at " << kWarehouseDir;
+    ASSERT_EQ(fleet->starts.size(), 1000u);
+    FleetOptions options;
+    options.threads = 2;
+    const FleetRun run = run_one_shot(fleet->map, fleet->starts, fleet->goals, options);
+    ASSERT_TRUE(run.solved) << "seed " << seed << ": " << run.failure;
+    EXPECT_TRUE(run.statistics.fallback);
+    EXPECT_GT(run.statistics.swaps, 0u);
+    const Validation v = validate(fleet->map, fleet->starts, fleet->goals, run.plan);
+    EXPECT_EQ(v.violation_count, 0u) << (v.violations.empty() ? "" : v.violations.front());
+    EXPECT_EQ(run.plan.back(), fleet->goals);
+    EXPECT_EQ(run.statistics.collisions, 0u);
+    EXPECT_EQ(run.statistics.moves, static_cast<std::uint64_t>(v.sum_of_costs));
+  }
+}
 
 TEST(WarehouseFleetThreads, TwoThreadsGiveTheSamePlanAndCountsAsOne) {
   if (!std::filesystem::exists(kMap)) GTEST_SKIP() << "no movingai data at " << kWarehouseDir;

@@ -35,7 +35,33 @@ TEST(MapfThreads, StepNegotiationGivesTheSamePlanOnTwoThreadsAsOnOne) {
   EXPECT_EQ(a.statistics.pushes, b.statistics.pushes);
   EXPECT_EQ(a.statistics.refusals, b.statistics.refusals);
   EXPECT_EQ(a.statistics.bbc_cycles, b.statistics.bbc_cycles);
+  EXPECT_EQ(a.statistics.swaps, b.statistics.swaps);
+  EXPECT_EQ(a.statistics.guide_meetings, b.statistics.guide_meetings);
   EXPECT_EQ(validate(*map, starts, goals, a.plan).violation_count, 0u);
+}
+
+// Prioritised planning over its budget (a small one here, so that it runs out fast), then the guided
+// configuration search: the budget is counted in states, not time, so where it runs out is the same
+// on any number of threads.
+TEST(MapfThreads, PlanningBudgetAndFallbackAreTheSameOnTwoThreadsAsOnOne) {
+  const auto fleet = test_fleets::seeded_warehouse_fleet(400, 2);
+  if (!fleet) GTEST_SKIP() << "no movingai data at " << test_fleets::kWarehouseMap;
+  FleetOptions one;
+  one.planning_budget = 500;
+  FleetOptions two = one;
+  two.threads = 2;
+  const FleetRun a = run_one_shot(fleet->map, fleet->starts, fleet->goals, one);
+  const FleetRun b = run_one_shot(fleet->map, fleet->starts, fleet->goals, two);
+  ASSERT_TRUE(a.solved) << a.failure;
+  EXPECT_TRUE(a.statistics.fallback);
+  EXPECT_GT(a.statistics.expansions, 500u * 400u);
+  EXPECT_EQ(a.plan, b.plan);
+  EXPECT_EQ(a.statistics.rounds, b.statistics.rounds);
+  EXPECT_EQ(a.statistics.expansions, b.statistics.expansions);
+  EXPECT_EQ(a.statistics.configurations, b.statistics.configurations);
+  EXPECT_EQ(a.statistics.pushes, b.statistics.pushes);
+  EXPECT_EQ(a.statistics.swaps, b.statistics.swaps);
+  EXPECT_EQ(validate(fleet->map, fleet->starts, fleet->goals, a.plan).violation_count, 0u);
 }
 
 TEST(MapfThreads, LifelongRunIsTheSameOnTwoThreadsAsOnOne) {
