@@ -1,5 +1,5 @@
 // interrap mapf MAP SCEN --agents N [--threads T] [--out RESULT] [--summary-json FILE] [--svg FILE]
-//              [--html FILE] [--lifelong --steps S [--seed K]]
+//              [--html FILE] [--lifelong --steps S [--seed K] | --random-instance K]
 //
 // A fleet of INTERRAP agents on a movingai grid (domains/warehouse/fleet.h, lifelong.h,
 // docs/warehouse.md): the first N rows of the scenario are the agents; the result file is LaCAM3's
@@ -49,6 +49,7 @@ struct MapfOptions {
   bool lifelong = false;
   std::uint64_t steps = 0;
   std::uint64_t seed = 1;
+  std::optional<std::uint64_t> random_instance;  ///< draw the agents from this seed, not the rows
 };
 
 std::string fixed(double value, int digits) {
@@ -186,17 +187,30 @@ int run_mapf(const MapfOptions& options) {
     }
     return run_lifelong(options, *map, starts);
   }
-  if (map && scen) {
-    const int n = options.agents > 1'000'000 ? -1 : static_cast<int>(options.agents);
-    agents = warehouse::select_agents(*scen, *map, n, diagnostics);
+  std::vector<warehouse::Cell> starts;
+  std::vector<warehouse::Cell> goals;
+  if (map && scen && options.random_instance) {
+    // A fleet of the scenario's family but not its rows: starts and goals drawn from the seed.
+    const int n = options.agents > 1'000'000 ? 1'000'000 : static_cast<int>(options.agents);
+    warehouse::random_instance(*map, n, *options.random_instance, starts, goals);
+    if (starts.size() < options.agents) {
+      std::cerr << options.map << ":1:1: error: expected room for " << options.agents
+                << " agents, the largest region of the map has " << starts.size() << " free cells\n";
+      return kExitUsage;
+    }
+  } else {
+    if (map && scen) {
+      const int n = options.agents > 1'000'000 ? -1 : static_cast<int>(options.agents);
+      agents = warehouse::select_agents(*scen, *map, n, diagnostics);
+    }
+    if (!map || !scen || !agents) {
+      std::cerr << diagnostics.format();
+      return kExitUsage;
+    }
+    if (options.lifelong) return run_lifelong(options, *map, warehouse::starts_of(*agents));
+    starts = warehouse::starts_of(*agents);
+    goals = warehouse::goals_of(*agents);
   }
-  if (!map || !scen || !agents) {
-    std::cerr << diagnostics.format();
-    return kExitUsage;
-  }
-  if (options.lifelong) return run_lifelong(options, *map, warehouse::starts_of(*agents));
-  const std::vector<warehouse::Cell> starts = warehouse::starts_of(*agents);
-  const std::vector<warehouse::Cell> goals = warehouse::goals_of(*agents);
   warehouse::FleetOptions fleet_options;
   fleet_options.threads = options.threads;
   const warehouse::FleetRun run = warehouse::run_one_shot(*map, starts, goals, fleet_options);
@@ -237,10 +251,13 @@ int run_mapf(const MapfOptions& options) {
         << "| negotiation | " << s.rounds << " rounds, " << s.restarts << " restarts, " << s.replans
         << " routes planned (" << s.failed_plans << " failed), " << s.expansions << " states expanded |\n"
         << "| fallback (configuration search) | "
-        << (s.fallback ? std::to_string(s.configurations) + " configurations, " +
-                             std::to_string(s.steps_negotiated) + " step negotiations, " +
-                             std::to_string(s.pushes) + " pushes, " + std::to_string(s.refusals) + " refused"
-                       : std::string("not needed"))
+        << (s.fallback
+                ? std::to_string(s.configurations) + " configurations, " +
+                      std::to_string(s.steps_negotiated) + " step negotiations, " + std::to_string(s.pushes) +
+                      " pushes, " + std::to_string(s.refusals) + " refused, " + std::to_string(s.swaps) +
+                      " swaps; guide paths: " + std::to_string(s.guide_passes) + " passes, " +
+                      std::to_string(s.guide_meetings) + " meetings left"
+                : std::string("not needed"))
         << " |\n"
         << "| messages | " << s.announcements << " broadcasts, " << s.deliveries << " received |\n"
         << "| execution | " << s.bbc_cycles << " BBC cycles, " << s.moves << " moves, " << s.collisions
@@ -274,6 +291,9 @@ int run_mapf(const MapfOptions& options) {
     j["step_negotiations"] = s.steps_negotiated;
     j["pushes"] = s.pushes;
     j["refusals"] = s.refusals;
+    j["swaps"] = s.swaps;
+    j["guide_passes"] = s.guide_passes;
+    j["guide_meetings"] = s.guide_meetings;
     j["broadcasts"] = s.announcements;
     j["deliveries"] = s.deliveries;
     j["bbc_cycles"] = s.bbc_cycles;
@@ -304,7 +324,9 @@ void add_mapf_command(CLI::App& app, int& exit_code) {
       "Examples:\n  interrap mapf warehouse-10-20-10-2-1.map warehouse-10-20-10-2-1-even-1.scen --agents 400 "
       "--threads 2 --out result.txt\n"
       "  interrap mapf warehouse-10-20-10-2-1.map warehouse-10-20-10-2-1-even-1.scen --agents 400 --lifelong "
-      "--steps 10000 --seed 1");
+      "--steps 10000 --seed 1\n"
+      "  interrap mapf warehouse-10-20-10-2-1.map warehouse-10-20-10-2-1-even-1.scen --agents 1000 "
+      "--random-instance 1");
   mapf->add_option("map", options->map, "The movingai map (.map)")->required();
   mapf->add_option("scen", options->scen, "The movingai scenario (.scen); its first N rows are the agents")
       ->required();
@@ -332,6 +354,11 @@ void add_mapf_command(CLI::App& app, int& exit_code) {
                    "scenario's rows)")
       ->capture_default_str()
       ->needs(lifelong);
+  mapf->add_option("--random-instance", options->random_instance,
+                   "One-shot: draw the N agents' starts and goals from this seed over the map's largest "
+                   "region instead of the scenario's rows (fleets larger than the file; the scenario is "
+                   "still read and checked)")
+      ->excludes(lifelong);
   mapf->callback([options, &exit_code] { exit_code = run_mapf(*options); });
 }
 

@@ -261,6 +261,13 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     }
     stats.announcements += fresh.size() + failed.size();
     news.swap(fresh);
+    if (!failed.empty() || !news.empty() || active < n) {
+      // Not done and over budget: the floor is too full for this negotiation to converge soon.
+      std::uint64_t expanded = 0;
+      for (const auto& agent : agents)
+        expanded += agent->expansions;
+      if (expanded > options.planning_budget * n) break;
+    }
     if (!failed.empty()) {
       if (static_cast<int>(stats.restarts) >= options.max_restarts) break;
       ++stats.restarts;
@@ -277,13 +284,6 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
       continue;
     }
     converged = news.empty() && active == n;
-    if (!converged) {
-      // Over budget: the floor is too full for this negotiation to converge soon.
-      std::uint64_t expanded = 0;
-      for (const auto& agent : agents)
-        expanded += agent->expansions;
-      if (expanded > options.planning_budget * n) break;
-    }
   }
   for (const auto& agent : agents) {
     stats.replans += agent->replans;

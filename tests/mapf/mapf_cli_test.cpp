@@ -237,23 +237,57 @@ TEST(MapfCli, HtmlReplayHasControlsAndOneFramePerStepWithEveryAgent) {
 TEST(MapfCli, WarehouseResultFileIsByteIdenticalForOneAndTwoThreads) {
   const std::string map = kWarehouseDir + "/warehouse-10-20-10-2-1.map";
   if (!std::filesystem::exists(map)) GTEST_SKIP() << "no movingai data at " << kWarehouseDir;
-  const std::string scen = kWarehouseDir + "/warehouse-10-20-10-2-1-even-5.scen";
-  const std::string one = temp_file("one.txt");
-  const std::string two = temp_file("two.txt");
-  ASSERT_EQ(mapf(map + " " + scen + " --agents 200 --threads 1 --out " + one).exit_code, 0);
-  ASSERT_EQ(mapf(map + " " + scen + " --agents 200 --threads 2 --out " + two).exit_code, 0);
-  // comp_time is the wall time; every other line must be the same.
-  auto without_time = [](const std::string& text) {
-    std::istringstream in(text);
-    std::string line, kept;
-    while (std::getline(in, line)) {
-      if (!line.starts_with("comp_time=")) kept += line + "\n";
-    }
-    return kept;
-  };
-  const std::string a = without_time(slurp(one));
-  EXPECT_GT(a.size(), 1000u);
-  EXPECT_EQ(a, without_time(slurp(two)));
+  // 200 agents: prioritised planning; 400 of even-3: over its budget, then the guided configuration
+  // search.
+  for (const auto& [scen_name, agents] : {std::pair{"even-5", 200}, std::pair{"even-3", 400}}) {
+    const std::string scen = kWarehouseDir + "/warehouse-10-20-10-2-1-" + scen_name + ".scen";
+    const std::string one = temp_file("one.txt");
+    const std::string two = temp_file("two.txt");
+    const std::string args = map + " " + scen + " --agents " + std::to_string(agents);
+    ASSERT_EQ(mapf(args + " --threads 1 --out " + one).exit_code, 0);
+    ASSERT_EQ(mapf(args + " --threads 2 --out " + two).exit_code, 0);
+    // comp_time is the wall time; every other line must be the same.
+    auto without_time = [](const std::string& text) {
+      std::istringstream in(text);
+      std::string line, kept;
+      while (std::getline(in, line)) {
+        if (!line.starts_with("comp_time=")) kept += line + "\n";
+      }
+      return kept;
+    };
+    const std::string a = without_time(slurp(one));
+    EXPECT_GT(a.size(), 1000u);
+    EXPECT_EQ(a, without_time(slurp(two))) << scen_name;
+  }
+}
+
+TEST(MapfCli, RandomInstanceDrawsTheAgentsFromTheSeed) {
+  const std::string summary = temp_file("random.json");
+  const CliRun r = mapf("good.map good.scen --agents 5 --random-instance 3 --summary-json " + summary);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| solved | yes |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| agents | 5 on 6 x 4, 1 thread |"), std::string::npos) << r.out;
+  // More agents than the scenario's 3 rows: drawn, not read.
+  const std::string json = slurp(summary);
+  EXPECT_NE(json.find("\"agents\": 5"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"conflicts\": 0"), std::string::npos) << json;
+  // Another seed, another fleet: the same seed, the same one.
+  const CliRun again = mapf("good.map good.scen --agents 5 --random-instance 3");
+  const CliRun other = mapf("good.map good.scen --agents 5 --random-instance 4");
+  auto soc_line = [](const std::string& out) { return out.substr(out.find("| sum of costs |"), 40); };
+  EXPECT_EQ(soc_line(again.out), soc_line(r.out));
+  EXPECT_EQ(other.exit_code, 0) << other.err;
+  // No room for so many, and no lifelong mode with it.
+  const CliRun crowd = mapf("good.map good.scen --agents 30 --random-instance 1");
+  EXPECT_EQ(crowd.exit_code, 2);
+  EXPECT_EQ(
+      crowd.err,
+      "good.map:1:1: error: expected room for 30 agents, the largest region of the map has 20 free cells\n");
+  const CliRun lifelong = mapf("good.map good.scen --agents 2 --random-instance 1 --lifelong --steps 5");
+  EXPECT_EQ(lifelong.exit_code, 2);
+  EXPECT_EQ(
+      lifelong.err,
+      "interrap: error: --lifelong excludes --random-instance (interrap mapf --help lists the options)\n");
 }
 
 }  // namespace
