@@ -262,7 +262,8 @@ int run_mapf(const MapfOptions& options) {
         << "| messages | " << s.announcements << " broadcasts, " << s.deliveries << " received |\n"
         << "| execution | " << s.bbc_cycles << " BBC cycles, " << s.moves << " moves, " << s.collisions
         << " collisions |\n"
-        << "| time | negotiation " << fixed(s.negotiation_ms, 1) << " ms, execution "
+        << "| time | negotiation " << fixed(s.negotiation_ms, 1) << " ms (guide paths "
+        << fixed(s.guide_ms, 1) << " ms, configuration search " << fixed(s.search_ms, 1) << " ms), execution "
         << fixed(s.execution_ms, 1) << " ms, process start to result " << fixed(result_ms, 1) << " ms |\n";
   std::cout << table.str();
   for (const std::string& v : validation.violations)
@@ -300,6 +301,8 @@ int run_mapf(const MapfOptions& options) {
     j["moves"] = s.moves;
     j["collisions"] = s.collisions;
     j["negotiation_ms"] = s.negotiation_ms;
+    j["guide_ms"] = s.guide_ms;
+    j["search_ms"] = s.search_ms;
     j["execution_ms"] = s.execution_ms;
     j["wall_ms"] = result_ms;
     if (!write_file(options.summary_json, j.dump(2) + "\n", "summary file")) return kExitUsage;

@@ -1,9 +1,8 @@
 // The warehouse fleet on movingai's warehouse-10-20-10-2-1 (161 x 63), scenario even-1:
-// - BM_FleetOneShot: one one-shot run (negotiation, then execution) of 100, 200 and 400 INTERRAP
-//   agents, with one and two threads; engine 0 is prioritised planning (with the configuration search
-//   as its fallback), engine 1 the configuration search over the step negotiation alone, at 100
-//   agents only: at 200 it does not find a solution (docs/warehouse.md), nor does either engine at
-//   1,000 in a time a benchmark can wait.
+// - BM_FleetOneShot: one one-shot run (negotiation, then execution) of 100, 200, 400 and 1,000
+//   INTERRAP agents (1,000: seeded, the scenario has 450 rows), with one and two threads; engine 0 is
+//   the fleet's default (prioritised planning within its budget, then the configuration search over
+//   the guided step negotiation), engine 1 the configuration search alone.
 // - BM_Lifelong: 1,000 steps of the lifelong fleet (lifelong.h) from the scenario's starts (1,000
 //   agents: seeded free cells), one and two threads.
 //
@@ -12,7 +11,8 @@
 // The time is one whole run (the process start and the files are not in it). Counters per run:
 // per_step (the run divided by its makespan: what one time step of the fleet costs, planning
 // included), per_agent_step (divided by makespan x agents), execution_per_agent_step (the BBC cycles
-// and the world's moves alone), soc_ratio (sum of costs over its lower bound), restarts and solved.
+// and the world's moves alone), soc_ratio (sum of costs over its lower bound), restarts, swaps,
+// fallback and solved.
 // Needs ../shared/data/mapf (INTERRAP_DATA_DIR); without it every benchmark skips with a message.
 #include <benchmark/benchmark.h>
 
@@ -73,6 +73,7 @@ void BM_FleetOneShot(benchmark::State& state) {
   state.counters["makespan"] = static_cast<double>(v.makespan);
   state.counters["soc_ratio"] = static_cast<double>(v.sum_of_costs) / static_cast<double>(v.sum_of_costs_lb);
   state.counters["restarts"] = static_cast<double>(run.statistics.restarts);
+  state.counters["swaps"] = static_cast<double>(run.statistics.swaps);
   state.counters["fallback"] = run.statistics.fallback ? 1 : 0;
   state.counters["solved"] = run.solved && v.valid() ? 1 : 0;
   state.counters["negotiation_ms"] = run.statistics.negotiation_ms;
@@ -87,9 +88,7 @@ void BM_FleetOneShot(benchmark::State& state) {
 
 BENCHMARK(BM_FleetOneShot)
     ->ArgNames({"agents", "threads", "engine"})
-    ->ArgsProduct({{100, 200, 400}, {1, 2}, {0}})
-    ->Args({100, 1, 1})
-    ->Args({100, 2, 1})
+    ->ArgsProduct({{100, 200, 400, 1000}, {1, 2}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1)

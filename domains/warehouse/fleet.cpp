@@ -302,11 +302,15 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
       from[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
       to[i] = static_cast<CellIndex>(map.index(goals[i].x, goals[i].y));
     }
+    const auto guide_start = Clock::now();
     GuideCounters guide_counters;
     const std::vector<Route> guides = plan_guide_paths(graph, from, to, fields, 1, pool, guide_counters);
+    stats.guide_ms = ms_since(guide_start);
+    const auto search_start = Clock::now();
     std::vector<Route> routes;
     ConfigurationSearchCounters counters;
     converged = search_configurations(graph, from, to, fields, guides, pool, routes, counters);
+    stats.search_ms = ms_since(search_start);
     stats.configurations = counters.configurations;
     stats.steps_negotiated = counters.negotiations;
     stats.pushes = counters.steps.pushes;

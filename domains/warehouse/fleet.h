@@ -29,13 +29,13 @@ namespace interrap::warehouse {
 inline constexpr int kDefaultMaxRestarts = 100;
 
 /// kDefaultPlanningBudget: space-time states the PBCs may expand in prioritised planning, per agent,
-/// before the fleet turns to the configuration search over the step negotiation (about 70 ms a million
-/// on the 2-core VM). Prioritised planning gives the better sums of costs (1.003 - 1.02 x the lower
-/// bound at 100 and 200 agents of the warehouse, 1.07 - 1.14 at 400) but needs restarts as the floor
-/// fills; the guided search (1.005 at 100, 1.19 - 1.34 at 400) takes about 100 ms at 400 agents. At
-/// 12,500 a agent the warehouse's 200-agent fleets (0.16 - 0.45 M states) stay with prioritised
-/// planning, its 400-agent ones (3.7 - 12.6 M) give up after at most about 0.35 s.
-inline constexpr std::uint64_t kDefaultPlanningBudget = 8'000;
+/// before the fleet turns to the configuration search over the guided step negotiation (about 70 ms
+/// a million states at 400 agents on the 2-core VM, unloaded). Prioritised planning gives the better
+/// sums of costs (1.003 - 1.022 x the lower bound at 100 and 200 agents of even-1..5) and needs 800 -
+/// 2,300 states an agent there; at 400 agents it needs 9,000 - 31,000 and restarts, while the guided
+/// search takes 0.1 - 0.3 s for 1.19 - 1.34 x. At 4,000 the 200-agent fleets stay with prioritised
+/// planning and the 400-agent ones give up after 1.6 M states.
+inline constexpr std::uint64_t kDefaultPlanningBudget = 4'000;
 
 struct FleetOptions {
   unsigned threads = 1;                    ///< worker threads, counting the caller
@@ -69,7 +69,9 @@ struct FleetStatistics {
   std::uint64_t pushes = 0;            ///< its push messages
   std::uint64_t refusals = 0;          ///< pushes answered "cannot yield"
   std::uint64_t swaps = 0;             ///< agents that backed off for a head-on partner (the swap)
-  double negotiation_ms = 0;
+  double negotiation_ms = 0;           ///< all of the planning: prioritised planning, guide paths and search
+  double guide_ms = 0;                 ///< of it, the guide paths
+  double search_ms = 0;                ///< of it, the configuration search
   double execution_ms = 0;
 };
 

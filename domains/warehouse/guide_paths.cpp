@@ -151,7 +151,7 @@ std::vector<Route> plan_guide_paths(const FloorGraph& graph, std::span<const Cel
     // A Fisher-Yates shuffle written out, the same with any standard library.
     for (std::size_t i = n; i > 1; --i)
       std::swap(order[i - 1], order[draw() % i]);
-    std::uint64_t total = 0;
+    std::vector<Route> previous = guides;
     for (std::size_t begin = 0; begin < n; begin += kGuideBatch) {
       const std::size_t end = std::min(n, begin + kGuideBatch);
       pool.run(
@@ -168,13 +168,26 @@ std::vector<Route> plan_guide_paths(const FloorGraph& graph, std::span<const Cel
         if (!guides[a].empty()) table.enrol(guides[a], -1);
         guides[a] = std::move(fresh[a]);
         table.enrol(guides[a], +1);
-        total += meetings[a];
       }
+    }
+    // The meetings of the paths as they stand now (each met pair counted from both sides).
+    std::uint64_t total = 0;
+    for (std::size_t a = 0; a < n; ++a) {
+      const Route& path = guides[a];
+      for (std::size_t t = 0; t + 1 < path.size(); ++t)
+        total += table.meetings(path[t], path[t + 1], direction_of_move(path[t], path[t + 1]),
+                                static_cast<std::uint32_t>(t), path, goals[a]);
     }
     ++counters.passes;
     if (pass == 0) counters.meetings_first = total;
     counters.meetings_last = total;
-    if (total == 0 || total >= last) break;
+    if (total >= last) {
+      // No better than the pass before: keep that one's paths.
+      guides = std::move(previous);
+      counters.meetings_last = last;
+      break;
+    }
+    if (total == 0) break;
     last = total;
   }
   for (const GuideScratch& s : scratch)

@@ -29,9 +29,11 @@ namespace interrap::warehouse {
 inline constexpr std::uint16_t kGuideMargin = 10;
 /// kGuideBatch: agents that plan at once in a pass; a batch does not see its own new paths.
 inline constexpr std::size_t kGuideBatch = 16;
-/// kMaxGuidePasses: passes over every agent at most; passes also end when one no longer lowers the
-/// meetings.
-inline constexpr int kMaxGuidePasses = 4;
+/// kMaxGuidePasses: passes over every agent at most; a pass that does not lower the meetings is
+/// undone and ends them. The second pass (the first against every other path) does most: 400 agents
+/// of even-1, 3 and 4 and seeds 2, 3, sum of costs 1.51 - 1.55 x the lower bound after one pass, 1.21 -
+/// 1.34 after two, 1.19 - 1.34 after eight at two and a half times the time (the 2-core VM).
+inline constexpr int kMaxGuidePasses = 2;
 
 /// What the guide planning did.
 struct GuideCounters {
