@@ -62,26 +62,24 @@ class GuideTable {
 // One worker's search buffers.
 struct GuideScratch {
   struct Entry {
-    std::uint32_t meetings;
-    std::uint32_t f;
     CellIndex cell;
-    std::uint32_t g;
     CellIndex parent;
-    bool operator>(const Entry& o) const {
-      if (meetings != o.meetings) return meetings > o.meetings;
-      if (f != o.f) return f > o.f;
-      return cell > o.cell;
-    }
+    std::uint32_t g;
+    std::uint32_t meetings;
   };
   std::vector<std::uint32_t> closed_stamp;
   std::vector<CellIndex> parent;
-  std::vector<Entry> heap;
+  // Open states by (meetings, f): bucket meetings * (kGuideMargin + 1) + f - the start's distance.
+  // Along a step neither falls, so one cursor going up finds the least. With a heap the guides and
+  // the search took 1.5 - 1.7 times as long at 400 agents.
+  std::vector<std::vector<Entry>> buckets;
   std::uint32_t stamp = 0;
   std::uint64_t expansions = 0;
 };
 
 // A guide for one agent: the fewest meetings, then the shortest, within the margin (a search over
-// cells, each closed when first taken; the time at a cell is the steps to it).
+// cells, each closed when first taken; the time at a cell is the steps to it). Within one bucket the
+// last state in comes out first.
 Route plan_guide(const FloorGraph& graph, const GuideTable& table, CellIndex start, CellIndex goal,
                  std::span<const std::uint16_t> d, std::span<const CellIndex> own, GuideScratch& s,
                  std::uint32_t* meetings_out) {
@@ -93,38 +91,50 @@ Route plan_guide(const FloorGraph& graph, const GuideTable& table, CellIndex sta
     std::fill(s.closed_stamp.begin(), s.closed_stamp.end(), 0);
     s.stamp = 1;
   }
-  const std::uint32_t bound = static_cast<std::uint32_t>(d[start]) + kGuideMargin;
-  auto greater = [](const GuideScratch::Entry& a, const GuideScratch::Entry& b) { return a > b; };
-  s.heap.clear();
-  s.heap.push_back({0, d[start], start, 0, FloorGraph::kNone});
-  while (!s.heap.empty()) {
-    std::pop_heap(s.heap.begin(), s.heap.end(), greater);
-    const GuideScratch::Entry e = s.heap.back();
-    s.heap.pop_back();
+  constexpr std::uint32_t kSlots = kGuideMargin + 1;
+  const std::uint32_t d0 = d[start];
+  const std::uint32_t bound = d0 + kGuideMargin;
+  std::size_t used = 0;  // buckets [0, used) may hold states
+  auto push = [&](const GuideScratch::Entry& e, std::uint32_t f) {
+    const std::size_t key = static_cast<std::size_t>(e.meetings) * kSlots + (f - d0);
+    if (key >= s.buckets.size()) s.buckets.resize(key + 1);
+    s.buckets[key].push_back(e);
+    used = std::max(used, key + 1);
+  };
+  push({start, FloorGraph::kNone, 0, 0}, d0);
+  Route path;
+  for (std::size_t key = 0; key < used;) {
+    if (s.buckets[key].empty()) {
+      ++key;
+      continue;
+    }
+    const GuideScratch::Entry e = s.buckets[key].back();
+    s.buckets[key].pop_back();
     if (s.closed_stamp[e.cell] == s.stamp) continue;
     s.closed_stamp[e.cell] = s.stamp;
     s.parent[e.cell] = e.parent;
     ++s.expansions;
     if (e.cell == goal) {
-      Route path;
       for (CellIndex c = goal; c != FloorGraph::kNone; c = s.parent[c])
         path.push_back(c);
       std::reverse(path.begin(), path.end());
       *meetings_out = e.meetings;
-      return path;
+      break;
     }
     for (int k = 0; k < 4; ++k) {
       const CellIndex u = graph.neighbours[4 * static_cast<std::size_t>(e.cell) + k];
       if (u == FloorGraph::kNone || u == start || s.closed_stamp[u] == s.stamp) continue;
-      if (e.g + 1 + d[u] > bound) continue;
-      s.heap.push_back(
-          {e.meetings + table.meetings(e.cell, u, k, e.g, own, goal), e.g + 1 + d[u], u, e.g + 1, e.cell});
-      std::push_heap(s.heap.begin(), s.heap.end(), greater);
+      const std::uint32_t f = e.g + 1 + d[u];
+      if (f > bound) continue;
+      push({u, e.cell, e.g + 1, e.meetings + table.meetings(e.cell, u, k, e.g, own, goal)}, f);
     }
   }
-  // Not reached within the bound (cannot be: the shortest path is within it); the caller keeps the old.
-  *meetings_out = 0;
-  return {};
+  for (std::size_t key = 0; key < used; ++key)
+    s.buckets[key].clear();
+  // Empty when the goal was not reached within the bound (it cannot be: the shortest path is within
+  // it); the caller keeps the old guide.
+  if (path.empty()) *meetings_out = 0;
+  return path;
 }
 
 }  // namespace
