@@ -32,7 +32,8 @@ inline constexpr std::size_t kGuideBatch = 16;
 /// kMaxGuidePasses: passes over every agent at most; a pass that does not lower the meetings is
 /// undone and ends them. The second pass (the first against every other path) does most: 400 agents
 /// of even-1, 3 and 4 and seeds 2, 3, sum of costs 1.51 - 1.55 x the lower bound after one pass, 1.21 -
-/// 1.34 after two, 1.19 - 1.34 after eight at two and a half times the time (the 2-core VM).
+/// 1.34 after two, 1.19 - 1.34 after eight at two and a half times the time (the 2-core VM, with a
+/// heap as the guide search's queue).
 inline constexpr int kMaxGuidePasses = 2;
 
 /// What the guide planning did.
