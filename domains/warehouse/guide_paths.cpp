@@ -59,6 +59,16 @@ class GuideTable {
   std::vector<std::uint32_t> parked_;
 };
 
+// The meetings of `path` with the paths announced, the agent's own old path `own` left out.
+std::uint32_t path_meetings(const GuideTable& table, std::span<const CellIndex> path,
+                            std::span<const CellIndex> own, CellIndex goal) {
+  std::uint32_t m = 0;
+  for (std::size_t t = 0; t + 1 < path.size(); ++t)
+    m += table.meetings(path[t], path[t + 1], direction_of_move(path[t], path[t + 1]),
+                        static_cast<std::uint32_t>(t), own, goal);
+  return m;
+}
+
 // One worker's search buffers.
 struct GuideScratch {
   struct Entry {
@@ -175,6 +185,14 @@ std::vector<Route> plan_guide_paths(const FloorGraph& graph, std::span<const Cel
       for (std::size_t k = begin; k < end; ++k) {
         const std::uint32_t a = order[k];
         if (fresh[a].empty()) continue;
+        // Its batch-mates before it have announced new guides it did not see: when its own now
+        // meets more than it planned for, it plans again (here, in agent order), so that two agents of
+        // one batch do not both swerve into the same corridor.
+        if (k > begin && path_meetings(table, fresh[a], guides[a], goals[a]) > meetings[a]) {
+          fresh[a] =
+              plan_guide(graph, table, starts[a], goals[a], fields[a], guides[a], scratch[0], &meetings[a]);
+          ++counters.replans;
+        }
         if (!guides[a].empty()) table.enrol(guides[a], -1);
         guides[a] = std::move(fresh[a]);
         table.enrol(guides[a], +1);
@@ -182,12 +200,8 @@ std::vector<Route> plan_guide_paths(const FloorGraph& graph, std::span<const Cel
     }
     // The meetings of the paths as they stand now (each met pair counted from both sides).
     std::uint64_t total = 0;
-    for (std::size_t a = 0; a < n; ++a) {
-      const Route& path = guides[a];
-      for (std::size_t t = 0; t + 1 < path.size(); ++t)
-        total += table.meetings(path[t], path[t + 1], direction_of_move(path[t], path[t + 1]),
-                                static_cast<std::uint32_t>(t), path, goals[a]);
-    }
+    for (std::size_t a = 0; a < n; ++a)
+      total += path_meetings(table, guides[a], guides[a], goals[a]);
     ++counters.passes;
     if (pass == 0) counters.meetings_first = total;
     counters.meetings_last = total;

@@ -13,8 +13,9 @@
 // swap two cells between two times, or when it crosses another agent's goal after that agent's path
 // has arrived there. Agents plan in passes, in a seeded order, a batch of kGuideBatch at a time: each
 // agent of a batch plans (on the workers) against the paths announced before the batch, its own old
-// one left out; the batch's new paths are then announced in agent order. So the guides are the same
-// for any number of threads.
+// one left out; the batch's new paths are then announced in agent order, and an agent whose new path
+// meets its batch-mates' announced before it more than it planned for plans again first. So the
+// guides are the same for any number of threads.
 
 #include <cstdint>
 #include <span>
@@ -42,6 +43,7 @@ struct GuideCounters {
   std::uint64_t meetings_first = 0;  ///< meetings of the paths after the first pass
   std::uint64_t meetings_last = 0;   ///< after the last pass
   std::uint64_t expansions = 0;      ///< cells the searches expanded
+  std::uint64_t replans = 0;         ///< guides planned again after their batch-mates' (see .cpp)
 };
 
 /// The guide paths of agents from `starts` to `goals` (fields: distances_to their goals, every goal

@@ -4,12 +4,14 @@
 // tests/mapf/mapf_threads_test.cpp.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "tests/mapf/seeded_fleet.h"
 #include "warehouse/fleet.h"
+#include "warehouse/guide_paths.h"
 #include "warehouse/movingai.h"
 #include "warehouse/route_planner.h"
 #include "warehouse/step_negotiation.h"
@@ -149,6 +151,51 @@ TEST(StepNegotiation, NoVertexOrSwapConflictInACrowdedRoom) {
   const Validation v = validate(map, starts, goals, plan);
   ASSERT_TRUE(v.valid()) << v.violations.front();
   EXPECT_EQ(plan.back(), goals);
+}
+
+// Two agents whose shortest paths meet head-on along the top row of a ring: their guide paths take
+// the two sides of the ring (the second, planning in one batch with the first, sees the first's
+// announced path meet its own and plans again, along the bottom: 4 steps longer, within the margin
+// of 10), so that they never meet.
+//   0 1 2 3 4 5 6
+// 0 . . . . . . .
+// 1 . @ @ @ @ @ .
+// 2 . . . . . . .
+TEST(GuidePaths, HeadOnAgentsTakeTheTwoSidesOfARing) {
+  const GridMap map = parse(".......\n.@@@@@.\n.......\n", 7, 3);
+  const FloorGraph graph(map);
+  const std::vector<CellIndex> starts = {static_cast<CellIndex>(map.index(0, 0)),
+                                         static_cast<CellIndex>(map.index(6, 0))};
+  const std::vector<CellIndex> goals = {starts[1], starts[0]};
+  std::vector<std::vector<std::uint16_t>> fields(2);
+  std::vector<std::span<const std::uint16_t>> views(2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    distances_to(graph, goals[i], fields[i]);
+    views[i] = fields[i];
+  }
+  WorkerPool pool(1);
+  GuideCounters counters;
+  const std::vector<Route> guides = plan_guide_paths(graph, starts, goals, views, 1, pool, counters);
+  ASSERT_EQ(guides.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(guides[i].front(), starts[i]);
+    EXPECT_EQ(guides[i].back(), goals[i]);
+    for (std::size_t t = 0; t + 1 < guides[i].size(); ++t)
+      EXPECT_NE(direction_of_move(guides[i][t], guides[i][t + 1]), kStay) << "a guide never waits";
+  }
+  // One along the top (6 steps), one along the bottom (10).
+  std::vector<std::size_t> lengths = {guides[0].size() - 1, guides[1].size() - 1};
+  std::sort(lengths.begin(), lengths.end());
+  EXPECT_EQ(lengths, (std::vector<std::size_t>{6, 10}));
+  EXPECT_EQ(counters.meetings_last, 0u);
+  EXPECT_EQ(counters.replans, 1u);
+  EXPECT_EQ(counters.passes, 1);
+  // No cell shared at one time and no swap (each staying at its goal after its guide ends).
+  auto at = [&](std::size_t i, std::size_t t) { return guides[i][std::min(t, guides[i].size() - 1)]; };
+  for (std::size_t t = 0; t < 12; ++t) {
+    EXPECT_NE(at(0, t), at(1, t)) << "t=" << t;
+    EXPECT_FALSE(at(0, t) == at(1, t + 1) && at(1, t) == at(0, t + 1)) << "t=" << t;
+  }
 }
 
 // A seeded 100-agent fleet on the warehouse. Without the swap two of its agents push each other up and
