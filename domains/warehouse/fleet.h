@@ -36,7 +36,7 @@ inline constexpr int kDefaultMaxRestarts = 100;
 /// a million states at 400 agents on the 2-core VM, unloaded). Prioritised planning gives the better
 /// sums of costs (1.003 - 1.022 x the lower bound at 100 and 200 agents of even-1..5) and needs 800 -
 /// 2,300 states an agent there; at 400 agents it needs 9,000 - 31,000 and restarts, while the guided
-/// search takes 0.1 - 0.3 s for 1.21 - 1.23 x. At 4,000 the 200-agent fleets stay with prioritised
+/// search takes 0.1 - 0.3 s for 1.22 - 1.25 x. At 4,000 the 200-agent fleets stay with prioritised
 /// planning and the 400-agent ones give up after 1.6 M states.
 inline constexpr std::uint64_t kDefaultPlanningBudget = 4'000;
 
