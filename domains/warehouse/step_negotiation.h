@@ -16,6 +16,13 @@
 // tie-breaker; an agent at its goal has the lowest. So an agent that waits long pushes through, and
 // every agent reaches its goal on a graph where every two cells lie on a cycle (the paper's theorem).
 //
+// The swap (LaCAM2's): pushing alone cannot let two agents pass head-on in a one-wide corridor. An
+// agent whose best cell holds an undecided agent walks the corridor ahead; when no passing place lies
+// on the way, the other (asked, from its own distance field) wants this agent's side, and the corridor
+// behind this agent has one, this agent backs off (its cells in reverse order) and pulls the other
+// into the cell it leaves. Likewise for an agent behind that wants to pass through this one's cell.
+// An agent standing on its guide path (guide_paths.h) ranks the guide's next cell first.
+//
 // A step is a pure function of the cells, the distance fields and the priorities: the candidate ranking
 // runs on all workers (each agent writes its own slots), the negotiation in priority order on one.
 
