@@ -190,7 +190,16 @@ int run_mapf(const MapfOptions& options) {
   std::vector<warehouse::Cell> starts;
   std::vector<warehouse::Cell> goals;
   if (map && scen && options.random_instance) {
-    // A fleet of the scenario's family but not its rows: starts and goals drawn from the seed.
+    // A fleet of the scenario's family but not its rows: starts and goals drawn from the seed. The
+    // rows are still checked against the map (as many as asked for, or all), so that a wrong file
+    // is not passed over in silence.
+    if (!scen->agents.empty()) {
+      const std::size_t rows = std::min<std::size_t>(scen->agents.size(), options.agents);
+      if (!warehouse::select_agents(*scen, *map, static_cast<int>(rows), diagnostics)) {
+        std::cerr << diagnostics.format();
+        return kExitUsage;
+      }
+    }
     const int n = options.agents > 1'000'000 ? 1'000'000 : static_cast<int>(options.agents);
     warehouse::random_instance(*map, n, *options.random_instance, starts, goals);
     if (starts.size() < options.agents) {
@@ -361,6 +370,7 @@ void add_mapf_command(CLI::App& app, int& exit_code) {
                    "One-shot: draw the N agents' starts and goals from this seed over the map's largest "
                    "region instead of the scenario's rows (fleets larger than the file; the scenario is "
                    "still read and checked)")
+      ->check(whole_number_at_least(0))
       ->excludes(lifelong);
   mapf->callback([options, &exit_code] { exit_code = run_mapf(*options); });
 }

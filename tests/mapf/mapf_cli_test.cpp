@@ -283,6 +283,15 @@ TEST(MapfCli, RandomInstanceDrawsTheAgentsFromTheSeed) {
   EXPECT_EQ(
       crowd.err,
       "good.map:1:1: error: expected room for 30 agents, the largest region of the map has 20 free cells\n");
+  // The scenario's rows are still checked against the map, and the seed must be a whole number.
+  const CliRun bad_rows = mapf("good.map bad_agents.scen --agents 2 --random-instance 1");
+  EXPECT_EQ(bad_rows.exit_code, 2);
+  EXPECT_NE(bad_rows.err.find("bad_agents.scen:"), std::string::npos) << bad_rows.err;
+  EXPECT_EQ(bad_rows.out, "");
+  const CliRun negative = mapf("good.map good.scen --agents 2 --random-instance -1");
+  EXPECT_EQ(negative.exit_code, 2);
+  EXPECT_NE(negative.err.find("--random-instance: expected a whole number from 0"), std::string::npos)
+      << negative.err;
   const CliRun lifelong = mapf("good.map good.scen --agents 2 --random-instance 1 --lifelong --steps 5");
   EXPECT_EQ(lifelong.exit_code, 2);
   EXPECT_EQ(
