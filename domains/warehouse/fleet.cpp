@@ -10,6 +10,7 @@
 
 #include "warehouse/agent_body.h"
 #include "warehouse/configuration_search.h"
+#include "warehouse/guide_paths.h"
 #include "warehouse/route_planner.h"
 #include "warehouse/worker_pool.h"
 
@@ -260,6 +261,13 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     }
     stats.announcements += fresh.size() + failed.size();
     news.swap(fresh);
+    if (!failed.empty() || !news.empty() || active < n) {
+      // Not done and over budget: the floor is too full for this negotiation to converge soon.
+      std::uint64_t expanded = 0;
+      for (const auto& agent : agents)
+        expanded += agent->expansions;
+      if (expanded > options.planning_budget * n) break;
+    }
     if (!failed.empty()) {
       if (static_cast<int>(stats.restarts) >= options.max_restarts) break;
       ++stats.restarts;
@@ -294,13 +302,22 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
       from[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
       to[i] = static_cast<CellIndex>(map.index(goals[i].x, goals[i].y));
     }
+    const auto guide_start = Clock::now();
+    GuideCounters guide_counters;
+    const std::vector<Route> guides = plan_guide_paths(graph, from, to, fields, 1, pool, guide_counters);
+    stats.guide_ms = ms_since(guide_start);
+    const auto search_start = Clock::now();
     std::vector<Route> routes;
     ConfigurationSearchCounters counters;
-    converged = search_configurations(graph, from, to, fields, pool, routes, counters);
+    converged = search_configurations(graph, from, to, fields, guides, pool, routes, counters);
+    stats.search_ms = ms_since(search_start);
     stats.configurations = counters.configurations;
     stats.steps_negotiated = counters.negotiations;
     stats.pushes = counters.steps.pushes;
     stats.refusals = counters.steps.refusals;
+    stats.swaps = counters.steps.swaps;
+    stats.guide_passes = static_cast<std::uint64_t>(guide_counters.passes);
+    stats.guide_meetings = guide_counters.meetings_last;
     for (std::size_t i = 0; i < n; ++i)
       agents[i]->adopt(converged ? std::move(routes[i]) : Route{from[i]});
   }

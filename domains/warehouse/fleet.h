@@ -11,6 +11,9 @@
 // and announces its new route; it ends when a round changes nothing. Agents join in waves of 4, in
 // priority order, one wave a round. An agent whose PBC finds no route
 // announces that it failed, and the fleet starts again with the failed agents first (restarts).
+// Over its budget (kDefaultPlanningBudget states a agent), prioritised planning gives way to the
+// configuration search over the agents' step negotiation with the swap and guide paths
+// (configuration_search.h, step_negotiation.h, guide_paths.h).
 //
 // A run is a pure function of the map, the agents and the options apart from `threads`: the result is
 // byte-identical for any number of threads.
@@ -28,9 +31,20 @@ namespace interrap::warehouse {
 /// fleet gives up. A restart costs about one negotiation; 100 bounds a hopeless instance at seconds.
 inline constexpr int kDefaultMaxRestarts = 100;
 
+/// kDefaultPlanningBudget: space-time states the PBCs may expand in prioritised planning, per agent,
+/// before the fleet turns to the configuration search over the guided step negotiation (about 70 ms
+/// a million states at 400 agents on the 2-core VM, unloaded). Prioritised planning gives the better
+/// sums of costs (1.003 - 1.022 x the lower bound at 100 and 200 agents of even-1..5) and needs 800 -
+/// 2,300 states an agent there; at 400 agents it needs 9,000 - 31,000 and restarts, while the guided
+/// search takes 0.1 - 0.3 s for 1.22 - 1.25 x. At 4,000 the 200-agent fleets stay with prioritised
+/// planning and the 400-agent ones give up after 1.6 M states.
+inline constexpr std::uint64_t kDefaultPlanningBudget = 4'000;
+
 struct FleetOptions {
   unsigned threads = 1;                    ///< worker threads, counting the caller
   int max_restarts = kDefaultMaxRestarts;  ///< restarts of prioritised planning before the fallback
+  /// States expanded per agent, summed over the fleet and the restarts, before the fallback.
+  std::uint64_t planning_budget = kDefaultPlanningBudget;
   /// When prioritised planning does not converge: the search over the agents' step negotiations
   /// (configuration_search.h) takes over; false gives up.
   bool step_negotiation_fallback = true;
@@ -51,11 +65,16 @@ struct FleetStatistics {
   std::uint64_t moves = 0;           ///< primitives the WIFs executed (moves and waits)
   std::uint64_t collisions = 0;      ///< vertex or swap conflicts the world observed while executing
   bool fallback = false;             ///< prioritised planning did not converge: the configuration search ran
+  std::uint64_t guide_passes = 0;    ///< passes of the guide paths (guide_paths.h)
+  std::uint64_t guide_meetings = 0;  ///< meetings of the guide paths after the last pass
   std::uint64_t configurations = 0;  ///< configurations the search reached
   std::uint64_t steps_negotiated = 0;  ///< steps it asked of the step negotiation
   std::uint64_t pushes = 0;            ///< its push messages
   std::uint64_t refusals = 0;          ///< pushes answered "cannot yield"
-  double negotiation_ms = 0;
+  std::uint64_t swaps = 0;             ///< agents that backed off for a head-on partner (the swap)
+  double negotiation_ms = 0;           ///< all of the planning: prioritised planning, guide paths and search
+  double guide_ms = 0;                 ///< of it, the guide paths
+  double search_ms = 0;                ///< of it, the configuration search
   double execution_ms = 0;
 };
 
