@@ -17,9 +17,18 @@ const kb::Symbol& waiting_symbol() {
 }
 
 bool is_probe(const kb::Term& t) {
-  return t.is_compound() && t.functor() == probe_symbol() && t.arity() == 3 && t.arguments()[0].is_symbol() &&
-         t.arguments()[1].is_integer() && t.arguments()[2].is_compound() &&
-         t.arguments()[2].functor().name() == "path";
+  if (!t.is_compound() || t.functor() != probe_symbol() || (t.arity() != 3 && t.arity() != 4) ||
+      !t.arguments()[0].is_symbol() || !t.arguments()[1].is_integer() || !t.arguments()[2].is_compound() ||
+      t.arguments()[2].functor().name() != "path")
+    return false;
+  // The notes, when there are any, are one per agent of the path.
+  return t.arity() == 3 || (t.arguments()[3].is_compound() && t.arguments()[3].functor().name() == "notes" &&
+                            t.arguments()[3].arity() == t.arguments()[2].arity());
+}
+
+const kb::Term& no_note() {
+  static const kb::Term t = kb::Term::symbol("none");
+  return t;
 }
 
 bool is_waiting(const kb::Term& t) {
@@ -61,15 +70,18 @@ void WaitForProbes::wait_for(std::optional<std::string> other, double now) {
 }
 
 void WaitForProbes::send_probe(const std::string& initiator, std::int64_t sequence,
-                               const std::vector<kb::Term>& path, double now) {
+                               const std::vector<kb::Term>& path, const std::vector<kb::Term>& notes,
+                               double now) {
   Message m;
   m.performative = Performative::inform;
   m.sender = name_;
   m.receivers = {*waits_for_};
   m.conversation_id = "probe:" + initiator + "#" + std::to_string(sequence);
-  m.content = kb::Term::compound(
-      probe_symbol(), std::array<kb::Term, 3>{kb::Term::symbol(initiator), kb::Term::integer(sequence),
-                                              kb::Term::compound(kb::Symbol::intern("path"), path)});
+  const bool noted = std::any_of(notes.begin(), notes.end(), [](const kb::Term& n) { return n != no_note(); });
+  std::vector<kb::Term> args{kb::Term::symbol(initiator), kb::Term::integer(sequence),
+                             kb::Term::compound(kb::Symbol::intern("path"), path)};
+  if (noted) args.push_back(kb::Term::compound(kb::Symbol::intern("notes"), notes));
+  m.content = kb::Term::compound(probe_symbol(), args);
   transport_.send(std::move(m), now);
 }
 
@@ -85,12 +97,20 @@ void WaitForProbes::handle(const Message& message, double now) {
   const std::string initiator(c.arguments()[0].as_symbol().name());
   const auto path_args = c.arguments()[2].arguments();
   std::vector<kb::Term> path(path_args.begin(), path_args.end());
+  std::vector<kb::Term> notes;
+  if (c.arity() == 4) {
+    const auto n = c.arguments()[3].arguments();
+    notes.assign(n.begin(), n.end());
+  } else {
+    notes.assign(path.size(), no_note());
+  }
   if (initiator == name_) {
     // Back at its initiator: a cycle, if the agent still waits along the path's first edge.
     if (waits_for_ && path.size() >= 2 && path[1].is_symbol() && path[1].as_symbol().name() == *waits_for_) {
       WaitCycle w;
       for (const kb::Term& a : path)
         w.cycle.emplace_back(a.as_symbol().name());
+      w.notes = std::move(notes);
       w.found_at = now;
       cycles_.push_back(std::move(w));
       ++counters_.cycles_found;
@@ -106,15 +126,16 @@ void WaitForProbes::handle(const Message& message, double now) {
     return;
   }
   path.push_back(me);
+  notes.push_back(note_.value_or(no_note()));
   ++counters_.probes_forwarded;
-  send_probe(initiator, c.arguments()[1].as_integer(), path, now);
+  send_probe(initiator, c.arguments()[1].as_integer(), path, notes, now);
 }
 
 void WaitForProbes::step(double now) {
   if (!waits_for_ || now < next_probe_) return;
   next_probe_ = now + policy_.probe_interval;
   ++counters_.probes_sent;
-  send_probe(name_, ++sequence_, {kb::Term::symbol(name_)}, now);
+  send_probe(name_, ++sequence_, {kb::Term::symbol(name_)}, {note_.value_or(no_note())}, now);
 }
 
 void WaitForProbes::update(double now, std::vector<Delivery>* others) {

@@ -16,6 +16,11 @@
 // goes round, and only that member reports the cycle. A lost probe costs one probe_interval.
 // A probe that passes an agent twice (the path meets itself without coming back to its initiator, a
 // wait for a cycle the initiator is not in) is dropped.
+//
+// An agent may give a note about itself (set_note: where it is, what it needs), which travels with the
+// probe as a fourth argument, notes(N1, ..., Nk), one per agent of the path (`none` for an agent without
+// one); the finder of a cycle then knows of every member what the member said, without asking. A probe
+// whose agents gave no note has no fourth argument.
 
 #include <cstdint>
 #include <optional>
@@ -46,6 +51,8 @@ struct ProbeCounters {
 /// finder is cycle[0].
 struct WaitCycle {
   std::vector<std::string> cycle;
+  /// What each member said about itself (set_note) when the probe passed it, `none` when nothing.
+  std::vector<kb::Term> notes;
   double found_at = 0.0;
   friend bool operator==(const WaitCycle&, const WaitCycle&) = default;
 };
@@ -61,6 +68,8 @@ class WaitForProbes {
   /// Whom the agent waits for from `now` on; nullopt: nobody. A new edge is told to the agent waited
   /// for at once (waiting_for(Me, You)); setting the same edge again changes nothing.
   void wait_for(std::optional<std::string> other, double now);
+  /// The note this agent adds to every probe it sends or passes on (nullopt: none).
+  void set_note(std::optional<kb::Term> note) { note_ = std::move(note); }
   /// Whom the agent waits for, if anyone.
   const std::optional<std::string>& waits_for() const { return waits_for_; }
   /// Handles one message of the protocol, received at `now`.
@@ -78,12 +87,13 @@ class WaitForProbes {
 
  private:
   void send_probe(const std::string& initiator, std::int64_t sequence, const std::vector<kb::Term>& path,
-                  double now);
+                  const std::vector<kb::Term>& notes, double now);
 
   std::string name_;
   Transport& transport_;
   ProbePolicy policy_;
   std::optional<std::string> waits_for_;
+  std::optional<kb::Term> note_;
   double waiting_since_ = 0.0;
   double next_probe_ = 0.0;
   std::int64_t sequence_ = 0;

@@ -205,43 +205,82 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
     if (!order.is_compound() || order.functor().name() != "order" || order.arity() != 4) return std::nullopt;
     const auto a = order.arguments();
     if (!a[2].is_symbol() || !a[3].is_symbol()) return std::nullopt;
-    const kb::FactBase& world = context_.blackboard.planning_view().world();
+    const std::optional<Cell> me = my_field();
+    if (!me) return std::nullopt;
+    const GridRoute first = route_to(*me, a[2]);
+    if (!first) return std::nullopt;
+    const GridRoute second = route_to(first.cells.back(), a[3]);
+    if (!second) return std::nullopt;
+    return static_cast<double>(first.cells.size() + second.cells.size());
+  }
+
+  std::optional<Cell> my_field() const override {
     std::optional<Cell> me;
-    if (const kb::Relation* r = world.relation({kb::Symbol::intern("my_pos"), 2})) {
+    if (const kb::Relation* r = world().relation({kb::Symbol::intern("my_pos"), 2})) {
       for (std::uint32_t id : r->rows()) {
         const auto p = r->row(id);
         if (p[0].is_integer() && p[1].is_integer())
           me = Cell{static_cast<int>(p[0].as_integer()), static_cast<int>(p[1].as_integer())};
       }
     }
-    if (!me) return std::nullopt;
-    // To the nearest field next to a place (where the agent knows it is: place(Place, X, Y)) on the
-    // agent's map of the floor, ties in the order north, east, south, west: the fields driven, and that
-    // field.
-    const kb::Relation* places = world.relation({kb::Symbol::intern("place"), 3});
-    const auto leg = [&](Cell from, const kb::Term& place) -> std::optional<std::pair<double, Cell>> {
-      std::optional<std::pair<double, Cell>> best;
-      if (places == nullptr) return best;
-      for (std::uint32_t id : places->rows_with_first(place)) {
-        const auto p = places->row(id);
-        if (!p[1].is_integer() || !p[2].is_integer()) continue;
-        const Cell at{static_cast<int>(p[1].as_integer()), static_cast<int>(p[2].as_integer())};
-        for (Heading h : {Heading::north, Heading::east, Heading::south, Heading::west}) {
-          const Cell field = step(at, h);
-          if (!geometry_.walkable(field)) continue;
-          const GridRoute route = grid_route(geometry_, from, field);
-          const double length = static_cast<double>(route.cells.size());
-          if (route && (!best || length < best->first)) best = std::make_pair(length, field);
-        }
-      }
-      return best;
-    };
-    const auto first = leg(*me, a[2]);
-    if (!first) return std::nullopt;
-    const auto second = leg(first->second, a[3]);
-    if (!second) return std::nullopt;
-    return first->first + second->first;
+    return me;
   }
+
+  std::optional<Heading> my_heading() const override {
+    std::optional<Heading> heading;
+    if (const kb::Relation* r = world().relation({kb::Symbol::intern("heading"), 1})) {
+      for (std::uint32_t id : r->rows()) {
+        const auto a = r->row(id);
+        if (a[0].is_symbol()) heading = domains::parse_heading(a[0].as_symbol().name());
+      }
+    }
+    return heading;
+  }
+
+  std::vector<std::pair<std::string, Cell>> forklifts_seen() const override {
+    std::vector<std::pair<std::string, Cell>> seen;
+    for (const auto& [id, c] : seen_agents())
+      seen.emplace_back(std::string(id), c);
+    return seen;
+  }
+
+  bool object_in_front() const override { return world().contains(kb::Term::symbol("object_in_front")); }
+
+  bool carrying() const override {
+    const kb::Relation* r = world().relation({kb::Symbol::intern("carrying"), 2});
+    return r != nullptr && !r->rows_with_first(kb::Term::symbol(context_.id)).empty();
+  }
+
+  std::vector<Cell> order_route() const override {
+    std::vector<Cell> out;
+    const kb::Relation* r = mental().relation({order_goal_, 2});
+    const std::optional<Cell> me = my_field();
+    if (r == nullptr || !me) return out;
+    for (std::uint32_t row : r->rows()) {
+      const kb::Term& goal = r->row(row)[1];
+      if (!goal.is_compound() || goal.functor().name() != "treat_order" || goal.arity() != 4) continue;
+      const auto a = goal.arguments();
+      // With its box on the forks it drives to the destination, else to the source.
+      const bool loaded = world().contains(kb::Symbol::intern("carrying"), std::array<kb::Term, 2>{a[0], a[1]});
+      const GridRoute route = route_to(*me, loaded ? a[3] : a[2]);
+      if (route) out.assign(route.cells.begin() + 1, route.cells.end());
+      break;
+    }
+    return out;
+  }
+
+  const planner::FloorGeometry& floor() const override { return geometry_; }
+
+  void make_way(Cell field) override {
+    pbc_.make_way(kb::Term::compound("make_way", {kb::Term::integer(field.x), kb::Term::integer(field.y)}),
+                  kMakeWaySeconds);
+  }
+
+  void passed_by(std::size_t fields) override {
+    pbc_.replan_within(kPassWaitSeconds + kPassWaitPerField * static_cast<double>(fields));
+  }
+
+  void hold_goals(bool held) override { pbc_.hold_goals(held); }
 
   bool works_on(std::string_view order) const override {
     const kb::Relation* r = mental().relation({order_goal_, 2});
@@ -262,7 +301,8 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
   }
 
  private:
-  // A message for the PBC: an order, a joint plan, a deadlock, a cancellation, an order done.
+  // A message for the PBC: an order, a cancellation, an order done. (Joint plans come from its CC,
+  // through make_way, passed_by and hold_goals.)
   void read(const kb::Term& m) {
     if (!m.is_compound() || !m.arguments()[0].is_symbol()) return;
     const std::string_view name = m.functor().name();
@@ -274,26 +314,6 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
       if (const std::optional<kb::Term> earlier = order_of(goal))
         mental().retract_fact(order_goal_, std::array<kb::Term, 2>{*earlier, goal});
       mental().assert_fact(order_goal_, std::array<kb::Term, 2>{a[0], goal});
-    } else if (name == "joint_plan" && m.arity() == 4) {
-      // joint_plan(Passer, Yielder, YieldNode, path(...)) from the CC: the yielder steps aside.
-      const auto a = m.arguments();
-      if (!a[1].is_symbol() || !a[2].is_integer()) return;
-      if (a[1].as_symbol().name() != context_.id) {
-        // Another forklift makes way for this one (it passes, or waits behind the passer in a cycle of
-        // waits): plan again once the yield path is driven, not after the replanning delay.
-        const double steps = a[3].is_compound() ? static_cast<double>(a[3].arity()) : 1.0;
-        pbc_.replan_within(kPassWaitSeconds + kPassWaitPerField * steps);
-        return;
-      }
-      const int width = context_.scenario.width;
-      const auto node = static_cast<int>(a[2].as_integer());
-      const kb::Term call =
-          kb::Term::compound("make_way", {kb::Term::integer(node % width), kb::Term::integer(node / width)});
-      pbc_.make_way(call, kMakeWaySeconds);
-    } else if (name == "deadlock" && m.arity() == 1) {
-      // deadlock(open) from the CC: this forklift is in a deadlock that the CCs resolve with joint
-      // plans, and its own plans fail against it: they do not count until deadlock(ended).
-      pbc_.hold_goals(m.arguments()[0].as_symbol().name() == "open");
     } else if (name == "cancel" && m.arity() == 1) {
       const kb::Term& id = m.arguments()[0];
       if (const std::optional<kb::Term> goal = goal_of(id)) {
@@ -377,41 +397,13 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
       error = "expected two fields l_X_Y";
       return std::nullopt;
     }
-    // Forklifts the agent sees now: agent_at(Id, X, Y), in kb::compare order of the facts. Read from the
-    // relations, not world.facts(): that would intern every percept as a term.
-    std::vector<std::pair<std::string_view, domains::Cell>> seen;
-    const kb::FactBase& world = context_.blackboard.planning_view().world();
-    if (const kb::Relation* r = world.relation({kb::Symbol::intern("agent_at"), 3})) {
-      for (std::uint32_t id : r->rows()) {
-        const auto a = r->row(id);
-        if (a[0].is_symbol() && a[1].is_integer() && a[2].is_integer())
-          seen.emplace_back(a[0].as_symbol().name(), domains::Cell{static_cast<int>(a[1].as_integer()),
-                                                                   static_cast<int>(a[2].as_integer())});
-      }
-    }
-    std::sort(seen.begin(), seen.end(), [](const auto& a, const auto& b) {
-      return std::tie(a.first, a.second.x, a.second.y) < std::tie(b.first, b.second.x, b.second.y);
-    });
     std::vector<domains::Cell> avoid;
-    for (const auto& s : seen)
+    for (const auto& s : seen_agents())
       avoid.push_back(s.second);
     // Something in front (a robot the KHEPERA sensors see, which has no agent_at): the field ahead.
-    if (world.contains(kb::Term::symbol("object_in_front"))) {
-      std::optional<domains::Cell> me;
-      std::optional<domains::Heading> heading;
-      if (const kb::Relation* r = world.relation({kb::Symbol::intern("my_pos"), 2})) {
-        for (std::uint32_t id : r->rows()) {
-          const auto a = r->row(id);
-          if (a[0].is_integer() && a[1].is_integer())
-            me = domains::Cell{static_cast<int>(a[0].as_integer()), static_cast<int>(a[1].as_integer())};
-        }
-      }
-      if (const kb::Relation* r = world.relation({kb::Symbol::intern("heading"), 1})) {
-        for (std::uint32_t id : r->rows()) {
-          const auto a = r->row(id);
-          if (a[0].is_symbol()) heading = domains::parse_heading(a[0].as_symbol().name());
-        }
-      }
+    if (object_in_front()) {
+      const std::optional<domains::Cell> me = my_field();
+      const std::optional<domains::Heading> heading = my_heading();
       if (me && heading) avoid.push_back(domains::step(*me, *heading));
     }
     const auto landmarks = context_.world == WorldKind::khepera
@@ -485,6 +477,46 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
   }
 
   kb::FactBase& mental() const { return context_.blackboard.planning_view().mental(); }
+  const kb::FactBase& world() const { return context_.blackboard.planning_view().world(); }
+
+  // A shortest route on the agent's map from `from` to the nearest field next to `place` (where the
+  // agent knows it is: place(Place, X, Y)), ties in the order north, east, south, west; empty when it
+  // knows no such route.
+  GridRoute route_to(Cell from, const kb::Term& place) const {
+    GridRoute best;
+    const kb::Relation* places = world().relation({kb::Symbol::intern("place"), 3});
+    if (places == nullptr) return best;
+    for (std::uint32_t id : places->rows_with_first(place)) {
+      const auto p = places->row(id);
+      if (!p[1].is_integer() || !p[2].is_integer()) continue;
+      const Cell at{static_cast<int>(p[1].as_integer()), static_cast<int>(p[2].as_integer())};
+      for (Heading h : {Heading::north, Heading::east, Heading::south, Heading::west}) {
+        const Cell field = step(at, h);
+        if (!geometry_.walkable(field)) continue;
+        GridRoute route = grid_route(geometry_, from, field);
+        if (route && (!best || route.cells.size() < best.cells.size())) best = std::move(route);
+      }
+    }
+    return best;
+  }
+
+  // Forklifts the agent sees now: agent_at(Id, X, Y), in kb::compare order of the facts. Read from the
+  // relations, not world.facts(): that would intern every percept as a term.
+  std::vector<std::pair<std::string_view, Cell>> seen_agents() const {
+    std::vector<std::pair<std::string_view, Cell>> seen;
+    if (const kb::Relation* r = world().relation({kb::Symbol::intern("agent_at"), 3})) {
+      for (std::uint32_t id : r->rows()) {
+        const auto a = r->row(id);
+        if (a[0].is_symbol() && a[1].is_integer() && a[2].is_integer())
+          seen.emplace_back(a[0].as_symbol().name(),
+                            Cell{static_cast<int>(a[1].as_integer()), static_cast<int>(a[2].as_integer())});
+      }
+    }
+    std::sort(seen.begin(), seen.end(), [](const auto& a, const auto& b) {
+      return std::tie(a.first, a.second.x, a.second.y) < std::tie(b.first, b.second.x, b.second.y);
+    });
+    return seen;
+  }
   // The order a goal serves, and the goal of an order: order_goal(Id, Goal) in the mental model. Finds
   // the fact whose argument `known` (0: the order, 1: the goal) is `value` and returns the other one.
   std::optional<kb::Term> order_goal_other(std::size_t known, const kb::Term& value) const {

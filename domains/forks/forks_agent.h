@@ -67,6 +67,32 @@ class ForksPlanner {
   virtual bool has_order() const = 0;
   /// Withdraws the order's goal, with `reason` (its contract ended).
   virtual void drop_order(std::string_view order, std::string_view reason) = 0;
+
+  // What the agent believes, for the CC's joint plans (the CC sees the world model only through here).
+  /// The field it believes it is on (my_pos) and the way it believes it faces (heading).
+  virtual std::optional<Cell> my_field() const = 0;
+  virtual std::optional<Heading> my_heading() const = 0;
+  /// The forklifts it sees now (agent_at(Id, X, Y)), sorted by name.
+  virtual std::vector<std::pair<std::string, Cell>> forklifts_seen() const = 0;
+  /// True while its sensors see something ahead that its map does not explain (object_in_front): a
+  /// KHEPERA robot sees a robot there but not which.
+  virtual bool object_in_front() const = 0;
+  /// True while it carries a box (carrying(Me, Goods)).
+  virtual bool carrying() const = 0;
+  /// The fields its order still takes it through, from where it believes it is to the field serving its
+  /// next place (the source, or the destination once it carries the box), without its own field: a
+  /// shortest route on its map. Empty without an order or a route.
+  virtual std::vector<Cell> order_route() const = 0;
+  /// Its map of the floor (walls, shelves, truck bays).
+  virtual const planner::FloorGeometry& floor() const = 0;
+
+  // The agent's part of a joint plan its CC agreed (section 3, the cooperative planning path).
+  /// It makes way: drives to `field` and waits there, then plans its orders again.
+  virtual void make_way(Cell field) = 0;
+  /// Another makes way for it along a yield path of `fields` fields: it plans again once that is driven.
+  virtual void passed_by(std::size_t fields) = 0;
+  /// While held, its plans fail against the robots a joint plan moves: they do not count as attempts.
+  virtual void hold_goals(bool held) = 0;
 };
 
 /// The cooperation layer above a FORKS PBC, in the same agent: it hears every message after the PBC,

@@ -58,6 +58,209 @@ class FaultyTransport final : public Transport {
   std::uint64_t dropped_ = 0;  // copies
 };
 
+// The ground-truth observer of deadlocks, for measurement only: it reads where the forklifts truly
+// are, and nothing it finds reaches any agent. The forklifts find and resolve their deadlocks
+// themselves (domains/forks/forks_contractor.cpp); this counts those they leave unresolved.
+//
+// A forklift with an order that has not left its field for kStuckSeconds is stuck. A stuck forklift
+// waits for the forklift on the field it faces (or the one after: KHEPERA robots stop when their
+// sensors see each other) and for the one on the next field of its route, when that one is stuck too
+// or has no order. A cycle of such waits, or a wait for a forklift without an order, is a deadlock; one
+// that shares a forklift with one already open joins it. It is resolved when its forklifts no longer
+// block each other: every member that had an order has left the field it was stuck on, or no other
+// member stands where it waits any more. It is unresolved when it is still open at the end of the run,
+// or when it ended otherwise: a member lost its order on the spot while still blocked, or crashed.
+class DeadlockObserver {
+ public:
+  explicit DeadlockObserver(const domains::OrderOffice& office)
+      : office_(office), geometry_(dock_floor_map(office.scenario())) {}
+
+  void step(double now) {
+    const std::size_t n = office_.agent_count();
+    if (last_cell_.size() != n) {
+      last_cell_.resize(n);
+      still_since_.assign(n, now);
+    }
+    for (std::size_t a = 0; a < n; ++a) {
+      const domains::Cell c = office_.agent_cell(a);
+      if (!(c == last_cell_[a])) still_since_[a] = now;
+      last_cell_[a] = c;
+    }
+    follow(now);
+    const WaitForGraph waits = wait_graph(now);
+    if (waits.size() == 0) return;
+    std::vector<std::vector<std::size_t>> found;
+    for (const Deadlock& d : waits.find_deadlocks()) {
+      std::vector<std::size_t> agents;
+      for (const std::string& id : d.agents)
+        agents.push_back(index_of(id));
+      found.push_back(std::move(agents));
+    }
+    for (std::size_t a = 0; a < n; ++a) {
+      for (const std::string& b : waits.waits_of(office_.agent_id(a))) {
+        const std::size_t j = index_of(b);
+        if (j < n && idle(j)) found.push_back({a, j});
+      }
+    }
+    for (const std::vector<std::size_t>& agents : found) {
+      Episode* episode = nullptr;
+      for (Episode& e : episodes_) {
+        if (std::any_of(agents.begin(), agents.end(), [&](std::size_t a) { return e.has(a); })) {
+          episode = &e;
+          break;
+        }
+      }
+      if (episode == nullptr) {
+        episodes_.emplace_back();
+        episode = &episodes_.back();
+        episode->since = now;
+        ++deadlocks_;
+      }
+      for (std::size_t a : agents) {
+        if (!episode->has(a)) episode->members.push_back(Member{a, office_.agent_cell(a), !idle(a)});
+      }
+    }
+  }
+
+  std::vector<std::pair<std::string, double>> counters() const {
+    // Deadlocks still open at the end, and those that ended without freeing their forklifts.
+    return {{"deadlocks_observed", static_cast<double>(deadlocks_)},
+            {"deadlocks_unresolved", static_cast<double>(unresolved_ + episodes_.size())}};
+  }
+
+ private:
+  static constexpr double kStuckSeconds = 20.0;
+
+  struct Member {
+    std::size_t agent = 0;
+    domains::Cell cell;  // where it was stuck
+    bool busy = false;   // it had an order
+  };
+  struct Episode {
+    std::vector<Member> members;
+    double since = 0.0;
+    bool has(std::size_t a) const {
+      return std::any_of(members.begin(), members.end(), [a](const Member& m) { return m.agent == a; });
+    }
+  };
+
+  bool idle(std::size_t a) const { return office_.agent_idle(a); }
+  int node(domains::Cell c) const { return c.y * office_.scenario().width + c.x; }
+
+  std::size_t index_of(std::string_view id) const {
+    for (std::size_t a = 0; a < office_.agent_count(); ++a) {
+      if (office_.agent_id(a) == id) return a;
+    }
+    return office_.agent_count();
+  }
+
+  // The first field a forklift still has to drive to: towards the field serving its source, or its
+  // destination; -1 when none.
+  int next_field(std::size_t agent) const {
+    int best = -1;
+    std::size_t best_length = 0;
+    for (std::size_t i = 0; i < office_.order_count(); ++i) {
+      const domains::OrderRecord& r = office_.order(i);
+      if (r.state != domains::OrderState::assigned || r.forklift != office_.agent_id(agent)) continue;
+      const domains::Cell place = office_.place_cell(r.from_taken ? r.to : r.from);
+      for (domains::Heading h : {domains::Heading::north, domains::Heading::east, domains::Heading::south,
+                                 domains::Heading::west}) {
+        const domains::Cell f = domains::step(place, h);
+        if (!geometry_.walkable(f)) continue;
+        const planner::GridRoute route = planner::grid_route(geometry_, office_.agent_cell(agent), f);
+        if (route && route.cells.size() > 1 && (best < 0 || route.cells.size() - 1 < best_length)) {
+          best = node(route.cells[1]);
+          best_length = route.cells.size() - 1;
+        }
+      }
+    }
+    return best;
+  }
+
+  bool stuck(std::size_t a, double now) const {
+    return !office_.agent_crashed(a) && now - still_since_[a] >= kStuckSeconds;
+  }
+
+  bool ahead(std::size_t from, std::size_t to) const {
+    const domains::Cell one = domains::step(office_.agent_cell(from), office_.agent_heading(from));
+    return one == office_.agent_cell(to) ||
+           domains::step(one, office_.agent_heading(from)) == office_.agent_cell(to);
+  }
+
+  WaitForGraph wait_graph(double now) const {
+    WaitForGraph waits;
+    const std::size_t n = office_.agent_count();
+    for (std::size_t a = 0; a < n; ++a) {
+      if (idle(a) || !stuck(a, now)) continue;
+      const int next = next_field(a);
+      for (std::size_t b = 0; b < n; ++b) {
+        if (b == a || office_.agent_crashed(b) || !(stuck(b, now) || idle(b))) continue;
+        if (next == node(office_.agent_cell(b)) || ahead(a, b))
+          waits.add_wait(office_.agent_id(a), office_.agent_id(b));
+      }
+    }
+    return waits;
+  }
+
+  // True when another member of the episode stands where the forklift waits for it.
+  bool blocked_by(std::size_t agent, const Episode& e) const {
+    const int next = next_field(agent);
+    for (const Member& k : e.members) {
+      if (k.agent == agent || office_.agent_crashed(k.agent)) continue;
+      if (ahead(agent, k.agent) || next == node(office_.agent_cell(k.agent))) return true;
+    }
+    return false;
+  }
+
+  bool delivered_since(std::size_t agent, double since) const {
+    for (std::size_t i = 0; i < office_.order_count(); ++i) {
+      const domains::OrderRecord& r = office_.order(i);
+      if (r.state == domains::OrderState::done && r.forklift == office_.agent_id(agent) && r.finished >= since)
+        return true;
+    }
+    return false;
+  }
+
+  void follow(double) {
+    for (Episode& e : episodes_) {
+      bool free = true, abandoned = false;
+      for (Member& m : e.members) {
+        if (!m.busy && !idle(m.agent)) {
+          // It was in the way without an order and has one now: from here on it must get free too.
+          m.busy = true;
+          m.cell = office_.agent_cell(m.agent);
+        }
+        if (!m.busy) continue;
+        if (office_.agent_crashed(m.agent)) {
+          abandoned = true;
+        } else if (!(office_.agent_cell(m.agent) == m.cell)) {
+          continue;  // it moved on
+        } else if (!blocked_by(m.agent, e)) {
+          continue;  // the way it waited for is clear
+        } else if (idle(m.agent)) {
+          abandoned = !delivered_since(m.agent, e.since) || abandoned;  // its order ended where it waited
+        } else {
+          free = false;
+        }
+      }
+      if (abandoned) {
+        ++unresolved_;
+        e.members.clear();
+      } else if (free) {
+        e.members.clear();
+      }
+    }
+    std::erase_if(episodes_, [](const Episode& e) { return e.members.empty(); });
+  }
+
+  const domains::OrderOffice& office_;
+  planner::FloorGeometry geometry_;
+  std::vector<domains::Cell> last_cell_;
+  std::vector<double> still_since_;
+  std::vector<Episode> episodes_;
+  std::uint64_t deadlocks_ = 0, unresolved_ = 0;
+};
+
 // The dock's CC: the manager of the contract net. The forklifts' CCs (domains/forks/forks_contractor.h)
 // are in the forklifts; the dock reaches them through their WIFs only: its messages are delivered to
 // their inboxes as acl(...) terms (cooperation::to_term), theirs come to it as tell(dock, acl(...)).
@@ -68,28 +271,15 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   ContractNetAllocation(domains::OrderOffice& office, const ForksCooperationOptions& options)
       : office_(office),
         transport_(options.transport, office),
-        joint_transport_(options.transport, office),
         manager_("dock", transport_, options.manager),
-        geometry_(dock_floor_map(office.scenario())),
+        observer_(office),
         announced_(office.order_count(), false),
         why_not_given_(office.order_count()),
         open_bids_(office.agent_count()),
+        unanswered_since_(office.agent_count(), -1.0),
         offer_lifetime_(options.contractor.offer_lifetime) {
     for (std::size_t i = 0; i < office.order_count(); ++i)
       order_index_.emplace(office.order(i).id, i);
-    // The fields from which a shelf or truck is served.
-    std::vector<domains::Cell> places;
-    for (const domains::Shelf& s : office.scenario().shelves)
-      places.push_back(s.cell);
-    for (const domains::Truck& t : office.scenario().trucks)
-      places.push_back(t.bay);
-    for (const domains::Cell& p : places) {
-      for (domains::Heading h : {domains::Heading::north, domains::Heading::east, domains::Heading::south,
-                                 domains::Heading::west}) {
-        const domains::Cell f = domains::step(p, h);
-        if (geometry_.walkable(f)) access_nodes_.push_back(node(f));
-      }
-    }
     for (std::size_t i = 1; i < office.order_count(); ++i) {
       if (office.order(i).released < office.order(i - 1).released) releases_sorted_ = false;
     }
@@ -97,7 +287,6 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     for (std::size_t a = 0; a < office.agent_count(); ++a) {
       const std::string& id = office.agent_id(a);
       transport_.register_agent(id);
-      joint_transport_.register_agent(id);
       manager_.add_contractor(id);
       agent_index_.emplace(id, a);
     }
@@ -132,25 +321,20 @@ class ContractNetAllocation final : public domains::OrderAllocation {
         if (d->performative == Performative::accept_proposal && d->content.is_compound() &&
             d->content.arity() == 2 && d->content.arguments()[0].is_string())
           awarded(std::string(d->content.arguments()[0].as_string()), a);
-        // A cfp opens a bid the forklift may make; the answer to its round closes it.
+        // A cfp opens a bid the forklift may make; the answer to its round closes it. A forklift that
+        // works answers every cfp: one that stays silent is presumed crashed (presumed_crashed).
         if (d->performative == Performative::cfp) {
           open_bids_[a].emplace_back(d->conversation_id, d->reply_by.value_or(now) + offer_lifetime_);
+          if (unanswered_since_[a] < 0.0) unanswered_since_[a] = now;
         } else {
           std::erase_if(open_bids_[a], [&](const auto& b) { return b.first == d->conversation_id; });
         }
         office_.tell_agent(a, to_term(*d.message));
       }
     }
-    // The joint plans' negotiation (still the dock's, see below).
-    for (std::size_t a = 0; a < office_.agent_count(); ++a) {
-      if (office_.agent_crashed(a)) continue;
-      outbox_.clear();
-      joint_transport_.receive_into(office_.agent_id(a), now, outbox_);
-      for (const Delivery& d : outbox_)
-        negotiate(a, *d.message, now);
-    }
-    resolve_conflicts(now);
-    tell_members();
+    // Deadlocks are the forklifts' to find and resolve (domains/forks/forks_contractor.cpp); the
+    // observer only counts, from the simulation's truth, those they leave unresolved.
+    observer_.step(now);
     // New orders are announced while some forklift is free to bid: in release order, at most as many
     // at once as there are free forklifts (without an order from the dock and without a bid out).
     std::size_t bidding = manager_.bidding_tasks();
@@ -194,6 +378,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     std::optional<Message> m = message_from_term(content);
     // The WIF says who sent it; a message that claims another sender is not taken.
     if (m && m->sender == office_.agent_id(agent)) {
+      unanswered_since_[agent] = -1.0;  // it works
       // A refusal closes the forklift's bid at once; a failure report gives the order back to the office
       // at once (the manager announces it again when the report reaches it).
       if (m->performative == Performative::refuse)
@@ -210,22 +395,17 @@ class ContractNetAllocation final : public domains::OrderAllocation {
 
   std::vector<std::pair<std::string, double>> counters() const override {
     const TransportCounters t = transport_.counters();
-    const TransportCounters j = joint_transport_.counters();
     const std::uint64_t awards = manager_.counters().awards;
     const std::uint64_t reallocated = manager_.counters().done_reawarded;
-    // Deadlocks still open at the end, and those that ended without freeing their forklifts, are
-    // unresolved.
-    const auto open = static_cast<std::uint64_t>(episodes_.size());
-    return {{"cc_messages", static_cast<double>(t.sent + j.sent)},
-            {"cc_dropped", static_cast<double>(t.dropped + j.dropped)},
-            {"cc_malformed", static_cast<double>(malformed_)},
-            {"awards", static_cast<double>(awards)},
-            {"deadlocks", static_cast<double>(deadlocks_)},
-            {"joint_plans", static_cast<double>(joint_plans_)},
-            {"joint_plans_failed", static_cast<double>(joint_plans_failed_)},
-            {"deadlocks_resolved_without_plan", static_cast<double>(resolved_without_plan_)},
-            {"paths.cooperative_planning", static_cast<double>(resolved_ + reallocated)},
-            {"deadlocks_unresolved", static_cast<double>(unresolved_ + open)}};
+    std::vector<std::pair<std::string, double>> out = {
+        {"cc_messages", static_cast<double>(t.sent)},
+        {"cc_dropped", static_cast<double>(t.dropped)},
+        {"cc_malformed", static_cast<double>(malformed_)},
+        {"awards", static_cast<double>(awards)},
+        {"paths.cooperative_planning", static_cast<double>(reallocated)}};
+    for (auto& c : observer_.counters())
+      out.push_back(std::move(c));
+    return out;
   }
 
  private:
@@ -241,8 +421,8 @@ class ContractNetAllocation final : public domains::OrderAllocation {
     return it == agent_index_.end() ? office_.agent_count() : it->second;
   }
 
-  // Forklifts the dock gave no order, with no bid out and not committed to make way in a joint plan:
-  // each can take one more announcement. A forklift has a bid out from the cfp the dock gave it to the
+  // Forklifts the dock gave no order (as its own records say), with no bid out and not presumed
+  // crashed: each can take one more announcement. A forklift has a bid out from the cfp the dock gave it to the
   // answer to its round (or its refusal), as its CC counts it: a bid the manager never answers (the
   // round closed without it) lapses as the CC's offer does.
   std::size_t free_forklifts(double now) {
@@ -261,15 +441,25 @@ class ContractNetAllocation final : public domains::OrderAllocation {
       });
       busy[a] = !open_bids_[a].empty();
     }
-    for (const Episode& e : episodes_) {
-      for (const auto& [a, fact] : e.commitments) {
-        if (fact.arguments()[1].functor().name() == "yield") busy[a] = true;
-      }
+    for (std::size_t i = 0; i < office_.order_count(); ++i) {
+      const domains::OrderRecord& r = office_.order(i);
+      if (r.state != domains::OrderState::assigned) continue;
+      const std::size_t a = agent_of(r.forklift);
+      if (a < busy.size()) busy[a] = true;
     }
     std::size_t free = 0;
     for (std::size_t a = 0; a < busy.size(); ++a)
-      free += office_.agent_idle(a) && !busy[a] ? 1 : 0;
+      free += !busy[a] && !presumed_crashed(a, now) ? 1 : 0;
     return free;
+  }
+
+  // A forklift that has not answered a cfp for kSilentSeconds (it answers every one, a bid or a
+  // refusal, within the bidding time) is presumed crashed, the paper's robot that lost contact: the
+  // dock counts on it no more until it is heard from again. Its order, if it had one, goes to another
+  // when its contract runs out (the manager's completion deadline).
+  static constexpr double kSilentSeconds = 15.0;
+  bool presumed_crashed(std::size_t a, double now) const {
+    return unanswered_since_[a] >= 0.0 && now - unanswered_since_[a] > kSilentSeconds;
   }
 
   // The manager's award of the order reaches `agent`: the dock gives it the order with it (order(Id,
@@ -298,482 +488,10 @@ class ContractNetAllocation final : public domains::OrderAllocation {
       office_.take_back(i);
   }
 
-  // --- Conflicts: joint plans (section 3, the cooperative planning path) -------------------------------
-  //
-  // A forklift with an order that has not left its field for kStuckSeconds is stuck. A stuck forklift
-  // waits for the forklift on the field it faces (or the one after: KHEPERA robots stop when their
-  // sensors see each other) and for the one on the next field of its route, when that one is stuck too
-  // or has no order. A cycle of such waits (two forklifts face to face in an aisle, three or more round
-  // a crossing), or a wait for a forklift without an order, is a deadlock that neither the BBC (dodge)
-  // nor local replanning resolved. Each deadlock is an episode: its CCs agree joint plans, one at a
-  // time, until its forklifts are free; each joint plan has kAttemptSeconds, and when it has not freed
-  // them the next one is tried with another yielder (and, once every member has yielded, with yield
-  // fields further away).
-  //
-  // An episode is resolved when its forklifts are no longer blocked by each other: every member that
-  // had an order has left the field it was stuck on, or no other member stands where it waits any more.
-  // It is unresolved when it is still open at the end of the run, or when it ended otherwise: a member
-  // lost its order on the spot while still blocked (its PBC gave up, the dock took the order back) or
-  // crashed.
-  static constexpr double kStuckSeconds = 20.0;
-  static constexpr double kAttemptSeconds = 45.0;
-  static constexpr int kMaxEscalation = 3;
-
-  struct Member {
-    std::size_t agent = 0;
-    domains::Cell cell;  // where it was stuck
-    bool busy = false;   // it had an order
-  };
-
-  struct Episode {
-    std::vector<Member> members;
-    double since = 0.0;
-    // The joint plan out: its conversation, yielder and passers, when it was sent, whether it was agreed.
-    std::string conversation;
-    std::size_t yielder = 0;
-    std::vector<std::size_t> passers;
-    double attempt_since = 0.0;
-    bool agreed = false;
-    bool ever_agreed = false;
-    std::vector<std::size_t> tried;  // yielders tried at this escalation level
-    int level = 0;
-    // The commitments held for the plan out: (agent, fact in its social model).
-    std::vector<std::pair<std::size_t, kb::Term>> commitments;
-
-    bool has(std::size_t a) const {
-      return std::any_of(members.begin(), members.end(), [a](const Member& m) { return m.agent == a; });
-    }
-  };
-
-  int node(domains::Cell c) const { return c.y * office_.scenario().width + c.x; }
-  domains::Cell cell(int n) const { return {n % office_.scenario().width, n / office_.scenario().width}; }
-  static kb::Term cell_term(domains::Cell c) {
-    return kb::Term::compound("cell", {kb::Term::integer(c.x), kb::Term::integer(c.y)});
-  }
-
-  // The fields a forklift still has to drive to: the field serving its source, or its destination.
-  std::vector<int> route_of(std::size_t agent) const {
-    std::vector<int> out;
-    for (std::size_t i = 0; i < office_.order_count(); ++i) {
-      const domains::OrderRecord& r = office_.order(i);
-      if (r.state != domains::OrderState::assigned || r.forklift != office_.agent_id(agent)) continue;
-      const domains::Cell place = office_.place_cell(r.from_taken ? r.to : r.from);
-      for (domains::Heading h : {domains::Heading::north, domains::Heading::east, domains::Heading::south,
-                                 domains::Heading::west}) {
-        const domains::Cell f = domains::step(place, h);
-        if (!geometry_.walkable(f)) continue;
-        const planner::GridRoute route = planner::grid_route(geometry_, office_.agent_cell(agent), f);
-        if (route && (out.empty() || route.cells.size() - 1 < out.size())) {
-          out.clear();
-          for (std::size_t k = 1; k < route.cells.size(); ++k)
-            out.push_back(node(route.cells[k]));
-        }
-      }
-    }
-    return out;
-  }
-
-  void neighbours_of(int from, std::vector<int>& out) const {
-    for (domains::Heading h :
-         {domains::Heading::north, domains::Heading::east, domains::Heading::south, domains::Heading::west}) {
-      const domains::Cell c = domains::step(cell(from), h);
-      if (geometry_.walkable(c)) out.push_back(node(c));
-    }
-  }
-
-  bool stuck(std::size_t a, double now) const {
-    return !office_.agent_crashed(a) && now - still_since_[a] >= kStuckSeconds;
-  }
-
-  // Whom each stuck forklift with an order waits for (see above).
-  WaitForGraph wait_graph(double now) const {
-    WaitForGraph waits;
-    const std::size_t n = office_.agent_count();
-    const auto ahead = [&](std::size_t from, std::size_t to) {
-      const domains::Cell one = domains::step(office_.agent_cell(from), office_.agent_heading(from));
-      return one == office_.agent_cell(to) ||
-             domains::step(one, office_.agent_heading(from)) == office_.agent_cell(to);
-    };
-    for (std::size_t a = 0; a < n; ++a) {
-      if (office_.agent_idle(a) || !stuck(a, now)) continue;
-      const std::vector<int> route = route_of(a);
-      for (std::size_t b = 0; b < n; ++b) {
-        if (b == a || office_.agent_crashed(b) || !(stuck(b, now) || office_.agent_idle(b))) continue;
-        const bool on_route = !route.empty() && route.front() == node(office_.agent_cell(b));
-        if (on_route || ahead(a, b)) waits.add_wait(office_.agent_id(a), office_.agent_id(b));
-      }
-    }
-    return waits;
-  }
-
-  std::size_t index_of_agent(std::string_view id) const {
-    for (std::size_t a = 0; a < office_.agent_count(); ++a) {
-      if (office_.agent_id(a) == id) return a;
-    }
-    return office_.agent_count();
-  }
-
-  void resolve_conflicts(double now) {
-    const std::size_t n = office_.agent_count();
-    if (last_cell_.size() != n) {
-      last_cell_.resize(n);
-      still_since_.assign(n, now);
-    }
-    for (std::size_t a = 0; a < n; ++a) {
-      const domains::Cell c = office_.agent_cell(a);
-      if (!(c == last_cell_[a])) still_since_[a] = now;
-      last_cell_[a] = c;
-    }
-    follow_episodes(now);
-    // New deadlocks: the cycles of waits, and the waits for a forklift without an order. A deadlock that
-    // shares a forklift with an open episode joins it.
-    const WaitForGraph waits = wait_graph(now);
-    if (waits.size() == 0) return;
-    std::vector<std::vector<std::size_t>> found;
-    for (const Deadlock& d : waits.find_deadlocks()) {
-      std::vector<std::size_t> agents;
-      for (const std::string& id : d.agents)
-        agents.push_back(index_of_agent(id));
-      found.push_back(std::move(agents));
-    }
-    for (std::size_t a = 0; a < n; ++a) {
-      for (const std::string& b : waits.waits_of(office_.agent_id(a))) {
-        const std::size_t j = index_of_agent(b);
-        if (j < n && office_.agent_idle(j)) found.push_back({a, j});
-      }
-    }
-    for (const std::vector<std::size_t>& agents : found) {
-      Episode* episode = nullptr;
-      for (Episode& e : episodes_) {
-        if (std::any_of(agents.begin(), agents.end(), [&](std::size_t a) { return e.has(a); })) {
-          episode = &e;
-          break;
-        }
-      }
-      if (episode == nullptr) {
-        episodes_.emplace_back();
-        episode = &episodes_.back();
-        episode->since = now;
-        ++deadlocks_;
-      }
-      for (std::size_t a : agents) {
-        if (!episode->has(a))
-          episode->members.push_back(Member{a, office_.agent_cell(a), !office_.agent_idle(a)});
-      }
-    }
-    for (Episode& e : episodes_) {
-      if (e.conversation.empty()) propose_joint_plan(e, now);
-    }
-  }
-
-  // A forklift's CC tells its agent when it becomes a member of a deadlock episode, deadlock(open), and
-  // when it is a member of none any more, deadlock(ended): meanwhile its PBC does not give its order up
-  // (the plans fail against the forklifts the joint plans move).
-  void tell_members() {
-    const std::size_t n = office_.agent_count();
-    if (in_episode_.size() != n) in_episode_.assign(n, false);
-    for (std::size_t a = 0; a < n; ++a) {
-      const bool member =
-          std::any_of(episodes_.begin(), episodes_.end(), [a](const Episode& e) { return e.has(a); });
-      if (member == in_episode_[a]) continue;
-      in_episode_[a] = member;
-      static const kb::Term open = kb::Term::compound("deadlock", {kb::Term::symbol("open")});
-      static const kb::Term ended = kb::Term::compound("deadlock", {kb::Term::symbol("ended")});
-      if (!office_.agent_crashed(a)) office_.tell_agent(a, member ? open : ended);
-    }
-  }
-
-  // Open episodes: resolved when their forklifts are free; a joint plan that has not freed them in its
-  // time is given up, and the next one is planned.
-  void follow_episodes(double now) {
-    for (Episode& e : episodes_) {
-      bool free = true, abandoned = false;
-      for (Member& m : e.members) {
-        if (!m.busy && !office_.agent_idle(m.agent)) {
-          // It was in the way without an order and has one now: from here on it must get free too.
-          m.busy = true;
-          m.cell = office_.agent_cell(m.agent);
-        }
-        if (!m.busy) continue;
-        if (office_.agent_crashed(m.agent)) {
-          abandoned = true;
-        } else if (!(office_.agent_cell(m.agent) == m.cell)) {
-          continue;  // it moved on
-        } else if (!blocked_by(m.agent, e)) {
-          continue;  // the way it waited for is clear
-        } else if (office_.agent_idle(m.agent)) {
-          abandoned = !delivered_since(m.agent, e.since) || abandoned;  // its order ended where it waited
-        } else {
-          free = false;
-        }
-      }
-      if (abandoned) {
-        ++unresolved_;
-        end_plan(e);
-        e.members.clear();
-      } else if (free) {
-        if (e.ever_agreed) {
-          ++resolved_;
-        } else {
-          ++resolved_without_plan_;
-        }
-        end_plan(e);
-        e.members.clear();
-      } else if (!e.conversation.empty() && now - e.attempt_since > kAttemptSeconds) {
-        ++joint_plans_failed_;
-        end_plan(e);
-      }
-    }
-    std::erase_if(episodes_, [](const Episode& e) { return e.members.empty(); });
-  }
-
-  // True when another member of the episode stands where the forklift waits for it: on the field it
-  // faces or the one after, or on the next field of its route.
-  bool blocked_by(std::size_t agent, const Episode& e) const {
-    const domains::Cell one = domains::step(office_.agent_cell(agent), office_.agent_heading(agent));
-    const domains::Cell two = domains::step(one, office_.agent_heading(agent));
-    const std::vector<int> route = route_of(agent);
-    for (const Member& k : e.members) {
-      if (k.agent == agent || office_.agent_crashed(k.agent)) continue;
-      const domains::Cell c = office_.agent_cell(k.agent);
-      if (c == one || c == two || (!route.empty() && route.front() == node(c))) return true;
-    }
-    return false;
-  }
-
-  // True when the forklift brought an order's box since `since` (an order can end on the field where it
-  // was stuck: the last put).
-  bool delivered_since(std::size_t agent, double since) const {
-    for (std::size_t i = 0; i < office_.order_count(); ++i) {
-      const domains::OrderRecord& r = office_.order(i);
-      if (r.state == domains::OrderState::done && r.forklift == office_.agent_id(agent) &&
-          r.finished >= since)
-        return true;
-    }
-    return false;
-  }
-
-  // The joint plan's end: its commitments are retracted from the social models.
-  void end_plan(Episode& e) {
-    for (const auto& [agent, fact] : e.commitments)
-      office_.agent_cooperation_view(agent).social().retract_fact(fact);
-    e.commitments.clear();
-    e.conversation.clear();
-    e.passers.clear();
-    e.agreed = false;
-  }
-
-  // The next joint plan of an episode: the member (not yet tried at this level) with the nearest yield
-  // field off the routes of all the others makes way, a forklift without an order before one with, a
-  // clear yield path before one that is not; ties by name. Its CC is asked to commit by the CC of the
-  // member that waits for it.
-  void propose_joint_plan(Episode& e, double now) {
-    for (int round = 0; round <= kMaxEscalation + 1; ++round) {
-      if (try_joint_plan(e, now)) return;
-      // Nobody can yield at all (no free field off the others' routes): wait for the floor to change.
-      if (e.tried.empty() && e.level == 0) return;
-      // Every member yielded at this level, or none can yield this far: yield further away (after the
-      // furthest, start again).
-      e.tried.clear();
-      e.level = e.level >= kMaxEscalation ? 0 : e.level + 1;
-    }
-  }
-
-  bool try_joint_plan(Episode& e, double now) {
-    const NeighbourFunction neighbours = [this](int from, std::vector<int>& out) {
-      neighbours_of(from, out);
-    };
-    // A yield path is clear when no step of it drives up to another forklift: the field beyond each
-    // field it enters, in the direction it enters it, is free. A KHEPERA robot's sensors see a robot
-    // there, and its move fails (walk_ahead), so a yield path that is not clear may never be driven.
-    // Who stands on each field (the forklifts not crashed: -1 nobody, -2 more than one), looked up once,
-    // not per step of a search.
-    const domains::Scenario& dock = office_.scenario();
-    std::vector<int> standing(static_cast<std::size_t>(dock.width * dock.height), -1);
-    for (std::size_t k = 0; k < office_.agent_count(); ++k) {
-      if (office_.agent_crashed(k)) continue;
-      int& on = standing[static_cast<std::size_t>(node(office_.agent_cell(k)))];
-      on = on == -1 ? static_cast<int>(k) : -2;
-    }
-    std::size_t yielder = 0;
-    const NeighbourFunction clear_neighbours = [&](int from, std::vector<int>& out) {
-      neighbours_of(from, out);
-      const domains::Cell f = cell(from);
-      std::erase_if(out, [&](int to) {
-        const domains::Cell t = cell(to);
-        const domains::Cell beyond{2 * t.x - f.x, 2 * t.y - f.y};
-        if (!dock.inside(beyond)) return false;
-        const int k = standing[static_cast<std::size_t>(node(beyond))];
-        return k == -2 || (k >= 0 && static_cast<std::size_t>(k) != yielder);
-      });
-    };
-    struct Choice {
-      std::size_t yielder = 0;
-      std::size_t passer = 0;
-      YieldCell cell;
-      int quality = 0;  // the first of the searches below that found it
-    };
-    std::optional<Choice> best;
-    const auto better = [&](const Choice& c) {
-      if (!best) return true;
-      const bool idle_c = office_.agent_idle(c.yielder), idle_b = office_.agent_idle(best->yielder);
-      if (idle_c != idle_b) return idle_c;
-      if (c.quality != best->quality) return c.quality < best->quality;
-      if (c.cell.steps() != best->cell.steps()) return c.cell.steps() < best->cell.steps();
-      return office_.agent_id(c.yielder) < office_.agent_id(best->yielder);
-    };
-    for (const Member& y : e.members) {
-      if (office_.agent_crashed(y.agent)) continue;
-      if (std::find(e.tried.begin(), e.tried.end(), y.agent) != e.tried.end()) continue;
-      // The passer: a member with an order, the one nearest to the yielder (ties by name).
-      std::optional<std::size_t> passer;
-      std::vector<int> route;
-      for (const Member& p : e.members) {
-        if (p.agent == y.agent || office_.agent_idle(p.agent) || office_.agent_crashed(p.agent)) continue;
-        for (int v : route_of(p.agent))
-          route.push_back(v);
-        const auto d = [&](std::size_t a) {
-          const domains::Cell c = office_.agent_cell(a), o = office_.agent_cell(y.agent);
-          return std::abs(c.x - o.x) + std::abs(c.y - o.y);
-        };
-        if (!passer || d(p.agent) < d(*passer) ||
-            (d(p.agent) == d(*passer) && office_.agent_id(p.agent) < office_.agent_id(*passer)))
-          passer = p.agent;
-      }
-      if (!passer) continue;
-      // Escalation: at level L the yield field is more than L fields from where the yielder stands.
-      const int start = node(office_.agent_cell(y.agent));
-      std::vector<int> layer{start}, next, buffer;
-      std::vector<int> near{start};
-      for (int l = 0; l < e.level; ++l) {
-        next.clear();
-        for (int v : layer) {
-          buffer.clear();
-          neighbours_of(v, buffer);
-          for (int w : buffer) {
-            if (std::find(near.begin(), near.end(), w) == near.end()) {
-              near.push_back(w);
-              next.push_back(w);
-            }
-          }
-        }
-        std::swap(layer, next);
-      }
-      // The yielder leaves its field (someone waits for it), and at level L it goes more than L fields.
-      route.insert(route.end(), near.begin(), near.end());
-      std::vector<int> blocked;
-      for (std::size_t k = 0; k < office_.agent_count(); ++k) {
-        if (k != y.agent && k != *passer) blocked.push_back(node(office_.agent_cell(k)));
-      }
-      // The searches, best first: a clear yield path, then any. A forklift without an order is sent to
-      // a field that serves no shelf or truck first: it would leave an access field again at once
-      // (clear_access_field), back into the way.
-      yielder = y.agent;
-      const bool idle = office_.agent_idle(y.agent);
-      std::vector<int> off_access = route;
-      if (idle) off_access.insert(off_access.end(), access_nodes_.begin(), access_nodes_.end());
-      const int passer_node = node(office_.agent_cell(*passer));
-      std::optional<YieldCell> cell;
-      int quality = 0;
-      for (int q = 0; q < 4 && !cell; ++q) {
-        if (!idle && q % 2 == 0) continue;
-        cell = find_yield_cell(q < 2 ? clear_neighbours : neighbours, start, passer_node,
-                               q % 2 == 0 ? off_access : route, blocked);
-        quality = q;
-      }
-      if (!cell) continue;
-      Choice c{y.agent, *passer, std::move(*cell), quality};
-      if (better(c)) best = std::move(c);
-    }
-    if (!best) return false;
-    e.tried.push_back(best->yielder);
-    e.yielder = best->yielder;
-    e.passers.clear();
-    e.passers.push_back(best->passer);
-    for (const Member& m : e.members) {
-      if (m.agent != best->yielder && m.agent != best->passer && !office_.agent_crashed(m.agent))
-        e.passers.push_back(m.agent);
-    }
-    e.conversation = "joint#" + std::to_string(++joint_plans_);
-    e.attempt_since = now;
-    e.agreed = false;
-    const JointPlan plan{office_.agent_id(best->passer), office_.agent_id(best->yielder), best->cell};
-    Message request;
-    request.performative = Performative::request;
-    request.sender = plan.passer;
-    request.receivers = {plan.yielder};
-    request.conversation_id = e.conversation;
-    request.reply_with = e.conversation;
-    request.reply_by = now + kAttemptSeconds;
-    request.content = plan.to_term();
-    joint_transport_.send(std::move(request), now);
-    return true;
-  }
-
-  Episode* episode_of(std::string_view conversation) {
-    for (Episode& e : episodes_) {
-      if (e.conversation == conversation) return &e;
-    }
-    return nullptr;
-  }
-
-  // The commitment a member of a joint plan holds in its social model:
-  // committed(Self, yield(cell(X, Y)), Partner, Conversation) for the yielder (the yield field), and
-  // committed(Self, pass(cell(X, Y)), Partner, Conversation) for the others (the field the yielder
-  // leaves).
-  void commit(Episode& e, std::size_t agent, const JointPlan& plan) {
-    const bool yields = office_.agent_id(agent) == plan.yielder;
-    const kb::Term what =
-        yields ? kb::Term::compound("yield", {cell_term(cell(plan.yield.node))})
-               : kb::Term::compound(
-                     "pass",
-                     {cell_term(cell(plan.yield.path.empty() ? plan.yield.node : plan.yield.path.front()))});
-    const kb::Term fact =
-        kb::Term::compound("committed", {kb::Term::symbol(office_.agent_id(agent)), what,
-                                         kb::Term::symbol(yields ? plan.passer : plan.yielder),
-                                         kb::Term::string(e.conversation)});
-    if (office_.agent_cooperation_view(agent).social().assert_fact(fact))
-      e.commitments.emplace_back(agent, fact);
-  }
-
-  // A joint-plan message reached the CC of `agent`. The yielder commits, tells its agent (which makes
-  // way) and agrees; the passer, on the agreement, commits, tells its agent (which plans again soon)
-  // and informs the other members, which do the same. Messages of a plan given up are ignored.
-  void negotiate(std::size_t agent, const Message& m, double now) {
-    const std::optional<JointPlan> plan = JointPlan::from_term(m.content);
-    if (!plan) return;
-    Episode* e = episode_of(m.conversation_id);
-    if (e == nullptr) return;
-    const std::string& me = office_.agent_id(agent);
-    if (m.performative == Performative::request && plan->yielder == me) {
-      commit(*e, agent, *plan);
-      office_.tell_agent(agent, m.content);
-      joint_transport_.send(make_reply(m, Performative::agree, me, m.content), now);
-    } else if (m.performative == Performative::agree && plan->passer == me) {
-      e->agreed = e->ever_agreed = true;
-      commit(*e, agent, *plan);
-      office_.tell_agent(agent, m.content);
-      if (e->passers.size() > 1) {
-        Message inform;
-        inform.performative = Performative::inform;
-        inform.sender = me;
-        for (std::size_t k = 1; k < e->passers.size(); ++k)
-          inform.receivers.push_back(office_.agent_id(e->passers[k]));
-        inform.conversation_id = e->conversation;
-        inform.content = m.content;
-        joint_transport_.send(std::move(inform), now);
-      }
-    } else if (m.performative == Performative::inform && plan->passer != me && plan->yielder != me) {
-      commit(*e, agent, *plan);
-      office_.tell_agent(agent, m.content);
-    }
-  }
-
   domains::OrderOffice& office_;
-  FaultyTransport transport_;        // the contract net's: the dock and the forklifts' WIFs
-  FaultyTransport joint_transport_;  // the joint plans' negotiation between the forklifts' CCs
+  FaultyTransport transport_;  // the contract net's: the dock and the forklifts' WIFs
   ContractNetManager manager_;
-  planner::FloorGeometry geometry_;
+  DeadlockObserver observer_;  // measurement only
   std::vector<bool> announced_;
   std::vector<std::string> why_not_given_;  // per order: what it waited for when its award failed
   std::unordered_map<std::string, std::size_t> order_index_;  // order id -> order
@@ -784,16 +502,10 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   // Per forklift: the rounds whose cfp it was given and whose answer it has not had, with when its offer
   // lapses.
   std::vector<std::vector<std::pair<std::string, double>>> open_bids_;
+  std::vector<double> unanswered_since_;  // per forklift: the first cfp since it was last heard, or -1
   double offer_lifetime_;              // the forklifts' CCs' (ContractorPolicy::offer_lifetime)
   std::size_t first_unannounced_ = 0;  // every order before it is announced or has ended
   bool releases_sorted_ = true;        // the orders are released in the order they are listed
-  std::vector<domains::Cell> last_cell_;
-  std::vector<double> still_since_;
-  std::vector<Episode> episodes_;  // deadlocks open
-  std::vector<bool> in_episode_;   // per forklift: its agent was told deadlock(open)
-  std::vector<int> access_nodes_;  // the fields that serve a shelf or truck
-  std::uint64_t deadlocks_ = 0, joint_plans_ = 0, joint_plans_failed_ = 0, resolved_ = 0,
-                resolved_without_plan_ = 0, unresolved_ = 0;
 };
 
 }  // namespace

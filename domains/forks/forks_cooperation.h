@@ -11,6 +11,7 @@
 
 #include "cooperation/contract_net.h"
 #include "cooperation/transport.h"
+#include "cooperation/wait_probe.h"
 #include "domains/simulation.h"
 
 namespace interrap::domains {
@@ -38,6 +39,9 @@ struct ForksCooperationOptions {
   // its WIF and the dock's answers come back through it: three grid steps, so a report is repeated
   // after 4 s without an acknowledgement, not after every step.
   cooperation::ContractorPolicy contractor{.report_interval = 4.0, .renew_interval = 20.0};
+  // A blocked forklift probes along its wait at once and every 5 s while it still waits: a probe goes a
+  // field's agent per grid step, so a cycle of four is back in four steps.
+  cooperation::ProbePolicy probes{.probe_after = 0.0, .probe_interval = 5.0};
 };
 
 /// The contract-net allocation of a run's orders (RunOptions::allocation).

@@ -124,5 +124,47 @@ TEST(WaitProbeTest, LostProbesAreSentAgain) {
   EXPECT_GT(net["a"].counters().probes_sent, found.size());
 }
 
+// What each member says of itself (set_note) travels with the probe: the finder of a cycle learns where
+// every member is without asking. The notes are one per agent of the path, and a probe whose agents
+// gave none has no notes argument.
+TEST(WaitProbeTest, TheFinderLearnsEachMembersNote) {
+  Agents net({"a", "b", "c"});
+  net["a"].set_note(kb::Term::compound("at", {kb::Term::integer(1)}));
+  net["c"].set_note(kb::Term::compound("at", {kb::Term::integer(3)}));
+  net["a"].wait_for("b", 0.0);
+  net["b"].wait_for("c", 0.0);
+  net["c"].wait_for("a", 0.0);
+  std::vector<WaitCycle> cycles;
+  for (; net.now < 1.0 - 1e-9; net.now += 0.1) {
+    for (auto& [name, agent] : net.agents) {
+      agent->update(net.now);
+      for (WaitCycle& w : agent->take_cycles())
+        cycles.push_back(std::move(w));
+    }
+  }
+  ASSERT_EQ(cycles.size(), 1u);
+  EXPECT_EQ(cycles[0].cycle, (std::vector<std::string>{"a", "b", "c"}));
+  std::vector<std::string> notes;
+  for (const kb::Term& n : cycles[0].notes)
+    notes.push_back(kb::to_string(n));
+  EXPECT_EQ(notes, (std::vector<std::string>{"at(1)", "none", "at(3)"}));
+  // b passed the probe on with its note and a's: the text of the probe c sent.
+  Message m;
+  m.performative = Performative::inform;
+  m.content = kb::Term::compound(
+      "probe", {kb::Term::symbol("a"), kb::Term::integer(1),
+                kb::Term::compound("path", {kb::Term::symbol("a"), kb::Term::symbol("b")}),
+                kb::Term::compound("notes", {kb::Term::compound("at", {kb::Term::integer(1)}),
+                                             kb::Term::symbol("none")})});
+  EXPECT_TRUE(is_wait_probe_message(m));
+  EXPECT_EQ(kb::to_string(m.content), "probe(a, 1, path(a, b), notes(at(1), none))");
+  // Notes that do not match the path, one per agent, make no probe of this protocol.
+  m.content = kb::Term::compound("probe", {kb::Term::symbol("a"), kb::Term::integer(1),
+                                           kb::Term::compound("path", {kb::Term::symbol("a")}),
+                                           kb::Term::compound("notes", {kb::Term::symbol("none"),
+                                                                        kb::Term::symbol("none")})});
+  EXPECT_FALSE(is_wait_probe_message(m));
+}
+
 }  // namespace
 }  // namespace interrap::cooperation
