@@ -1,7 +1,9 @@
 #include "domains/forks/forks_contractor.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -176,29 +178,38 @@ class ForksContractorLayer final : public ForksCooperationLayer {
  private:
   // --- The way ahead --------------------------------------------------------------------------------
 
-  // Whom the forklift waits for now, from its own perception: blocked for kStuckSeconds with an order,
-  // the forklift on the field it faces, then the one after, then the next field of its route (a
-  // forklift it sees there by name, or one that answered its question who stands there).
+  // Whom the forklift waits for now, from its own perception: with an order, no nearer to its next
+  // place for kStuckSeconds (on the same field, or dodging back and forth), the forklift on the field it
+  // faces, then the one after, then the next fields of its route (a forklift it sees there by name, or
+  // one that answered its question who stands there).
   void watch_the_way(double now) {
     const std::optional<Cell> me = planner_.my_field();
     if (!me) return;
-    if (!(*me == field_)) {
-      field_ = *me;
-      still_since_ = now;
-      route_.clear();
+    field_ = *me;
+    const bool busy = planner_.has_order(), loaded = planner_.carrying();
+    if (!busy || busy != had_order_ || loaded != loaded_) {
+      // A new leg (an order, its box grasped): its progress starts now.
+      had_order_ = busy;
+      loaded_ = loaded;
+      best_left_ = std::numeric_limits<std::size_t>::max();
+      progress_at_ = now;
       route_at_ = -1.0;
     }
-    std::optional<std::string> blocker;
-    if (planner_.has_order() && now - still_since_ >= kStuckSeconds) {
-      if (now - route_at_ >= 1.0) {
-        route_ = planner_.order_route();
-        route_at_ = now;
-        std::vector<kb::Term> told;
-        for (std::size_t k = 0; k < route_.size() && k < kToldRouteFields; ++k)
-          told.push_back(cell_term(route_[k]));
-        probes_.set_note(kb::Term::compound(
-            "note", {cell_term(*me), kb::Term::compound(kb::Symbol::intern("route"), told)}));
+    if (busy && now - route_at_ >= 1.0) {
+      route_ = planner_.order_route();
+      route_at_ = now;
+      if (route_.size() < best_left_) {
+        best_left_ = route_.size();
+        progress_at_ = now;
       }
+    }
+    std::optional<std::string> blocker;
+    if (busy && now - progress_at_ >= kStuckSeconds) {
+      std::vector<kb::Term> told;
+      for (std::size_t k = 0; k < route_.size() && k < kToldRouteFields; ++k)
+        told.push_back(cell_term(route_[k]));
+      probes_.set_note(
+          kb::Term::compound("note", {cell_term(*me), kb::Term::compound(kb::Symbol::intern("route"), told)}));
       const std::vector<Cell> way = fields_in_the_way(*me);
       int best = -1;
       for (const auto& [id, c] : planner_.forklifts_seen()) {
@@ -230,17 +241,22 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       }
     }
     if (!blocker) probes_.set_note(std::nullopt);
+    if (dbg() && blocker != probes_.waits_for())
+      std::fprintf(stderr, "%.1f %s at (%d,%d) waits for %s\n", now, context_.id.c_str(), me->x, me->y,
+                   blocker ? blocker->c_str() : "nobody");
     probes_.wait_for(blocker, now);
   }
 
-  // The fields a forklift on `me` is blocked by: the one it faces, the one after, the next of its route.
+  // The fields a forklift on `me` is blocked by: the one it faces, the one after, the next two of its
+  // route.
   std::vector<Cell> fields_in_the_way(Cell me) const {
     std::vector<Cell> way;
     if (const std::optional<Heading> h = planner_.my_heading()) {
       way.push_back(step(me, *h));
       way.push_back(step(way.back(), *h));
     }
-    if (!route_.empty()) way.push_back(route_.front());
+    for (std::size_t k = 0; k < route_.size() && k < 2; ++k)
+      way.push_back(route_[k]);
     return way;
   }
 
@@ -280,7 +296,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   // an order. It proposes joint plans, one at a time, until it is free.
   struct Episode {
     std::vector<Member> members;  // the finder first
-    Cell stuck;                   // where the finder was stuck
+    double since = 0.0;           // when it was found
     std::string conversation;     // the plan out, if any
     JointPlan plan;
     double attempt_since = 0.0, requested_at = 0.0;
@@ -309,6 +325,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   }
 
   void cycle_found(const WaitCycle& c, double now) {
+    if (dbg()) std::fprintf(stderr, "%.1f %s found a cycle of %zu\n", now, context_.id.c_str(), c.cycle.size());
     std::vector<Member> members{me_as_member()};
     for (std::size_t k = 1; k < c.cycle.size(); ++k) {
       const kb::Term& note = k < c.notes.size() ? c.notes[k] : kb::Term::symbol("none");
@@ -339,7 +356,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     }
     episode_ = Episode{};
     episode_.members = std::move(members);
-    episode_.stuck = field_;
+    episode_.since = now;
     episode_.open = true;
     ++deadlocks_;
     propose(now);
@@ -539,13 +556,14 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     e.agreed = false;
   }
 
-  // The finder follows its episode from its own perception: resolved when it left the field it was
-  // stuck on or nothing stands in its way any more; given up when it lost its order; the plan out
+  // The finder follows its episode from its own perception: resolved when it came nearer to its next
+  // place or nothing stands in its way any more; given up when it lost its order; the plan out
   // replaced by the next when it has not freed the finder in kAttemptSeconds.
   void follow_episode(double now) {
     Episode& e = episode_;
     if (!e.open) return;
-    if (!(field_ == e.stuck) || !probes_.waits_for()) {
+    if (progress_at_ > e.since || !probes_.waits_for()) {
+      if (dbg()) std::fprintf(stderr, "%.1f %s episode ended\n", now, context_.id.c_str());
       if (e.ever_agreed) ++resolved_;
       end_plan(now);
       e.open = false;
@@ -722,7 +740,14 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   // --- The contract net ------------------------------------------------------------------------------
 
   // Every message goes out through the agent's WIF: tell(Receiver, acl(...)), one per receiver.
-  void send(const Message& m, double) {
+  static bool dbg() {
+    static const bool on = std::getenv("INTERRAP_DEBUG_CC") != nullptr;
+    return on;
+  }
+  void send(const Message& m, double now) {
+    if (dbg() && !cooperation::is_contract_net_message(m) &&
+        !(m.content.is_compound() && m.content.functor().name() == "probe"))
+      std::fprintf(stderr, "%.1f %s\n", now, cooperation::to_string(m).c_str());
     const kb::Term acl = cooperation::to_term(m);
     for (const std::string& r : m.receivers)
       context_.bbc.send_message(kb::Term::compound("tell", {kb::Term::symbol(r), acl}));
@@ -766,7 +791,9 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   bool yielding_ = false;              // committed to make way when the last cycle ended
   // The way ahead.
   Cell field_{-1, -1};
-  double still_since_ = 0.0;
+  bool had_order_ = false, loaded_ = false;
+  std::size_t best_left_ = 0;  // the fewest fields its route had left on this leg
+  double progress_at_ = 0.0;   // when it had
   std::vector<Cell> route_;
   double route_at_ = -1.0;
   double asked_at_ = -1e9;
