@@ -303,6 +303,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     bool agreed = false, ever_agreed = false;
     std::vector<std::string> tried;  // yielders tried at this level
     std::vector<int> refused;        // yield fields a yielder found occupied
+    std::vector<std::string> committed_elsewhere;  // members that make way in another joint plan
     int level = 0;
     bool open = false;
   };
@@ -427,7 +428,10 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     };
     for (std::size_t y = 0; y < e.members.size(); ++y) {
       const Member& yielder = e.members[y];
-      if (std::find(e.tried.begin(), e.tried.end(), yielder.name) != e.tried.end()) continue;
+      if (std::find(e.tried.begin(), e.tried.end(), yielder.name) != e.tried.end() ||
+          std::find(e.committed_elsewhere.begin(), e.committed_elsewhere.end(), yielder.name) !=
+              e.committed_elsewhere.end())
+        continue;
       // The passer: a member with an order, the one nearest to the yielder (ties by name).
       std::optional<std::size_t> passer;
       std::vector<int> route;
@@ -495,13 +499,11 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     Episode& e = episode_;
     e.requested_at = now;
     if (e.plan.yielder == context_.id) {
-      if (!refusal(e.plan, e.conversation)) {
+      if (const std::optional<kb::Term> why = refusal(e.plan, e.conversation)) {
+        refused(*why, now);
+      } else {
         commit_yield(e.plan, e.conversation, now);
         agreed(now);
-      } else {
-        ++refused_;
-        e.conversation.clear();
-        propose(now);
       }
       return;
     }
@@ -514,6 +516,21 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     m.reply_by = now + kAttemptSeconds;
     m.content = e.plan.to_term();
     transport_.send(std::move(m), now);
+  }
+
+  // The yielder refused the plan out, saying why: the next plan. Occupied: that field is out for this
+  // episode; committed to another joint plan: that member is, until the next plan after
+  // kAttemptSeconds.
+  void refused(const kb::Term& why, double now) {
+    Episode& e = episode_;
+    ++refused_;
+    if (is_compound(why, "occupied", 1)) {
+      if (const std::optional<Cell> taken = cell_of(why.arguments()[0])) e.refused.push_back(node(*taken));
+    } else {
+      e.committed_elsewhere.push_back(e.plan.yielder);
+    }
+    e.conversation.clear();
+    propose(now);
   }
 
   // The yielder agreed: the passers commit, this agent as one of them directly, the others told.
@@ -578,6 +595,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     if (now - e.attempt_since > kAttemptSeconds) {
       if (!e.conversation.empty()) ++failed_;
       end_plan(now);
+      e.committed_elsewhere.clear();
       propose(now);
     } else if (!e.conversation.empty() && !e.agreed && now - e.requested_at >= kRequestSeconds) {
       request(now);  // the request or its answer was lost
@@ -617,13 +635,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     if (m.performative == Performative::refuse && is_compound(c, "joint_plan_refused", 2)) {
       Episode& e = episode_;
       if (!e.open || m.conversation_id != e.conversation) return;
-      ++refused_;
-      if (const std::optional<Cell> taken = cell_of(c.arguments()[1].is_compound() && c.arguments()[1].arity() == 1
-                                                        ? c.arguments()[1].arguments()[0]
-                                                        : kb::Term::symbol("none")))
-        e.refused.push_back(node(*taken));
-      e.conversation.clear();
-      propose(now);
+      refused(c.arguments()[1], now);
       return;
     }
     const std::optional<JointPlan> plan = JointPlan::from_term(c);
