@@ -45,7 +45,9 @@ constexpr double kAttemptSeconds = 45.0;
 constexpr double kRequestSeconds = 6.0;
 constexpr int kMaxEscalation = 3;
 constexpr double kCommitmentSeconds = 60.0;
-// A robot that sees something ahead but not whom (KHEPERA) asks the fleet who stands there this often.
+// A forklift that waits holds its PBC's goals for this long at most, unless a joint plan is under way.
+constexpr double kWaitHoldSeconds = 60.0;
+// A forklift that cannot name what is in its way (KHEPERA) asks the fleet who stands there this often.
 constexpr double kAskSeconds = 5.0;
 // The route a waiting forklift tells with its probes: its next fields, enough for a yield field off it.
 constexpr std::size_t kToldRouteFields = 12;
@@ -211,19 +213,20 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       probes_.set_note(
           kb::Term::compound("note", {cell_term(*me), kb::Term::compound(kb::Symbol::intern("route"), told)}));
       const std::vector<Cell> way = fields_in_the_way(*me);
+      std::optional<std::string> seen;
       int best = -1;
       for (const auto& [id, c] : planner_.forklifts_seen()) {
         for (std::size_t k = 0; k < way.size(); ++k) {
           if (c == way[k] && (best < 0 || static_cast<int>(k) < best)) {
             best = static_cast<int>(k);
-            blocker = id;
+            seen = id;
           }
         }
       }
-      if (!blocker && planner_.object_in_front()) {
-        // Something ahead the sensors cannot name: who stands there says so (in_the_way), asked again
-        // every kAskSeconds.
-        if (now - in_the_way_at_ <= 2.0 * kAskSeconds) blocker = in_the_way_;
+      if (!seen) {
+        // Nobody it can name in the way (a KHEPERA robot's sensors see a robot, not which; or what holds
+        // it up is further on): who stands there says so (in_the_way), asked every kAskSeconds.
+        if (now - in_the_way_at_ <= 2.0 * kAskSeconds) seen = in_the_way_;
         if (now - asked_at_ >= kAskSeconds) {
           asked_at_ = now;
           std::vector<kb::Term> fields;
@@ -234,11 +237,22 @@ class ForksContractorLayer final : public ForksCooperationLayer {
           ask.sender = context_.id;
           ask.receivers = fleet_;
           ask.conversation_id = "way:" + context_.id;
-          ask.content = kb::Term::compound(
-              "blocked_at", {kb::Term::symbol(context_.id), kb::Term::compound(kb::Symbol::intern("path"), fields)});
+          ask.content = kb::Term::compound("blocked_at", {kb::Term::symbol(context_.id),
+                                                          kb::Term::compound(kb::Symbol::intern("path"), fields)});
           transport_.send(std::move(ask), now);
         }
       }
+      // The wait holds until the forklift gets on, or nobody has been seen in its way for 2 kAskSeconds:
+      // perception flickers (a KHEPERA robot's sensors, a forklift seen at the edge of the range).
+      if (seen) {
+        blocker_ = seen;
+        confirmed_at_ = now;
+      } else if (blocker_ && now - confirmed_at_ > 2.0 * kAskSeconds) {
+        blocker_.reset();
+      }
+      blocker = blocker_;
+    } else {
+      blocker_.reset();
     }
     if (!blocker) probes_.set_note(std::nullopt);
     if (dbg() && blocker != probes_.waits_for())
@@ -736,12 +750,11 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   }
 
   // The PBC holds its goals while the agent is in a deadlock as it knows it: it found one, it is
-  // committed to a joint plan, or it waits for a forklift that waits for it.
-  void hold(double) {
-    const std::optional<std::string>& w = probes_.waits_for();
-    const std::vector<std::string> waiters = w ? probes_.waited_by() : std::vector<std::string>{};
+  // committed to a joint plan, or it waits for a forklift in its way (for kWaitHoldSeconds at most:
+  // what it waits for may have crashed, and then its own plans must find a way round or give up).
+  void hold(double now) {
     const bool held = episode_.open || !commitments_.empty() ||
-                      (w && std::find(waiters.begin(), waiters.end(), *w) != waiters.end());
+                      (probes_.waits_for() && now - progress_at_ < kStuckSeconds + kWaitHoldSeconds);
     if (held == held_) return;
     held_ = held;
     planner_.hold_goals(held);
@@ -809,6 +822,8 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   std::vector<Cell> route_;
   double route_at_ = -1.0;
   double asked_at_ = -1e9;
+  std::optional<std::string> blocker_;  // whom it waits for
+  double confirmed_at_ = 0.0;           // when it last saw or heard that one was in its way
   std::optional<std::string> in_the_way_;
   double in_the_way_at_ = -1e9;
   std::vector<std::string> told_idle_;

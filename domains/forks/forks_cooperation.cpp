@@ -1,6 +1,7 @@
 #include "domains/forks/forks_cooperation.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <optional>
 #include <string>
@@ -221,7 +222,7 @@ class DeadlockObserver {
     return false;
   }
 
-  void follow(double) {
+  void follow(double now) {
     for (Episode& e : episodes_) {
       bool free = true, abandoned = false;
       for (Member& m : e.members) {
@@ -244,6 +245,13 @@ class DeadlockObserver {
         }
       }
       if (abandoned) {
+        if (std::getenv("INTERRAP_DEBUG_CC") != nullptr) {
+          std::fprintf(stderr, "%.1f observer: unresolved episode since %.1f:", now, e.since);
+          for (const Member& m : e.members)
+            std::fprintf(stderr, " %s(%d,%d)%s%s", office_.agent_id(m.agent).c_str(), m.cell.x, m.cell.y,
+                         m.busy ? " busy" : "", office_.agent_crashed(m.agent) ? " crashed" : "");
+          std::fprintf(stderr, "\n");
+        }
         ++unresolved_;
         e.members.clear();
       } else if (free) {
