@@ -77,7 +77,8 @@ void WaitForProbes::send_probe(const std::string& initiator, std::int64_t sequen
   m.sender = name_;
   m.receivers = {*waits_for_};
   m.conversation_id = "probe:" + initiator + "#" + std::to_string(sequence);
-  const bool noted = std::any_of(notes.begin(), notes.end(), [](const kb::Term& n) { return n != no_note(); });
+  const bool noted =
+      std::any_of(notes.begin(), notes.end(), [](const kb::Term& n) { return n != no_note(); });
   std::vector<kb::Term> args{kb::Term::symbol(initiator), kb::Term::integer(sequence),
                              kb::Term::compound(kb::Symbol::intern("path"), path)};
   if (noted) args.push_back(kb::Term::compound(kb::Symbol::intern("notes"), notes));

@@ -261,7 +261,8 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
       if (!goal.is_compound() || goal.functor().name() != "treat_order" || goal.arity() != 4) continue;
       const auto a = goal.arguments();
       // With its box on the forks it drives to the destination, else to the source.
-      const bool loaded = world().contains(kb::Symbol::intern("carrying"), std::array<kb::Term, 2>{a[0], a[1]});
+      const bool loaded =
+          world().contains(kb::Symbol::intern("carrying"), std::array<kb::Term, 2>{a[0], a[1]});
       const GridRoute route = route_to(*me, loaded ? a[3] : a[2]);
       if (route) out.assign(route.cells.begin() + 1, route.cells.end());
       break;

@@ -1,7 +1,6 @@
 #include "domains/forks/forks_contractor.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <optional>
@@ -52,13 +51,16 @@ constexpr double kAskSeconds = 5.0;
 // The route a waiting forklift tells with its probes: its next fields, enough for a yield field off it.
 constexpr std::size_t kToldRouteFields = 12;
 
-kb::Term cell_term(Cell c) { return kb::Term::compound("cell", {kb::Term::integer(c.x), kb::Term::integer(c.y)}); }
+kb::Term cell_term(Cell c) {
+  return kb::Term::compound("cell", {kb::Term::integer(c.x), kb::Term::integer(c.y)});
+}
 
 std::optional<Cell> cell_of(const kb::Term& t) {
   if (!t.is_compound() || t.functor().name() != "cell" || t.arity() != 2 || !t.arguments()[0].is_integer() ||
       !t.arguments()[1].is_integer())
     return std::nullopt;
-  return Cell{static_cast<int>(t.arguments()[0].as_integer()), static_cast<int>(t.arguments()[1].as_integer())};
+  return Cell{static_cast<int>(t.arguments()[0].as_integer()),
+              static_cast<int>(t.arguments()[1].as_integer())};
 }
 
 bool is_compound(const kb::Term& t, std::string_view functor, std::size_t arity) {
@@ -210,8 +212,8 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       std::vector<kb::Term> told;
       for (std::size_t k = 0; k < route_.size() && k < kToldRouteFields; ++k)
         told.push_back(cell_term(route_[k]));
-      probes_.set_note(
-          kb::Term::compound("note", {cell_term(*me), kb::Term::compound(kb::Symbol::intern("route"), told)}));
+      probes_.set_note(kb::Term::compound(
+          "note", {cell_term(*me), kb::Term::compound(kb::Symbol::intern("route"), told)}));
       const std::vector<Cell> way = fields_in_the_way(*me);
       std::optional<std::string> seen;
       int best = -1;
@@ -237,8 +239,9 @@ class ForksContractorLayer final : public ForksCooperationLayer {
           ask.sender = context_.id;
           ask.receivers = fleet_;
           ask.conversation_id = "way:" + context_.id;
-          ask.content = kb::Term::compound("blocked_at", {kb::Term::symbol(context_.id),
-                                                          kb::Term::compound(kb::Symbol::intern("path"), fields)});
+          ask.content = kb::Term::compound(
+              "blocked_at",
+              {kb::Term::symbol(context_.id), kb::Term::compound(kb::Symbol::intern("path"), fields)});
           transport_.send(std::move(ask), now);
         }
       }
@@ -255,9 +258,6 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       blocker_.reset();
     }
     if (!blocker) probes_.set_note(std::nullopt);
-    if (dbg() && blocker != probes_.waits_for())
-      std::fprintf(stderr, "%.1f %s at (%d,%d) waits for %s\n", now, context_.id.c_str(), me->x, me->y,
-                   blocker ? blocker->c_str() : "nobody");
     probes_.wait_for(blocker, now);
   }
 
@@ -302,8 +302,8 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   struct Member {
     std::string name;
     Cell cell;
-    bool busy = true;         // it has an order (every forklift that waits has)
-    std::vector<int> route;   // the fields it told it still drives, as nodes
+    bool busy = true;        // it has an order (every forklift that waits has)
+    std::vector<int> route;  // the fields it told it still drives, as nodes
   };
 
   // A deadlock this forklift found: the cycle its probe went round, or its wait for a forklift without
@@ -315,8 +315,8 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     JointPlan plan;
     double attempt_since = 0.0, requested_at = 0.0;
     bool agreed = false, ever_agreed = false;
-    std::vector<std::string> tried;  // yielders tried at this level
-    std::vector<int> refused;        // yield fields a yielder found occupied
+    std::vector<std::string> tried;                // yielders tried at this level
+    std::vector<int> refused;                      // yield fields a yielder found occupied
     std::vector<std::string> committed_elsewhere;  // members that make way in another joint plan
     int level = 0;
     bool open = false;
@@ -340,11 +340,11 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   }
 
   void cycle_found(const WaitCycle& c, double now) {
-    if (dbg()) std::fprintf(stderr, "%.1f %s found a cycle of %zu\n", now, context_.id.c_str(), c.cycle.size());
     std::vector<Member> members{me_as_member()};
     for (std::size_t k = 1; k < c.cycle.size(); ++k) {
       const kb::Term& note = k < c.notes.size() ? c.notes[k] : kb::Term::symbol("none");
-      if (!is_compound(note, "note", 2)) return;  // a member that said nothing of itself: wait for the next probe
+      if (!is_compound(note, "note", 2))
+        return;  // a member that said nothing of itself: wait for the next probe
       const std::optional<Cell> at = cell_of(note.arguments()[0]);
       if (!at || !note.arguments()[1].is_compound()) return;
       Member m{c.cycle[k], *at, true, {}};
@@ -394,7 +394,9 @@ class ForksContractorLayer final : public ForksCooperationLayer {
 
   bool try_plan(double now) {
     Episode& e = episode_;
-    const NeighbourFunction neighbours = [this](int from, std::vector<int>& out) { neighbours_of(from, out); };
+    const NeighbourFunction neighbours = [this](int from, std::vector<int>& out) {
+      neighbours_of(from, out);
+    };
     // Who stands where, as this agent believes: the members where they said they are, the forklifts it
     // sees where it sees them (-1 nobody, -2 more than one, else the index into `who`).
     std::vector<std::pair<std::string, int>> who;
@@ -450,12 +452,14 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       std::optional<std::size_t> passer;
       std::vector<int> route;
       const auto d = [&](std::size_t a) {
-        return std::abs(e.members[a].cell.x - yielder.cell.x) + std::abs(e.members[a].cell.y - yielder.cell.y);
+        return std::abs(e.members[a].cell.x - yielder.cell.x) +
+               std::abs(e.members[a].cell.y - yielder.cell.y);
       };
       for (std::size_t p = 0; p < e.members.size(); ++p) {
         if (p == y || !e.members[p].busy) continue;
         route.insert(route.end(), e.members[p].route.begin(), e.members[p].route.end());
-        if (!passer || d(p) < d(*passer) || (d(p) == d(*passer) && e.members[p].name < e.members[*passer].name))
+        if (!passer || d(p) < d(*passer) ||
+            (d(p) == d(*passer) && e.members[p].name < e.members[*passer].name))
           passer = p;
       }
       if (!passer) continue;
@@ -479,7 +483,8 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       route.insert(route.end(), near.begin(), near.end());
       std::vector<int> blocked = e.refused;
       for (std::size_t k = 0; k < who.size(); ++k) {
-        if (who[k].first != yielder.name && who[k].first != e.members[*passer].name) blocked.push_back(who[k].second);
+        if (who[k].first != yielder.name && who[k].first != e.members[*passer].name)
+          blocked.push_back(who[k].second);
       }
       yielder_index = y;
       const bool idle = !yielder.busy;
@@ -594,7 +599,6 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     Episode& e = episode_;
     if (!e.open) return;
     if (progress_at_ > e.since || !probes_.waits_for()) {
-      if (dbg()) std::fprintf(stderr, "%.1f %s episode ended\n", now, context_.id.c_str());
       if (e.ever_agreed) ++resolved_;
       end_plan(now);
       e.open = false;
@@ -641,7 +645,8 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       }
       return;
     }
-    if (m.performative == Performative::inform && is_compound(c, "in_the_way", 2) && c.arguments()[0].is_symbol()) {
+    if (m.performative == Performative::inform && is_compound(c, "in_the_way", 2) &&
+        c.arguments()[0].is_symbol()) {
       in_the_way_ = std::string(c.arguments()[0].as_symbol().name());
       in_the_way_at_ = now;
       return;
@@ -663,7 +668,8 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       }
       commit_yield(*plan, m.conversation_id, now);
       transport_.send(make_reply(m, Performative::agree, context_.id, c), now);
-    } else if (m.performative == Performative::agree && episode_.open && m.conversation_id == episode_.conversation) {
+    } else if (m.performative == Performative::agree && episode_.open &&
+               m.conversation_id == episode_.conversation) {
       agreed(now);
     } else if (m.performative == Performative::inform) {
       commit_pass(*plan, m.conversation_id, now);
@@ -701,9 +707,10 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   void commit_yield(const JointPlan& plan, const std::string& conversation, double now) {
     if (holds(conversation)) return;  // a request again: its answer was lost
     retract_yields();
-    const kb::Term fact = kb::Term::compound(
-        "committed", {kb::Term::symbol(context_.id), kb::Term::compound("yield", {cell_term(cell(plan.yield.node))}),
-                      kb::Term::symbol(plan.passer), kb::Term::string(conversation)});
+    const kb::Term fact =
+        kb::Term::compound("committed", {kb::Term::symbol(context_.id),
+                                         kb::Term::compound("yield", {cell_term(cell(plan.yield.node))}),
+                                         kb::Term::symbol(plan.passer), kb::Term::string(conversation)});
     social().assert_fact(fact);
     commitments_.push_back({fact, conversation, now + kCommitmentSeconds, true});
     planner_.make_way(cell(plan.yield.node));
@@ -765,14 +772,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   // --- The contract net ------------------------------------------------------------------------------
 
   // Every message goes out through the agent's WIF: tell(Receiver, acl(...)), one per receiver.
-  static bool dbg() {
-    static const bool on = std::getenv("INTERRAP_DEBUG_CC") != nullptr;
-    return on;
-  }
-  void send(const Message& m, double now) {
-    if (dbg() && !cooperation::is_contract_net_message(m) &&
-        !(m.content.is_compound() && m.content.functor().name() == "probe"))
-      std::fprintf(stderr, "%.1f %s\n", now, cooperation::to_string(m).c_str());
+  void send(const Message& m, double) {
     const kb::Term acl = cooperation::to_term(m);
     for (const std::string& r : m.receivers)
       context_.bbc.send_message(kb::Term::compound("tell", {kb::Term::symbol(r), acl}));
@@ -806,14 +806,14 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   ContractNetContractor contractor_;
   WaitForProbes probes_;
   int width_;
-  std::vector<int> access_nodes_;   // the fields that serve a shelf or truck
-  std::vector<std::string> fleet_;  // the other forklifts of the dock
+  std::vector<int> access_nodes_;                        // the fields that serve a shelf or truck
+  std::vector<std::string> fleet_;                       // the other forklifts of the dock
   std::vector<std::pair<std::string, kb::Term>> heard_;  // (sender, acl) messages of this cycle
   std::vector<Delivery> others_;                         // messages of other protocols than the contract net
-  std::vector<std::string> no_order_;  // awards that came without their order
-  std::vector<std::string> done_;      // orders whose box arrived
-  std::uint64_t malformed_ = 0;        // acl terms that were no message, or claimed another sender
-  bool yielding_ = false;              // committed to make way when the last cycle ended
+  std::vector<std::string> no_order_;                    // awards that came without their order
+  std::vector<std::string> done_;                        // orders whose box arrived
+  std::uint64_t malformed_ = 0;  // acl terms that were no message, or claimed another sender
+  bool yielding_ = false;        // committed to make way when the last cycle ended
   // The way ahead.
   Cell field_{-1, -1};
   bool had_order_ = false, loaded_ = false;

@@ -1,7 +1,6 @@
 #include "domains/forks/forks_cooperation.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <cstdlib>
 #include <optional>
 #include <string>
@@ -216,13 +215,14 @@ class DeadlockObserver {
   bool delivered_since(std::size_t agent, double since) const {
     for (std::size_t i = 0; i < office_.order_count(); ++i) {
       const domains::OrderRecord& r = office_.order(i);
-      if (r.state == domains::OrderState::done && r.forklift == office_.agent_id(agent) && r.finished >= since)
+      if (r.state == domains::OrderState::done && r.forklift == office_.agent_id(agent) &&
+          r.finished >= since)
         return true;
     }
     return false;
   }
 
-  void follow(double now) {
+  void follow(double) {
     for (Episode& e : episodes_) {
       bool free = true, abandoned = false;
       for (Member& m : e.members) {
@@ -245,13 +245,6 @@ class DeadlockObserver {
         }
       }
       if (abandoned) {
-        if (std::getenv("INTERRAP_DEBUG_CC") != nullptr) {
-          std::fprintf(stderr, "%.1f observer: unresolved episode since %.1f:", now, e.since);
-          for (const Member& m : e.members)
-            std::fprintf(stderr, " %s(%d,%d)%s%s", office_.agent_id(m.agent).c_str(), m.cell.x, m.cell.y,
-                         m.busy ? " busy" : "", office_.agent_crashed(m.agent) ? " crashed" : "");
-          std::fprintf(stderr, "\n");
-        }
         ++unresolved_;
         e.members.clear();
       } else if (free) {
@@ -430,9 +423,9 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   }
 
   // Forklifts the dock gave no order (as its own records say), with no bid out and not presumed
-  // crashed: each can take one more announcement. A forklift has a bid out from the cfp the dock gave it to the
-  // answer to its round (or its refusal), as its CC counts it: a bid the manager never answers (the
-  // round closed without it) lapses as the CC's offer does.
+  // crashed: each can take one more announcement. A forklift has a bid out from the cfp the dock gave it to
+  // the answer to its round (or its refusal), as its CC counts it: a bid the manager never answers (the round
+  // closed without it) lapses as the CC's offer does.
   std::size_t free_forklifts(double now) {
     std::vector<bool> busy(office_.agent_count(), false);
     for (std::size_t a = 0; a < busy.size(); ++a) {
@@ -511,9 +504,9 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   // lapses.
   std::vector<std::vector<std::pair<std::string, double>>> open_bids_;
   std::vector<double> unanswered_since_;  // per forklift: the first cfp since it was last heard, or -1
-  double offer_lifetime_;              // the forklifts' CCs' (ContractorPolicy::offer_lifetime)
-  std::size_t first_unannounced_ = 0;  // every order before it is announced or has ended
-  bool releases_sorted_ = true;        // the orders are released in the order they are listed
+  double offer_lifetime_;                 // the forklifts' CCs' (ContractorPolicy::offer_lifetime)
+  std::size_t first_unannounced_ = 0;     // every order before it is announced or has ended
+  bool releases_sorted_ = true;           // the orders are released in the order they are listed
 };
 
 }  // namespace

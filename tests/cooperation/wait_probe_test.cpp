@@ -154,15 +154,15 @@ TEST(WaitProbeTest, TheFinderLearnsEachMembersNote) {
   m.content = kb::Term::compound(
       "probe", {kb::Term::symbol("a"), kb::Term::integer(1),
                 kb::Term::compound("path", {kb::Term::symbol("a"), kb::Term::symbol("b")}),
-                kb::Term::compound("notes", {kb::Term::compound("at", {kb::Term::integer(1)}),
-                                             kb::Term::symbol("none")})});
+                kb::Term::compound(
+                    "notes", {kb::Term::compound("at", {kb::Term::integer(1)}), kb::Term::symbol("none")})});
   EXPECT_TRUE(is_wait_probe_message(m));
   EXPECT_EQ(kb::to_string(m.content), "probe(a, 1, path(a, b), notes(at(1), none))");
   // Notes that do not match the path, one per agent, make no probe of this protocol.
-  m.content = kb::Term::compound("probe", {kb::Term::symbol("a"), kb::Term::integer(1),
-                                           kb::Term::compound("path", {kb::Term::symbol("a")}),
-                                           kb::Term::compound("notes", {kb::Term::symbol("none"),
-                                                                        kb::Term::symbol("none")})});
+  m.content = kb::Term::compound(
+      "probe",
+      {kb::Term::symbol("a"), kb::Term::integer(1), kb::Term::compound("path", {kb::Term::symbol("a")}),
+       kb::Term::compound("notes", {kb::Term::symbol("none"), kb::Term::symbol("none")})});
   EXPECT_FALSE(is_wait_probe_message(m));
 }
 
