@@ -1,6 +1,6 @@
-// Joint plans in the dock (domains/forks/forks_cooperation.h): the commitments of a joint plan in both
-// agents' social models, and a golden trace of the two-agent aisle deadlock (tests/scenarios/aisle.yaml)
-// resolved by a joint plan, as `interrap run --trace` writes it.
+// Joint plans between the forklifts' CCs (domains/forks/forks_contractor.h): the commitments of a joint
+// plan in both agents' social models, and a golden trace of the two-agent aisle deadlock
+// (tests/scenarios/aisle.yaml) resolved by a joint plan, as `interrap run --trace` writes it.
 //
 // The golden trace is tests/cooperation/golden/aisle_joint_plan.jsonl. When a change to the agents is
 // meant to change it, rewrite it and read the diff:
@@ -61,8 +61,8 @@ std::vector<std::string> commitments(const kb::Blackboard& board) {
 // When a joint plan is agreed, both agents' social models hold their commitment, and it is retracted
 // when the joint plan ends: committed(Self, yield(cell(X, Y)), Partner, Conversation) for the yielder
 // (its yield field), committed(Self, pass(cell(X, Y)), Partner, Conversation) for the passer (the field
-// the yielder leaves). The head-on deadlock is joint#1; a later conflict (f1, without an order, parked
-// in front of the bay f2 comes to) has its own joint plan, which starts after joint#1 ended.
+// the yielder leaves). The head-on deadlock is f1's joint:f1#1 (f1, the smaller name, found the cycle);
+// a later conflict has its own joint plan, which starts after joint:f1#1 ended.
 TEST(JointPlanCommitments, BothSocialModelsHoldTheCommitmentWhileTheJointPlanRuns) {
   const AisleDock dock;
   ASSERT_TRUE(dock.loaded()) << dock.diagnostics.format();
@@ -93,10 +93,10 @@ TEST(JointPlanCommitments, BothSocialModelsHoldTheCommitmentWhileTheJointPlanRun
   EXPECT_EQ(counter(summary, "joint_plans_failed"), 0.0);
   EXPECT_EQ(counter(summary, "deadlocks_unresolved"), 0.0);
 
-  const std::vector<std::string> passer{R"(committed(f1, pass(cell(8, 2)), f2, "joint#1"))"};
-  const std::vector<std::string> yielder{R"(committed(f2, yield(cell(9, 1)), f1, "joint#1"))"};
+  const std::vector<std::string> passer{R"(committed(f1, pass(cell(8, 2)), f2, "joint:f1#1"))"};
+  const std::vector<std::string> yielder{R"(committed(f2, yield(cell(9, 1)), f1, "joint:f1#1"))"};
   const auto of_first = [](const std::vector<std::string>& c) {
-    return !c.empty() && c[0].find("\"joint#1\"") != std::string::npos;
+    return !c.empty() && c[0].find("\"joint:f1#1\"") != std::string::npos;
   };
   std::optional<double> first_both, last_first, first_other, last_any;
   for (const Seen& step : seen) {
@@ -159,10 +159,9 @@ TEST_P(CrowdedDock, CooperativeAgentsLeaveNoDeadlockUnresolved) {
   const domains::RunSummary summary = simulation.run();
   EXPECT_GT(counter(summary, "deadlocks"), 0.0);
   EXPECT_EQ(counter(summary, "deadlocks_unresolved"), 0.0) << summary.to_json();
-  // Every deadlock got a joint plan, or ended before one was agreed (its forklifts got free).
-  EXPECT_GE(counter(summary, "joint_plans") + counter(summary, "deadlocks_resolved_without_plan"),
-            counter(summary, "deadlocks"))
-      << summary.to_json();
+  // Every deadlock the agents found got a joint plan; the observer saw deadlocks too.
+  EXPECT_GE(counter(summary, "joint_plans"), counter(summary, "deadlocks")) << summary.to_json();
+  EXPECT_GT(counter(summary, "deadlocks_observed"), 0.0);
   EXPECT_GT(counter(summary, "joint_plans_carried_out"), 0.0);
   EXPECT_GT(summary.orders_done, summary.orders_total / 2);
 }
@@ -215,29 +214,24 @@ TEST(JointPlanGolden, TheAisleDeadlockTraceMatchesTheGoldenFile) {
   EXPECT_EQ(number("joint_plans_failed"), 0.0) << summary;
   EXPECT_EQ(number("deadlocks_unresolved"), 0.0) << summary;
   EXPECT_EQ(number("cooperative_planning"), number("deadlocks")) << summary;
-  // The head-on joint plan in the trace: both BBCs note it (f2 makes way to field 22, (9, 1), for f1),
-  // and in the next cycle the yielder's BBC starts the yield move (make_way) that its PBC requested: the
-  // PBC hears the joint plan from the BBC's cycle that read it from the WIF, and its activation request
-  // is delivered at the start of the cycle after.
+  // The head-on joint plan in the trace: the yielder's BBC starts the yield move (make_way to field 22,
+  // (9, 1)) that its PBC requested when its CC agreed, once; the passer's does not.
   EXPECT_EQ(count(trace, "\"agent\":\"f1\",\"active\":"), count(trace, "\"agent\":\"f2\",\"active\":"));
-  std::size_t noted_f1 = 0, noted_f2 = 0, yield_moves = 0;
-  bool f2_noted_last_cycle = false;
+  std::size_t yield_moves_f1 = 0, yield_moves_f2 = 0;
   std::istringstream lines(trace);
   for (std::string line; std::getline(lines, line);) {
     const auto from = line.find("\"activated\":[");
     ASSERT_NE(from, std::string::npos) << line;
     const std::string activated = line.substr(from, line.find(']', from) - from);
-    const bool noted = activated.find("\"joint_plan_agreed(f1, f2, 22)#") != std::string::npos;
-    if (noted && line.find("\"agent\":\"f1\"") != std::string::npos) ++noted_f1;
+    if (activated.find("\"make_way(") == std::string::npos) continue;
+    if (line.find("\"agent\":\"f1\"") != std::string::npos) ++yield_moves_f1;
     if (line.find("\"agent\":\"f2\"") != std::string::npos) {
-      if (f2_noted_last_cycle && activated.find("\"make_way(9, 1)#") != std::string::npos) ++yield_moves;
-      f2_noted_last_cycle = noted;
-      if (noted) ++noted_f2;
+      EXPECT_NE(activated.find("\"make_way(9, 1)#"), std::string::npos) << line;
+      ++yield_moves_f2;
     }
   }
-  EXPECT_EQ(noted_f1, 1u);
-  EXPECT_EQ(noted_f2, 1u);
-  EXPECT_EQ(yield_moves, 1u);
+  EXPECT_EQ(yield_moves_f1, 0u);
+  EXPECT_EQ(yield_moves_f2, 1u);
 
   const std::string golden_path = source("tests/cooperation/golden/aisle_joint_plan.jsonl");
   if (const char* update = std::getenv("INTERRAP_UPDATE_GOLDEN"); update != nullptr && *update == '1')
