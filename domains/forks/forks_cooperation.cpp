@@ -308,6 +308,9 @@ class ContractNetAllocation final : public domains::OrderAllocation {
 
   void step(double now) override {
     manager_.update(now);
+    presumed_ = 0;
+    for (std::size_t a = 0; a < office_.agent_count(); ++a)
+      presumed_ += presumed_crashed(a, now) ? 1 : 0;
     // What the manager decided: a failure report or a silent contractor (crashed, or it lost the order)
     // takes the order back.
     for (const ContractEvent& e : std::exchange(events_, {})) {
@@ -403,7 +406,8 @@ class ContractNetAllocation final : public domains::OrderAllocation {
         {"cc_dropped", static_cast<double>(t.dropped)},
         {"cc_malformed", static_cast<double>(malformed_)},
         {"awards", static_cast<double>(awards)},
-        {"paths.cooperative_planning", static_cast<double>(reallocated)}};
+        {"paths.cooperative_planning", static_cast<double>(reallocated)},
+        {"forklifts_presumed_crashed", static_cast<double>(presumed_)}};
     for (auto& c : observer_.counters())
       out.push_back(std::move(c));
     return out;
@@ -504,6 +508,7 @@ class ContractNetAllocation final : public domains::OrderAllocation {
   // lapses.
   std::vector<std::vector<std::pair<std::string, double>>> open_bids_;
   std::vector<double> unanswered_since_;  // per forklift: the first cfp since it was last heard, or -1
+  std::uint64_t presumed_ = 0;            // forklifts presumed crashed at the last step
   double offer_lifetime_;                 // the forklifts' CCs' (ContractorPolicy::offer_lifetime)
   std::size_t first_unannounced_ = 0;     // every order before it is announced or has ended
   bool releases_sorted_ = true;           // the orders are released in the order they are listed

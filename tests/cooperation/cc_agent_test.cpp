@@ -11,6 +11,7 @@
 
 #include "cooperation/message.h"
 #include "cooperation/wait_graph.h"
+#include "domains/faults.h"
 #include "domains/forks/forks_agent.h"
 #include "domains/forks/forks_contractor.h"
 #include "domains/forks/forks_cooperation.h"
@@ -236,6 +237,42 @@ TEST(CcInEveryAgent, AYielderRefusesWithAReasonAndTheFinderProposesAnotherPlan) 
   EXPECT_GT(refusals, 0u);
   EXPECT_LE(static_cast<double>(refusals), counter(summary, "joint_plans_refused"));
   EXPECT_GT(followed, 0u);
+}
+
+// The dock learns of a crash from silence, not from the simulator: f2 crashes at 5 s, stops answering
+// cfps, and is presumed crashed 15 s after the first cfp it left unanswered; f1 does both orders (the
+// one f2 may have won goes to f1 when f2's contract runs out), neither lost nor done twice.
+TEST(CcInEveryAgent, TheDockPresumesASilentForkliftCrashed) {
+  const AisleDock dock;
+  ASSERT_TRUE(dock.loaded()) << dock.diagnostics.format();
+  domains::RunOptions options;
+  options.layers = domains::forks_cooperative_layers(*dock.plans);
+  options.allocation = domains::contract_net_allocation();
+  std::string error;
+  const std::optional<domains::Fault> crash =
+      domains::parse_fault_option("crash:f2@5", *dock.scenario, error);
+  ASSERT_TRUE(crash) << error;
+  options.faults.push_back(*crash);
+  options.until_time_limit = true;  // cfps keep coming only while orders wait: the dock stays open
+  domains::Simulation simulation(*dock.scenario, dock.library, options);
+  const domains::RunSummary summary = simulation.run();
+  ASSERT_EQ(summary.orders_done, 2u) << summary.to_json();
+  for (const domains::OrderRecord& order : summary.orders)
+    EXPECT_EQ(order.forklift, "f1") << order.id;
+  EXPECT_EQ(counter(summary, "forklifts_presumed_crashed"), 1.0) << summary.to_json();
+}
+
+// Without a crash nobody is presumed crashed: every forklift answers every cfp.
+TEST(CcInEveryAgent, NobodyIsPresumedCrashedWhoAnswers) {
+  const AisleDock dock;
+  ASSERT_TRUE(dock.loaded()) << dock.diagnostics.format();
+  domains::RunOptions options;
+  options.layers = domains::forks_cooperative_layers(*dock.plans);
+  options.allocation = domains::contract_net_allocation();
+  domains::Simulation simulation(*dock.scenario, dock.library, options);
+  const domains::RunSummary summary = simulation.run();
+  ASSERT_EQ(summary.orders_done, 2u) << summary.to_json();
+  EXPECT_EQ(counter(summary, "forklifts_presumed_crashed"), 0.0);
 }
 
 }  // namespace
