@@ -47,7 +47,7 @@ constexpr double kCommitmentSeconds = 60.0;
 // A forklift that waits holds its PBC's goals for this long at most, unless a joint plan is under way.
 constexpr double kWaitHoldSeconds = 60.0;
 // A forklift that cannot name what is in its way (KHEPERA) asks the fleet who stands there this often.
-constexpr double kAskSeconds = 5.0;
+constexpr double kAskSeconds = 10.0;
 // The route a waiting forklift tells with its probes: its next fields, enough for a yield field off it.
 constexpr std::size_t kToldRouteFields = 12;
 
@@ -190,6 +190,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     const std::optional<Cell> me = planner_.my_field();
     if (!me) return;
     field_ = *me;
+    if (!names_forklifts_ && !planner_.forklifts_seen().empty()) names_forklifts_ = true;
     const bool busy = planner_.has_order(), loaded = planner_.carrying();
     if (!busy || busy != had_order_ || loaded != loaded_) {
       // A new leg (an order, its box grasped): its progress starts now.
@@ -225,9 +226,10 @@ class ForksContractorLayer final : public ForksCooperationLayer {
           }
         }
       }
-      if (!seen) {
-        // Nobody it can name in the way (a KHEPERA robot's sensors see a robot, not which; or what holds
-        // it up is further on): who stands there says so (in_the_way), asked every kAskSeconds.
+      if (!seen && !names_forklifts_) {
+        // A forklift that cannot name the forklifts it sees (a KHEPERA robot's sensors see a robot, not
+        // which) asks the fleet who stands in its way; who stands there says so (in_the_way). One that
+        // sees forklifts by name (agent_at) knows those fields are free of any it could wait for.
         if (now - in_the_way_at_ <= 2.0 * kAskSeconds) seen = in_the_way_;
         if (now - asked_at_ >= kAskSeconds) {
           asked_at_ = now;
@@ -822,6 +824,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   std::vector<Cell> route_;
   double route_at_ = -1.0;
   double asked_at_ = -1e9;
+  bool names_forklifts_ = false;        // it has seen a forklift by name (agent_at)
   std::optional<std::string> blocker_;  // whom it waits for
   double confirmed_at_ = 0.0;           // when it last saw or heard that one was in its way
   std::optional<std::string> in_the_way_;
