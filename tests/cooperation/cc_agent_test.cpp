@@ -124,10 +124,11 @@ bool about_deadlocks(const Message& m) {
          f == "in_the_way";
 }
 
-// The head-on deadlock in the aisle is the agents' own: each forklift tells the other it waits for it
+// The aisle's deadlocks are the agents' own. Head-on: each forklift tells the other it waits for it
 // (through its WIF), f1's probe goes round the cycle (f1 has the smaller name), f1 proposes the joint
-// plan from what it believes and f2 agrees; when f1 is free it ends the plan. The dock sends nothing
-// about it: it only runs the contract net.
+// plan from what it believes and f2 agrees; when f1 is free it ends the plan. Later f1, without an order,
+// stands in front of the bay f2 drives to: it tells the waiting f2 it is idle, and f2 asks it to make
+// way. The dock sends nothing about either: it only runs the contract net.
 TEST(CcInEveryAgent, TheAgentsFindAndResolveTheAisleDeadlockByMessages) {
   const AisleDock dock;
   ASSERT_TRUE(dock.loaded()) << dock.diagnostics.format();
@@ -141,8 +142,8 @@ TEST(CcInEveryAgent, TheAgentsFindAndResolveTheAisleDeadlockByMessages) {
   domains::Simulation simulation(*dock.scenario, dock.library, options);
   const domains::RunSummary summary = simulation.run();
   ASSERT_EQ(summary.orders_done, 2u) << summary.to_json();
-  EXPECT_EQ(counter(summary, "deadlocks"), 1.0);
-  EXPECT_EQ(counter(summary, "joint_plans"), 1.0);
+  EXPECT_EQ(counter(summary, "deadlocks"), 2.0);
+  EXPECT_EQ(counter(summary, "joint_plans"), 2.0);
   EXPECT_EQ(counter(summary, "joint_plans_refused"), 0.0);
   EXPECT_EQ(counter(summary, "deadlocks_unresolved"), 0.0);
   EXPECT_GE(counter(summary, "probes"), 1.0);
@@ -151,11 +152,16 @@ TEST(CcInEveryAgent, TheAgentsFindAndResolveTheAisleDeadlockByMessages) {
   const auto has = [](const std::vector<std::string>& lines, const std::string& line) {
     return std::find(lines.begin(), lines.end(), line) != lines.end();
   };
-  EXPECT_TRUE(has(f1, "inform f2 waiting_for(f2, f1)")) << ::testing::PrintToString(f1);
+  EXPECT_TRUE(has(f1, "inform f2 waiting_for(f2, f1)")) << ::testing::PrintToString(f1) << "\n"
+                                                        << ::testing::PrintToString(f2);
   EXPECT_TRUE(has(f2, "inform f1 waiting_for(f1, f2)")) << ::testing::PrintToString(f2);
   EXPECT_TRUE(has(f2, "request f1 joint_plan(f1, f2, 22, path(34, 35, 22))")) << ::testing::PrintToString(f2);
   EXPECT_TRUE(has(f1, "agree f2 joint_plan(f1, f2, 22, path(34, 35, 22))")) << ::testing::PrintToString(f1);
   EXPECT_TRUE(has(f2, "cancel f1 joint_plan(f1, f2, 22, path(34, 35, 22))")) << ::testing::PrintToString(f2);
+  EXPECT_TRUE(has(f2, "inform f1 idle(f1, cell(11, 2))")) << ::testing::PrintToString(f2);
+  EXPECT_TRUE(has(f1, "request f2 joint_plan(f2, f1, 24, path(37, 24))")) << ::testing::PrintToString(f1);
+  EXPECT_TRUE(has(f2, "agree f1 joint_plan(f2, f1, 24, path(37, 24))")) << ::testing::PrintToString(f2);
+  EXPECT_TRUE(has(f1, "cancel f2 joint_plan(f2, f1, 24, path(37, 24))")) << ::testing::PrintToString(f1);
   for (const auto& [agent, messages] : heard) {
     for (const Message& m : messages) {
       if (m.sender == "dock") {

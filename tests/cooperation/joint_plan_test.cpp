@@ -211,27 +211,26 @@ TEST(JointPlanGolden, TheAisleDeadlockTraceMatchesTheGoldenFile) {
   EXPECT_EQ(number("orders_done"), 2.0) << summary;
   EXPECT_GE(number("deadlocks"), 1.0) << summary;
   EXPECT_EQ(number("joint_plans"), number("deadlocks")) << summary;
+  EXPECT_EQ(number("deadlocks"), 2.0) << summary;
   EXPECT_EQ(number("joint_plans_failed"), 0.0) << summary;
   EXPECT_EQ(number("deadlocks_unresolved"), 0.0) << summary;
   EXPECT_EQ(number("cooperative_planning"), number("deadlocks")) << summary;
-  // The head-on joint plan in the trace: the yielder's BBC starts the yield move (make_way to field 22,
-  // (9, 1)) that its PBC requested when its CC agreed, once; the passer's does not.
+  // The joint plans in the trace: the yielder's BBC starts the yield move (make_way) that its PBC
+  // requested when its CC agreed, once per plan: f2 to field 22, (9, 1), for the head-on deadlock; f1,
+  // idle, to field 24, (11, 1), out of f2's way to the bay.
   EXPECT_EQ(count(trace, "\"agent\":\"f1\",\"active\":"), count(trace, "\"agent\":\"f2\",\"active\":"));
-  std::size_t yield_moves_f1 = 0, yield_moves_f2 = 0;
+  std::vector<std::string> yield_moves;
   std::istringstream lines(trace);
   for (std::string line; std::getline(lines, line);) {
     const auto from = line.find("\"activated\":[");
     ASSERT_NE(from, std::string::npos) << line;
     const std::string activated = line.substr(from, line.find(']', from) - from);
-    if (activated.find("\"make_way(") == std::string::npos) continue;
-    if (line.find("\"agent\":\"f1\"") != std::string::npos) ++yield_moves_f1;
-    if (line.find("\"agent\":\"f2\"") != std::string::npos) {
-      EXPECT_NE(activated.find("\"make_way(9, 1)#"), std::string::npos) << line;
-      ++yield_moves_f2;
-    }
+    const auto at = activated.find("\"make_way(");
+    if (at == std::string::npos) continue;
+    const std::string agent = line.find("\"agent\":\"f1\"") != std::string::npos ? "f1" : "f2";
+    yield_moves.push_back(agent + " " + activated.substr(at + 1, activated.find('#', at) - at - 1));
   }
-  EXPECT_EQ(yield_moves_f1, 0u);
-  EXPECT_EQ(yield_moves_f2, 1u);
+  EXPECT_EQ(yield_moves, (std::vector<std::string>{"f2 make_way(9, 1)", "f1 make_way(11, 1)"}));
 
   const std::string golden_path = source("tests/cooperation/golden/aisle_joint_plan.jsonl");
   if (const char* update = std::getenv("INTERRAP_UPDATE_GOLDEN"); update != nullptr && *update == '1')
