@@ -203,7 +203,8 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     if (busy && now - route_at_ >= 1.0) {
       route_ = planner_.order_route();
       route_at_ = now;
-      if (route_.size() < best_left_) {
+      // On the field that serves its place (no route left) it is taking or putting the box, not held up.
+      if (route_.size() < best_left_ || route_.empty()) {
         best_left_ = route_.size();
         progress_at_ = now;
       }
@@ -230,7 +231,16 @@ class ForksContractorLayer final : public ForksCooperationLayer {
         // A forklift that cannot name the forklifts it sees (a KHEPERA robot's sensors see a robot, not
         // which) asks the fleet who stands in its way; who stands there says so (in_the_way). One that
         // sees forklifts by name (agent_at) knows those fields are free of any it could wait for.
-        if (now - in_the_way_at_ <= 2.0 * kAskSeconds) seen = in_the_way_;
+        int nearest = -1;
+        for (const Answer& a : answers_) {
+          if (now - a.at > 2.0 * kAskSeconds) continue;
+          for (std::size_t k = 0; k < way.size(); ++k) {
+            if (a.cell == way[k] && (nearest < 0 || static_cast<int>(k) < nearest)) {
+              nearest = static_cast<int>(k);
+              seen = a.name;
+            }
+          }
+        }
         if (now - asked_at_ >= kAskSeconds) {
           asked_at_ = now;
           std::vector<kb::Term> fields;
@@ -400,13 +410,19 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       neighbours_of(from, out);
     };
     // Who stands where, as this agent believes: the members where they said they are, the forklifts it
-    // sees where it sees them (-1 nobody, -2 more than one, else the index into `who`).
+    // sees where it sees them, those that answered its question where they said (-1 nobody, -2 more
+    // than one, else the index into `who`).
     std::vector<std::pair<std::string, int>> who;
     for (const Member& m : e.members)
       who.emplace_back(m.name, node(m.cell));
     for (const auto& [id, c] : planner_.forklifts_seen()) {
       if (std::none_of(who.begin(), who.end(), [&](const auto& w) { return w.first == id; }))
         who.emplace_back(id, node(c));
+    }
+    for (const Answer& a : answers_) {
+      if (now - a.at <= 2.0 * kAskSeconds &&
+          std::none_of(who.begin(), who.end(), [&](const auto& w) { return w.first == a.name; }))
+        who.emplace_back(a.name, node(a.cell));
     }
     const int size = width_ * context_.scenario.height;
     std::vector<int> standing(static_cast<std::size_t>(size), -1);
@@ -649,8 +665,12 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     }
     if (m.performative == Performative::inform && is_compound(c, "in_the_way", 2) &&
         c.arguments()[0].is_symbol()) {
-      in_the_way_ = std::string(c.arguments()[0].as_symbol().name());
-      in_the_way_at_ = now;
+      // Who stands where, as it said: the blocker, and a field the yield paths keep clear of.
+      const std::optional<Cell> at = cell_of(c.arguments()[1]);
+      if (!at) return;
+      const std::string who(c.arguments()[0].as_symbol().name());
+      std::erase_if(answers_, [&](const Answer& a) { return a.name == who; });
+      answers_.push_back({who, *at, now});
       return;
     }
     if (m.performative == Performative::refuse && is_compound(c, "joint_plan_refused", 2)) {
@@ -827,8 +847,13 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   bool names_forklifts_ = false;        // it has seen a forklift by name (agent_at)
   std::optional<std::string> blocker_;  // whom it waits for
   double confirmed_at_ = 0.0;           // when it last saw or heard that one was in its way
-  std::optional<std::string> in_the_way_;
-  double in_the_way_at_ = -1e9;
+  // The answers to its question who stands in its way: who said it stands where, and when.
+  struct Answer {
+    std::string name;
+    Cell cell;
+    double at = 0.0;
+  };
+  std::vector<Answer> answers_;
   std::vector<std::string> told_idle_;
   // Deadlocks and joint plans.
   Episode episode_;
