@@ -44,6 +44,10 @@ constexpr double kAttemptSeconds = 45.0;
 constexpr double kRequestSeconds = 6.0;
 constexpr int kMaxEscalation = 3;
 constexpr double kCommitmentSeconds = 60.0;
+// After kMaxFailedPlans joint plans that did not free it, a finder leaves the deadlock for
+// kQuietSeconds.
+constexpr int kMaxFailedPlans = 3;
+constexpr double kQuietSeconds = 90.0;
 // A forklift that waits holds its PBC's goals for this long at most, unless a joint plan is under way.
 constexpr double kWaitHoldSeconds = 60.0;
 // A forklift that cannot name what is in its way (KHEPERA) asks the fleet who stands there this often.
@@ -273,11 +277,14 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     probes_.wait_for(blocker, now);
   }
 
-  // The fields a forklift on `me` is blocked by: the one it faces, the one after, the next two of its
-  // route.
+  // The fields a forklift on `me` is blocked by: the one it faces and the one after, the next two of
+  // its route.
   std::vector<Cell> fields_in_the_way(Cell me) const {
+    // The fields ahead only while it faces along its route: a KHEPERA robot may face away from it (the
+    // way it last drove), and what stands behind its route is not in its way.
     std::vector<Cell> way;
-    if (const std::optional<Heading> h = planner_.my_heading()) {
+    const std::optional<Heading> h = planner_.my_heading();
+    if (h && (route_.empty() || route_.front() == step(me, *h))) {
       way.push_back(step(me, *h));
       way.push_back(step(way.back(), *h));
     }
@@ -331,6 +338,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     std::vector<int> refused;                      // yield fields a yielder found occupied
     std::vector<std::string> committed_elsewhere;  // members that make way in another joint plan
     int level = 0;
+    int failures = 0;  // plans that did not free the finder in their time
     bool open = false;
   };
 
@@ -369,6 +377,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   }
 
   void open_episode(std::vector<Member> members, double now) {
+    if (now < quiet_until_) return;
     if (episode_.open) {
       // A deadlock found again while it is worked on: what the members said is newer.
       for (Member& m : members) {
@@ -629,7 +638,19 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       return;
     }
     if (now - e.attempt_since > kAttemptSeconds) {
-      if (!e.conversation.empty()) ++failed_;
+      if (!e.conversation.empty()) {
+        ++failed_;
+        if (++e.failures >= kMaxFailedPlans) {
+          // Joint plans do not free it: what holds it up is not what it believes. It stops working on
+          // the deadlock for kQuietSeconds, its goals no longer held, so its own plans may find a way
+          // or give the order up for another forklift to do.
+          ++given_up_;
+          end_plan(now);
+          e.open = false;
+          quiet_until_ = now + kQuietSeconds;
+          return;
+        }
+      }
       end_plan(now);
       e.committed_elsewhere.clear();
       propose(now);
@@ -857,6 +878,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   std::vector<std::string> told_idle_;
   // Deadlocks and joint plans.
   Episode episode_;
+  double quiet_until_ = -1.0;  // no deadlock is worked on before (after joint plans that did not work)
   std::vector<Commitment> commitments_;
   bool held_ = false;
   std::uint64_t deadlocks_ = 0, joint_plans_ = 0, refused_ = 0, failed_ = 0, resolved_ = 0, given_up_ = 0;
