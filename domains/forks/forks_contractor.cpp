@@ -193,6 +193,11 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   void watch_the_way(double now) {
     const std::optional<Cell> me = planner_.my_field();
     if (!me) return;
+    if (!(*me == field_)) {
+      // The fields it stood on lately: a forklift that dodges back and forth holds them all.
+      recent_fields_.push_back(*me);
+      if (recent_fields_.size() > 3) recent_fields_.erase(recent_fields_.begin());
+    }
     field_ = *me;
     if (!names_forklifts_ && !planner_.forklifts_seen().empty()) names_forklifts_ = true;
     const bool busy = planner_.has_order(), loaded = planner_.carrying();
@@ -280,11 +285,9 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   // The fields a forklift on `me` is blocked by: the one it faces and the one after, the next two of
   // its route.
   std::vector<Cell> fields_in_the_way(Cell me) const {
-    // The fields ahead only while it faces along its route: a KHEPERA robot may face away from it (the
-    // way it last drove), and what stands behind its route is not in its way.
     std::vector<Cell> way;
     const std::optional<Heading> h = planner_.my_heading();
-    if (h && (route_.empty() || route_.front() == step(me, *h))) {
+    if (h) {
       way.push_back(step(me, *h));
       way.push_back(step(way.back(), *h));
     }
@@ -509,6 +512,12 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       }
       route.insert(route.end(), near.begin(), near.end());
       std::vector<int> blocked = e.refused;
+      // This agent as the passer may be on any of the fields it stood on lately: the yield path keeps
+      // off them.
+      if (e.members[*passer].name == context_.id) {
+        for (const Cell& c : recent_fields_)
+          blocked.push_back(node(c));
+      }
       for (std::size_t k = 0; k < who.size(); ++k) {
         if (who[k].first != yielder.name && who[k].first != e.members[*passer].name)
           blocked.push_back(who[k].second);
@@ -859,6 +868,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   bool yielding_ = false;        // committed to make way when the last cycle ended
   // The way ahead.
   Cell field_{-1, -1};
+  std::vector<Cell> recent_fields_;  // the last three fields it stood on, the present one last
   bool had_order_ = false, loaded_ = false;
   std::size_t best_left_ = 0;  // the fewest fields its route had left on this leg
   double progress_at_ = 0.0;   // when it had

@@ -122,7 +122,8 @@ TEST_F(ProcessesTest, AKilledAgentIsACrashedRobotAndTheOthersGoOn) {
   const Run one = run("--fault " + fault, false, "kill_one");
   EXPECT_EQ(without_wall_times(killed.summary), without_wall_times(one.summary));
   EXPECT_EQ(killed.cli.exit_code, one.cli.exit_code);
-  EXPECT_NE(killed.cli.out.find("11 done, 1 failed"), std::string::npos) << killed.cli.out;
+  // The order f2 held goes to another forklift when its contract runs out, and is done.
+  EXPECT_NE(killed.cli.out.find("12 done, 0 failed"), std::string::npos) << killed.cli.out;
 }
 
 TEST_F(ProcessesTest, ASlowAgentMissesItsDeadlineAndIsACrashedRobot) {
