@@ -158,6 +158,11 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     for (const WaitCycle& c : probes_.take_cycles())
       cycle_found(c, now);
     tell_idle(now);
+    // The forklift it waits for has no order (it said so): a deadlock of two, which this one resolves,
+    // again after a quiet time if the joint plans did not work.
+    if (idle_blocker_ && probes_.waits_for() != idle_blocker_->name) idle_blocker_.reset();
+    if (idle_blocker_ && !episode_.open && planner_.has_order())
+      open_episode({me_as_member(), *idle_blocker_}, now);
     follow_episode(now);
     lapse_commitments(now);
     hold(now);
@@ -675,8 +680,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       // The forklift this one waits for has no order: a deadlock of two, which this one resolves.
       const std::string other(c.arguments()[0].as_symbol().name());
       const std::optional<Cell> at = cell_of(c.arguments()[1]);
-      if (at && probes_.waits_for() == other && planner_.has_order())
-        open_episode({me_as_member(), Member{other, *at, false, {}}}, now);
+      if (at && probes_.waits_for() == other) idle_blocker_ = Member{other, *at, false, {}};
       return;
     }
     if (m.performative == Performative::inform && is_compound(c, "blocked_at", 2)) {
@@ -887,6 +891,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   std::vector<Answer> answers_;
   std::vector<std::string> told_idle_;
   // Deadlocks and joint plans.
+  std::optional<Member> idle_blocker_;  // the forklift it waits for, which said it has no order
   Episode episode_;
   double quiet_until_ = -1.0;  // no deadlock is worked on before (after joint plans that did not work)
   std::vector<Commitment> commitments_;
