@@ -1,6 +1,6 @@
 // interrap run [SCENARIO] [--world grid|khepera] [--agents reactive|local] [--steps N] [--seed S]
 //              [--trace FILE] [--max-trace-bytes N] [--summary-json FILE] [--svg FILE] [--html FILE]
-//              [--record-every K] [--collect-terms-after N]
+//              [--record-every K] [--collect-terms-after N] [--threads N]
 
 #include <unistd.h>
 
@@ -269,6 +269,7 @@ std::unique_ptr<RunSetup> prepare_run(const RunCommandOptions& options, const ch
   domains::RunOptions& run_options = setup->run_options;
   run_options.world = world;
   run_options.collect_terms_after = options.collect_terms_after;
+  run_options.agent_threads = options.threads.value_or(0);
   run_options.steps = options.steps;
   run_options.faults = std::move(faults);
   // The tuned priorities: --params FILE, else the file shipped beside the scenario for this world
@@ -436,6 +437,14 @@ void add_run_flags(CLI::App& app, RunCommandOptions& options_, bool outputs) {
                    "since the last collection (0: never)")
       ->check(whole_number_at_least(0))
       ->capture_default_str();
+  run_app
+      ->add_option("--threads", options->threads,
+                   "Take the synchronous step, the agents' cycles on N threads: every agent perceives "
+                   "and decides on the same world, and the world does their actions in agent order "
+                   "after every cycle; the result is the same for any N (default: the sequential "
+                   "step, agent after agent, each seeing the moves before it)")
+      ->check(whole_number_at_least(1))
+      ->check(CLI::Range(1u, 256u));
   if (!outputs) return;
   run_app->add_option("--trace", options->trace, "Write the BBC trace, one JSON line per agent cycle");
   run_app
@@ -472,6 +481,7 @@ std::vector<std::string> run_flags(const RunCommandOptions& options, bool output
   if (options.steps) flag("--steps", std::to_string(*options.steps));
   if (options.seed) flag("--seed", std::to_string(*options.seed));
   flag("--collect-terms-after", std::to_string(options.collect_terms_after));
+  if (options.threads) flag("--threads", std::to_string(*options.threads));
   if (!outputs) return args;
   if (!options.trace.empty()) flag("--trace", options.trace);
   flag("--max-trace-bytes", std::to_string(options.max_trace_bytes));

@@ -36,6 +36,7 @@ struct RunCommandOptions {
   std::string html;  // --html: the replay page
   std::optional<std::uint64_t> record_every;
   std::size_t collect_terms_after = domains::RunOptions{}.collect_terms_after;  // 0: never
+  std::optional<unsigned> threads;  // --threads N: the synchronous step on N threads; none: sequential
   // The fleet in processes (docs/distribution.md).
   bool processes = false;                   // run --processes
   std::vector<std::string> process_faults;  // run --process-fault F:kill@N, F:stall@N

@@ -104,7 +104,8 @@ void AgentRuntime::seed_knowledge(const Scenario& scenario) {
 
 LocalAgentHost::LocalAgentHost(const Scenario& scenario, const reactor::PatternLibrary& library,
                                const RunOptions& options, AgentPort& port)
-    : runtime_(scenario, library, options, port.index, *port.robot, port.inbox, port.post, options.trace) {}
+    : runtime_(scenario, library, options, port.index, *port.robot, port.inbox, port.post,
+               port.trace != nullptr ? port.trace : options.trace) {}
 
 bool LocalAgentHost::run_cycle(double now) {
   runtime_.cycle(now);

@@ -30,6 +30,9 @@ struct AgentPort {
   reactor::WorldInterface* robot = nullptr;   ///< the world's interface for the agent's robot; not owned
   std::vector<kb::Term> inbox;                ///< read by the agent's next BBC cycle
   std::function<void(const kb::Term&)> post;  ///< routes a message the agent sent
+  /// Where the agent's BBC writes its trace; null: RunOptions::trace. The synchronous step gives each
+  /// agent its own, written to the run's trace in agent order after the cycles.
+  reactor::TraceSink* trace = nullptr;
 };
 
 /// What the simulation sees of one agent, hosted in this process or in another.

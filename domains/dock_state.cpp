@@ -52,12 +52,22 @@ std::uint32_t DockState::revision_at(Cell cell) const {
   return p == nullptr ? 0 : p->revision;
 }
 
+bool DockState::can_grasp(Cell cell, std::string_view goods) const {
+  const Place* p = place(cell);
+  if (p == nullptr || p->gone || p->goods.empty()) return false;
+  return goods.empty() || std::find(p->goods.begin(), p->goods.end(), goods) != p->goods.end();
+}
+
+bool DockState::can_put(Cell cell) const {
+  const Place* p = place(cell);
+  return p != nullptr && !p->gone && static_cast<int>(p->goods.size()) < p->capacity;
+}
+
 bool DockState::grasp(std::size_t forklift, Cell cell, std::string_view goods, double time) {
+  if (carried_[forklift] || !can_grasp(cell, goods)) return false;
   Place* p = place(cell);
-  if (p == nullptr || p->gone || carried_[forklift] || p->goods.empty()) return false;
   // Without a named type the oldest box goes first: a truck being unloaded keeps the boxes just loaded.
   auto it = goods.empty() ? p->goods.begin() : std::find(p->goods.begin(), p->goods.end(), goods);
-  if (it == p->goods.end()) return false;
   carried_[forklift] = *it;
   p->goods.erase(it);
   ++p->revision;
@@ -66,9 +76,8 @@ bool DockState::grasp(std::size_t forklift, Cell cell, std::string_view goods, d
 }
 
 bool DockState::put(std::size_t forklift, Cell cell, double time) {
+  if (!carried_[forklift] || !can_put(cell)) return false;
   Place* p = place(cell);
-  if (p == nullptr || p->gone || !carried_[forklift] || static_cast<int>(p->goods.size()) >= p->capacity)
-    return false;
   p->goods.push_back(*carried_[forklift]);
   ++p->revision;
   transfers_.push_back(Transfer{time, scenario_.forklifts[forklift].id, *carried_[forklift], p->id, false});

@@ -41,6 +41,11 @@ class DockState {
   /// Forklift `forklift` takes a box from the place at `cell` (of `goods`, or the oldest when empty).
   /// Fails (returns false) when it already carries one, the place is empty, or holds no such goods.
   bool grasp(std::size_t forklift, Cell cell, std::string_view goods, double time);
+  /// True when the place at `cell` would give a box of `goods` (empty: any) to a forklift with free
+  /// forks: what grasp checks of the place. A world's synchronous step (domains/world.h) asks it.
+  bool can_grasp(Cell cell, std::string_view goods) const;
+  /// True when the place at `cell` would take a box: what put checks of the place.
+  bool can_put(Cell cell) const;
   /// Forklift `forklift` puts its box onto the place at `cell`; fails when it carries nothing, the
   /// place is full, or a truck has left.
   bool put(std::size_t forklift, Cell cell, double time);

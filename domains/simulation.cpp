@@ -19,6 +19,7 @@
 #include "kb/blackboard.h"
 #include "kb/printer.h"
 #include "reactor/behaviour_component.h"
+#include "reactor/worker_pool.h"
 
 namespace interrap::domains {
 
@@ -69,6 +70,11 @@ struct Agent {
   std::uint64_t seen_blocked = 0, seen_reactors = 0;
   double seen_replans = 0, seen_joint_plans = 0;
   bool crashed = false;  // a crash fault happened: the agent does nothing any more
+  // The synchronous step's keeping of what the agent's cycle sends: its messages and trace lines, for
+  // the dock to route and write in agent order after every cycle; and whether the cycle answered.
+  std::vector<kb::Term> outbox;
+  reactor::MemoryTraceSink trace;
+  bool answered = true;
 
   /// A message for the agent: it waits in its WIF's inbox for the BBC's next cycle, which passes it up.
   void deliver(const kb::Term& message) { port.inbox.push_back(message); }
@@ -184,13 +190,23 @@ struct Simulation::Impl final : OrderOffice {
     });
     world = make_world(options.world, scenario_);
     dock = &world->dock();
+    if (synchronous()) {
+      world->set_synchronous(true);
+      pool = std::make_unique<reactor::WorkerPool>(options.hosts ? 1u : options.agent_threads);
+    }
     for (std::size_t i = 0; i < scenario_.forklifts.size(); ++i) {
       auto a = std::make_unique<Agent>();
       a->id = scenario_.forklifts[i].id;
       a->port.id = a->id;
       a->port.index = i;
       a->port.robot = &world_interface(i);
-      a->port.post = [this, i](const kb::Term& m) { route_message(i, m); };
+      if (synchronous()) {
+        Agent* agent = a.get();
+        a->port.post = [agent](const kb::Term& m) { agent->outbox.push_back(m); };
+        if (options.trace != nullptr) a->port.trace = &a->trace;
+      } else {
+        a->port.post = [this, i](const kb::Term& m) { route_message(i, m); };
+      }
       a->host = options.hosts ? options.hosts(a->port)
                               : std::make_unique<LocalAgentHost>(scenario_, library, this->options, a->port);
       agents.push_back(std::move(a));
@@ -293,6 +309,7 @@ struct Simulation::Impl final : OrderOffice {
   const reactor::PatternLibrary& library;
   RunOptions options;
   std::unique_ptr<World> world;
+  std::unique_ptr<reactor::WorkerPool> pool;  // the synchronous step's threads
   DockState* dock = nullptr;  // the world's
   std::vector<std::unique_ptr<Agent>> agents;
   std::vector<OrderRecord> orders;
@@ -312,6 +329,7 @@ struct Simulation::Impl final : OrderOffice {
   std::chrono::steady_clock::time_point started;
   double wall_seconds = 0.0;
 
+  bool synchronous() const { return options.agent_threads > 0; }
   reactor::WorldInterface& world_interface(std::size_t i) { return world->interface(i); }
   double time() const { return world->time(); }
   Cell position(std::size_t i) const { return world->cell_of(i); }
@@ -574,19 +592,18 @@ struct Simulation::Impl final : OrderOffice {
     refuse_impossible_orders();
     dispatch();
     const double now = time();
-    for (auto& a : agents) {
-      if (a->crashed) continue;
-      if (!a->host->run_cycle(now)) {
-        // It did not answer (its process died, or it missed its step deadline): the paper's crashed
-        // robot, as a crash fault makes it.
-        Fault crash;
-        crash.robot = a->id;
-        crash.robot_index = static_cast<std::size_t>(&a - agents.data());
-        crash.at = now;
-        crash_agent(crash);
-        continue;
+    if (synchronous()) {
+      run_cycles_synchronously(now);
+    } else {
+      for (std::size_t i = 0; i < agents.size(); ++i) {
+        Agent& a = *agents[i];
+        if (a.crashed) continue;
+        if (!a.host->run_cycle(now)) {
+          agent_silent(i, now);
+          continue;
+        }
+        ++cycles;
       }
-      ++cycles;
     }
     account_transfers();
     advance_world();
@@ -603,6 +620,48 @@ struct Simulation::Impl final : OrderOffice {
         (options.steps && steps >= *options.steps))
       finish();
     return !over;
+  }
+
+  // The agent did not answer (its process died, or it missed its step deadline): the paper's crashed
+  // robot, as a crash fault makes it.
+  void agent_silent(std::size_t i, double now) {
+    Fault crash;
+    crash.robot = agents[i]->id;
+    crash.robot_index = i;
+    crash.at = now;
+    crash_agent(crash);
+  }
+
+  // The synchronous step (RunOptions::agent_threads): the cycles on the pool's threads, each touching
+  // only its own agent, the world's shared state read only (World::prepare_cycles); then, on this
+  // thread and in agent order, what they kept: the world does their primitives, the dock routes
+  // their messages and writes their trace lines. Nothing an agent does depends on which thread ran it
+  // or when, so the step is the same on one thread or many.
+  void run_cycles_synchronously(double now) {
+    world->prepare_cycles();
+    pool->run(
+        agents.size(),
+        [this, now](std::size_t i, unsigned) {
+          Agent& a = *agents[i];
+          if (!a.crashed) a.answered = a.host->run_cycle(now);
+        },
+        1);
+    world->apply_actions();
+    for (std::size_t i = 0; i < agents.size(); ++i) {
+      Agent& a = *agents[i];
+      if (a.crashed) continue;
+      for (const std::string& line : a.trace.lines)
+        options.trace->write(line);
+      a.trace.lines.clear();
+      for (const kb::Term& m : a.outbox)  // routing fills inboxes, never an outbox
+        route_message(i, m);
+      a.outbox.clear();
+      if (!a.answered) {
+        agent_silent(i, now);
+        continue;
+      }
+      ++cycles;
+    }
   }
 
   // The faults whose time has come (domains/faults.h). Truck departures were folded into the scenario.

@@ -1,7 +1,8 @@
 #pragma once
 // A run of a loading-dock scenario: the world, one INTERRAP agent per forklift, and the dock's order
-// dispatcher. Agents act in a fixed order within a step, so a run is a function of scenario, seed and
-// options: two runs give byte-identical traces.
+// dispatcher. Agents act in a fixed order within a step (or, in the synchronous step, all on the same
+// world, their actions done in that order after every cycle), so a run is a function of scenario, seed
+// and options: two runs give byte-identical traces, whatever the number of threads.
 
 #include <atomic>
 #include <cstdint>
@@ -202,6 +203,14 @@ struct RunOptions {
   /// once this many were made since the last collection (or half of those alive, if that is more), so
   /// a run of weeks stays bounded; 0: never. Precise (kb/term.h): safe with other threads running.
   std::size_t collect_terms_after = 2048;
+  /// 0: the sequential step (the default): the agents' cycles run one after the other and a primitive
+  /// takes effect at once, so an agent sees the moves of the agents before it in the same step. N >= 1:
+  /// the synchronous step (domains/world.h) on N threads: every agent perceives and decides on the
+  /// world as the step found it, its primitives and messages are kept, and the world does the
+  /// primitives, then the dock routes the messages, agent by agent in scenario order after every
+  /// cycle. Its traces and summaries are the same for any N. Agents in other processes
+  /// (`hosts`) take the synchronous step on the calling thread.
+  unsigned agent_threads = 0;
 };
 
 enum class OrderState : std::uint8_t { waiting, assigned, done, failed };
@@ -308,7 +317,8 @@ class Simulation {
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
 
-  /// One world step: orders released and dispatched, every agent's BBC cycle, the world advanced.
+  /// One world step: orders released and dispatched, every agent's BBC cycle (and in the synchronous
+  /// step, the primitives and messages they kept), the world advanced.
   /// Returns false when the run is over (every order ended, the time or step limit, or a stop).
   bool step();
   /// Runs until the run is over and returns its summary.

@@ -19,6 +19,9 @@ class Grid final : public World {
   double time() const override { return world_.time(); }
   void step() override { world_.step(); }
   reactor::WorldInterface& interface(std::size_t i) override { return world_.interface(i); }
+  void set_synchronous(bool on) override { world_.set_synchronous(on); }
+  void prepare_cycles() override { world_.prepare_cycles(); }
+  void apply_actions() override { world_.apply_actions(); }
   DockState& dock() override { return dock_; }
   Cell cell_of(std::size_t i) const override { return world_.position(i); }
   Heading heading_of(std::size_t i) const override { return world_.heading(i); }
@@ -51,6 +54,14 @@ class Khepera final : public World {
       wif->step();
   }
   reactor::WorldInterface& interface(std::size_t i) override { return *interfaces_[i]; }
+  void set_synchronous(bool on) override {
+    for (auto& wif : interfaces_)
+      wif->set_synchronous(on);
+  }
+  void apply_actions() override {
+    for (auto& wif : interfaces_)
+      wif->apply_actions();
+  }
   void apply_fault(const Fault& fault) override { domains::apply_fault(fault, world_); }
   DockState& dock() override { return world_.dock(); }
   Cell cell_of(std::size_t i) const override { return world_.cell_of(i); }

@@ -38,6 +38,23 @@ class World {
   /// sensor faults where the world models wheels and sensors); the grid has nothing to break.
   virtual void apply_fault(const Fault& fault) { (void)fault; }
 
+  // --- The synchronous step (RunOptions::agent_threads) --------------------------------------------
+  // Sequential (the default): a robot's primitives take effect at once, so an agent sees the moves of
+  // the agents that acted before it in the same step. Synchronous: every agent perceives and decides on
+  // the world as the step found it, its primitives that act on what others perceive are answered from
+  // that world and kept, and apply_actions() does them robot by robot in scenario order after every
+  // cycle; a kept primitive that then comes out otherwise reports its real status through the WIF's
+  // poll_status. Between prepare_cycles() and apply_actions() the robots' interfaces may perceive and
+  // execute on several threads at once, each interface on one thread at a time.
+
+  /// Turns the synchronous step on or off, before the first step.
+  virtual void set_synchronous(bool on) = 0;
+  /// Before the agents' cycles of a synchronous step: what perception caches is brought up to date,
+  /// so that the cycles only read the shared world.
+  virtual void prepare_cycles() {}
+  /// After them: every robot's kept primitives, in scenario order.
+  virtual void apply_actions() = 0;
+
   // --- The observer's side: ground truth, for measurement only -------------------------------------
 
   /// The dock's shelves, trucks and boxes as they are.

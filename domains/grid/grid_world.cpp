@@ -113,6 +113,24 @@ void GridWorld::step() {
   time_ += kStepSeconds;
 }
 
+void GridWorld::prepare_cycles() {
+  for (std::size_t place = 0; place < place_views_.size(); ++place)
+    place_view(place);
+  for (std::size_t i = 0; i < agents_.size(); ++i) {
+    if (const auto& carried = dock_.carried(i)) symbol(*carried);
+  }
+}
+
+void GridWorld::apply_actions() {
+  for (auto& wif : interfaces_)
+    wif->apply_intents();
+}
+
+kb::Term GridWorld::cached_symbol(std::string_view name) const {
+  auto it = symbols_.find(name);
+  return it != symbols_.end() ? it->second : kb::Term::symbol(name);
+}
+
 kb::Term GridWorld::symbol(std::string_view name) {
   auto it = symbols_.find(name);
   if (it != symbols_.end()) return it->second;
@@ -126,21 +144,95 @@ std::span<const reactor::PrimitiveSignature> GridInterface::primitives() const {
 }
 
 reactor::ActionStatus GridInterface::execute(kb::Symbol name, std::span<const kb::Term> arguments) {
-  (void)arguments;
+  if (!world_.synchronous_) return act(name, arguments);
+  if (intents_.empty()) {
+    const GridWorld::Agent& me = world_.agents_[agent_];
+    shadow_ = Shadow{me.cell, me.heading, world_.dock_.carried(agent_).has_value()};
+  }
+  Intent& intent = intents_.emplace_back();
+  intent.name = name;
+  intent.told = predict(name, arguments, intent);
+  return intent.told;
+}
+
+// What act() would answer in the world as the step found it, with the forklift where its own earlier
+// primitives of the step put it; reads the world only.
+reactor::ActionStatus GridInterface::predict(kb::Symbol name, std::span<const kb::Term> arguments,
+                                             Intent& intent) {
+  using reactor::ActionStatus;
+  const Symbols& s = symbols();
+  const Cell ahead = step(shadow_.cell, shadow_.heading);
+  if (name == s.walk_ahead) {
+    // The forklift's own field, left by an earlier walk of this step, is free for it.
+    const int other = world_.walkable(ahead) ? world_.agent_on(ahead) : -1;
+    if (!world_.walkable(ahead) || (other >= 0 && other != static_cast<int>(agent_))) {
+      intent.other = other;
+      return ActionStatus::failure;
+    }
+    shadow_.cell = ahead;
+    return ActionStatus::success;
+  }
+  if (name == s.turn_left || name == s.turn_right) {
+    shadow_.heading = name == s.turn_left ? turned_left(shadow_.heading) : turned_right(shadow_.heading);
+    return ActionStatus::success;
+  }
+  if (name == s.grasp_box) {
+    if (arguments.size() != 1 || !arguments[0].is_symbol()) return ActionStatus::failure;
+    intent.goods = arguments[0];
+    if (shadow_.carrying || !world_.dock_.can_grasp(ahead, arguments[0].as_symbol().name()))
+      return ActionStatus::failure;
+    shadow_.carrying = true;
+    return ActionStatus::success;
+  }
+  if (name == s.put_box) {
+    if (!shadow_.carrying || !world_.dock_.can_put(ahead)) return ActionStatus::failure;
+    shadow_.carrying = false;
+    return ActionStatus::success;
+  }
+  return ActionStatus::failure;
+}
+
+// The kept primitives, in the order given. One the forklift was told failed changes nothing but the
+// count of a blocked walk, with the forklift that stood ahead when it decided; one told success is done
+// now, and when the world has changed under it since (another forklift got the field or the box
+// first), its real status waits for poll_status.
+void GridInterface::apply_intents() {
+  for (const Intent& intent : intents_) {
+    if (intent.told == reactor::ActionStatus::failure) {
+      if (intent.name == symbols().walk_ahead) blocked(intent.other);
+      continue;
+    }
+    const std::span<const kb::Term> arguments =
+        intent.goods.is_none() ? std::span<const kb::Term>() : std::span<const kb::Term>(&intent.goods, 1);
+    const reactor::ActionStatus status = act(intent.name, arguments);
+    if (status != intent.told) statuses_.emplace_back(intent.name, status);
+  }
+  intents_.clear();
+}
+
+std::vector<std::pair<kb::Symbol, reactor::ActionStatus>> GridInterface::poll_status() {
+  return std::exchange(statuses_, {});
+}
+
+void GridInterface::blocked(int other) {
+  GridWorld::Agent& me = world_.agents_[agent_];
+  ++me.blocked;
+  ++world_.blocked_moves_;
+  // The mover caused the collision; the forklift ahead, if any, suffered it.
+  me.pushed = true;
+  me.collisions.count(true, false, other < 0);
+  if (other >= 0) world_.agents_[static_cast<std::size_t>(other)].collisions.count(false, true, false);
+  world_.step_collisions_.push_back(CollisionEvent{static_cast<int>(agent_), other, true, false, world_.time_});
+}
+
+reactor::ActionStatus GridInterface::act(kb::Symbol name, std::span<const kb::Term> arguments) {
   const Symbols& s = symbols();
   GridWorld::Agent& me = world_.agents_[agent_];
   const Cell ahead = step(me.cell, me.heading);
   if (name == s.walk_ahead) {
     const int other = world_.walkable(ahead) ? world_.agent_on(ahead) : -1;
     if (!world_.walkable(ahead) || other >= 0) {
-      ++me.blocked;
-      ++world_.blocked_moves_;
-      // The mover caused the collision; the forklift ahead, if any, suffered it.
-      me.pushed = true;
-      me.collisions.count(true, false, other < 0);
-      if (other >= 0) world_.agents_[static_cast<std::size_t>(other)].collisions.count(false, true, false);
-      world_.step_collisions_.push_back(
-          CollisionEvent{static_cast<int>(agent_), other, true, false, world_.time_});
+      blocked(other);
       return reactor::ActionStatus::failure;
     }
     const int width = world_.scenario_.width;
@@ -205,7 +297,8 @@ void GridInterface::perceive(kb::FactBase& wm) {
   const Symbols& s = symbols();
   const GridWorld::Agent& me = world_.agents_[agent_];
   const Scenario& sc = world_.scenario_;
-  GridWorld::PerceptionScratch& scratch = world_.scratch_;
+  // One scratch per thread: agents that perceive at once on several threads each have their own.
+  thread_local GridWorld::PerceptionScratch scratch;
   std::vector<Percept>& now = scratch.now;
   now.clear();
   // A percept written whole, arguments and all: no loop over an initializer list per term.
@@ -295,7 +388,8 @@ void GridInterface::perceive(kb::FactBase& wm) {
   now.insert(now.end(), agents_seen.begin(), agents_seen.end());
   now.insert(now.end(), goods_percepts.begin(), goods_percepts.end());
   if (const auto& carried = world_.dock_.carried(agent_))
-    add(s.carrying, percept_key(K::carrying), 1, world_.symbol(*carried));
+    add(s.carrying, percept_key(K::carrying), 1,
+        world_.synchronous_ ? world_.cached_symbol(*carried) : world_.symbol(*carried));
   add(s.centred, percept_key(K::centred), 0);
 
   // Write the difference with the last perception, both in key order: a key that went is a retract,

@@ -60,17 +60,49 @@ struct Percept {
 ///   collision_imminent        a forklift on the field ahead, or one about to enter it
 
 ///   centred                   always: a grid forklift stands on the centre of its field
+///
+/// In the synchronous step (GridWorld::set_synchronous) execute() changes nothing: it answers what the
+/// primitive would do in the world as the step found it (and after the forklift's own earlier primitives
+/// of the step) and keeps the primitive for GridWorld::apply_actions, which does it. A primitive that
+/// then comes out otherwise (two forklifts walked into one field; the first in scenario order got it)
+/// reports its real status through poll_status at the next cycle.
 class GridInterface final : public reactor::WorldInterface {
  public:
   GridInterface(GridWorld& world, std::size_t agent) : world_(world), agent_(agent) {}
   std::span<const reactor::PrimitiveSignature> primitives() const override;
   reactor::ActionStatus execute(kb::Symbol name, std::span<const kb::Term> arguments) override;
   void perceive(kb::FactBase& world) override;
+  std::vector<std::pair<kb::Symbol, reactor::ActionStatus>> poll_status() override;
 
  private:
+  friend class GridWorld;
+  // A primitive of the synchronous step, kept for apply_actions: what the forklift was told, and for a
+  // walk into an occupied field, the forklift that stood there (-1: a wall or nobody).
+  struct Intent {
+    kb::Symbol name;
+    kb::Term goods;  // grasp_box's argument
+    reactor::ActionStatus told = reactor::ActionStatus::failure;
+    int other = -1;
+  };
+  // What the forklift's own primitives of the present synchronous step have made of it so far.
+  struct Shadow {
+    Cell cell;
+    Heading heading = Heading::north;
+    bool carrying = false;
+  };
+  // Does the primitive now: the sequential step, and apply_actions.
+  reactor::ActionStatus act(kb::Symbol name, std::span<const kb::Term> arguments);
+  // A walk into an occupied field: counted and attributed (domains/collisions.h).
+  void blocked(int other);
+  reactor::ActionStatus predict(kb::Symbol name, std::span<const kb::Term> arguments, Intent& intent);
+  void apply_intents();
+
   GridWorld& world_;
   std::size_t agent_;
   std::vector<detail::Percept> perceived_;  // what the last perceive wrote, by key
+  std::vector<Intent> intents_;             // the synchronous step's primitives, in the order given
+  Shadow shadow_;                           // valid while intents_ is not empty
+  std::vector<std::pair<kb::Symbol, reactor::ActionStatus>> statuses_;  // for poll_status
 };
 
 class GridWorld {
@@ -84,6 +116,18 @@ class GridWorld {
   /// (step_collisions) are brought up to date, and the clock advances by one step.
   void step();
   double time() const { return time_; }
+
+  /// The synchronous step (domains/world.h): on, the forklifts' primitives are kept and done by
+  /// apply_actions, so that every forklift of a step perceives and decides on the same world, and
+  /// perceive() may run for several forklifts on several threads at once. Off (the default), a
+  /// primitive takes effect at once, in the order the forklifts act.
+  void set_synchronous(bool on) { synchronous_ = on; }
+  bool synchronous() const { return synchronous_; }
+  /// Before the cycles of a synchronous step: brings what perceive() caches (the places' goods, the
+  /// names of carried goods) up to date, so that perceive() only reads the world.
+  void prepare_cycles();
+  /// After them: every forklift's kept primitives, forklift by forklift in scenario order.
+  void apply_actions();
 
   Cell position(std::size_t agent) const { return agents_[agent].cell; }
   Heading heading(std::size_t agent) const { return agents_[agent].heading; }
@@ -128,6 +172,8 @@ class GridWorld {
     std::size_t operator()(std::string_view s) const noexcept { return std::hash<std::string_view>{}(s); }
   };
   kb::Term symbol(std::string_view name);
+  // The same without caching a new name: what perceive() may call on several threads at once.
+  kb::Term cached_symbol(std::string_view name) const;
   std::vector<kb::Term> agent_ids_;
   // A shelf or truck as the perception sees it: its name, and its boxes counted per type of goods
   // (at most kMaxTypes, ordered by their symbols), counted again only when the dock's revision of the
@@ -145,14 +191,14 @@ class GridWorld {
   // Field index -> index into place_views_, or -1: places never move.
   std::vector<std::int32_t> place_of_field_;
   std::vector<PlaceView> place_views_;
-  // Scratch of GridInterface::perceive, shared by the agents: they perceive one after the other (the
-  // world is not thread-safe anyway), and one buffer stays in the cache where a thousand would not.
+  // Scratch of GridInterface::perceive, one per thread (grid_world.cpp), shared by the agents that
+  // perceive on it one after the other: one buffer stays in the cache where a thousand would not.
   struct PerceptionScratch {
     std::vector<detail::Percept> now;
     std::vector<detail::Percept> agents;  // agent_at percepts, made field by field, sorted by forklift
     std::vector<detail::Percept> goods;   // goods_at percepts, made with agent_at, placed after them
   };
-  PerceptionScratch scratch_;
+  bool synchronous_ = false;
   std::unordered_map<std::string, kb::Term, NameHash, std::equal_to<>> symbols_;
   std::uint64_t blocked_moves_ = 0;
   double time_ = 0.0;

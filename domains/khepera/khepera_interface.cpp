@@ -216,9 +216,13 @@ reactor::ActionStatus KheperaInterface::execute(kb::Symbol name, std::span<const
   }
   if (name == n.grasp_box) {
     if (arguments.size() != 1 || !arguments[0].is_symbol()) return ActionStatus::failure;
+    if (synchronous_) return keep(true, arguments[0]);
     return hardware_.grasp(arguments[0].as_symbol().name()) ? ActionStatus::success : ActionStatus::failure;
   }
-  if (name == n.put_box) return hardware_.release() ? ActionStatus::success : ActionStatus::failure;
+  if (name == n.put_box) {
+    if (synchronous_) return keep(false, {});
+    return hardware_.release() ? ActionStatus::success : ActionStatus::failure;
+  }
 
   if (name == n.turn_left || name == n.turn_right) {
     if (turn_) finish_turn(ActionStatus::failure);  // a new turn replaces the one under way
@@ -255,6 +259,32 @@ reactor::ActionStatus KheperaInterface::execute(kb::Symbol name, std::span<const
   if (turn_) finish_turn(ActionStatus::failure);
   drive(left, right);
   return ActionStatus::success;
+}
+
+// What KheperaWorld::grasp or put would answer now, the robot's own kept primitives of the step
+// counted; reads the world only.
+reactor::ActionStatus KheperaInterface::keep(bool grasp, const kb::Term& goods) {
+  bool carrying = world_.dock().carried(robot_).has_value();
+  for (const Intent& i : intents_) {
+    if (i.told == reactor::ActionStatus::success) carrying = i.grasp;
+  }
+  const std::optional<Cell> place = world_.place_in_reach(robot_);
+  bool ok = place.has_value();
+  if (ok && grasp) ok = !carrying && world_.dock().can_grasp(*place, goods.as_symbol().name());
+  if (ok && !grasp) ok = carrying && world_.dock().can_put(*place);
+  const reactor::ActionStatus told = ok ? reactor::ActionStatus::success : reactor::ActionStatus::failure;
+  intents_.push_back(Intent{grasp, goods, told});
+  return told;
+}
+
+void KheperaInterface::apply_actions() {
+  const Names& n = names();
+  for (const Intent& i : intents_) {
+    if (i.told == reactor::ActionStatus::failure) continue;  // told it failed: nothing to do
+    const bool ok = i.grasp ? hardware_.grasp(i.goods.as_symbol().name()) : hardware_.release();
+    if (!ok) statuses_.emplace_back(i.grasp ? n.grasp_box : n.put_box, reactor::ActionStatus::failure);
+  }
+  intents_.clear();
 }
 
 void KheperaInterface::drive(int left, int right) {

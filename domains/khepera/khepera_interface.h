@@ -124,6 +124,16 @@ class KheperaInterface : public reactor::WorldInterface {
   /// and lookup table as the sensors.
   std::array<int, kProximitySensorCount> map_readings() const;
 
+  /// The synchronous step (domains/world.h). On, grasp_box and put_box (the primitives that change the
+  /// dock and the Box2D world other robots sense) are answered from the world as it is and kept for
+  /// apply_actions(); the wheel primitives, which only set this robot's commanded speeds, take effect at
+  /// once as always, since no robot senses them before the world steps. A kept primitive that comes
+  /// out otherwise when done (another robot took the box first) reports its real status through
+  /// poll_status.
+  void set_synchronous(bool on) { synchronous_ = on; }
+  /// Does the kept primitives, in the order given. Call for robot after robot, in scenario order.
+  void apply_actions();
+
   KheperaHardware& hardware() { return hardware_; }
   std::size_t robot() const { return robot_; }
   /// True while a turn_left or turn_right is under way.
@@ -167,6 +177,13 @@ class KheperaInterface : public reactor::WorldInterface {
   bool stretch_blocked(const Pose& pose, Cell ahead, const std::array<int, kProximitySensorCount>& readings,
                        const std::array<int, kProximitySensorCount>& expected);
   void finish_turn(reactor::ActionStatus status);
+  // A grasp_box or put_box of the synchronous step: what the robot was told.
+  struct Intent {
+    bool grasp = false;
+    kb::Term goods;
+    reactor::ActionStatus told = reactor::ActionStatus::failure;
+  };
+  reactor::ActionStatus keep(bool grasp, const kb::Term& goods);
 
   KheperaWorld& world_;
   std::size_t robot_;
@@ -175,6 +192,8 @@ class KheperaInterface : public reactor::WorldInterface {
   WheelSpeeds commanded_;
   std::optional<Turn> turn_;
   std::vector<std::pair<kb::Symbol, reactor::ActionStatus>> statuses_;
+  bool synchronous_ = false;
+  std::vector<Intent> intents_;
   Perceived last_;
   // The static map as FCL boxes, for the stretch guard; sensed points are added and removed per check.
   std::unique_ptr<planner::FloorGeometry> map_;

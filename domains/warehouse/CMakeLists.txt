@@ -4,7 +4,7 @@
 # toolkit.
 find_package(Threads REQUIRED)
 interrap_add_layer(warehouse
-  SOURCES movingai.cpp validator.cpp lacam_result.cpp route_planner.cpp worker_pool.cpp agent_body.cpp
+  SOURCES movingai.cpp validator.cpp lacam_result.cpp route_planner.cpp agent_body.cpp
           step_negotiation.cpp configuration_search.cpp fleet.cpp lifelong.cpp
           replay_svg.cpp replay_html.cpp
   DEPENDS interrap::kb interrap::reactor interrap::cooperation Threads::Threads)

@@ -1,8 +1,8 @@
-#include "warehouse/worker_pool.h"
+#include "reactor/worker_pool.h"
 
 #include <algorithm>
 
-namespace interrap::warehouse {
+namespace interrap::reactor {
 
 WorkerPool::WorkerPool(unsigned threads)
     : threads_(std::max(1u, threads)),
@@ -52,4 +52,4 @@ void WorkerPool::work(unsigned worker) {
   }
 }
 
-}  // namespace interrap::warehouse
+}  // namespace interrap::reactor

@@ -11,7 +11,7 @@
 #include <thread>
 #include <vector>
 
-namespace interrap::warehouse {
+namespace interrap::reactor {
 
 class WorkerPool {
  public:
@@ -42,4 +42,4 @@ class WorkerPool {
   bool stop_ = false;
 };
 
-}  // namespace interrap::warehouse
+}  // namespace interrap::reactor
