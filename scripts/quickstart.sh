@@ -89,7 +89,7 @@ case "$mode" in
     tsan_dir="$here/build/tsan"
     cmake -S "$here" -B "$tsan_dir" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DINTERRAP_TSAN=ON -DINTERRAP_BUILD_BENCHMARKS=OFF >/dev/null
-    cmake --build "$tsan_dir" -j "$jobs" --target kb_term_ownership_test threaded_agents_test mapf_threads_test
+    cmake --build "$tsan_dir" -j "$jobs" --target kb_term_ownership_test threaded_agents_test mapf_threads_test synchronous_step_test
     TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
       ctest --test-dir "$tsan_dir" --output-on-failure -j "$jobs" -L tsan "$@"
     ;;

@@ -74,6 +74,9 @@ interrap_add_test(joint_plan_test SOURCES cooperation/joint_plan_test.cpp cooper
   LIBS interrap::cooperation interrap::planner interrap::domains)
 add_dependencies(joint_plan_test interrap)
 interrap_add_test(fault_test SOURCES domains/fault_test.cpp LIBS interrap::domains)
+# The synchronous step on several threads (RunOptions::agent_threads): also a ThreadSanitizer test.
+interrap_add_test(synchronous_step_test SOURCES domains/synchronous_step_test.cpp
+  LIBS interrap::cooperation interrap::planner interrap::domains LABELS tsan)
 
 # tests/cli: the pictures, replay page, progress bar and benchmark report of the CLI (cli/render.h,
 # cli/progress.h, cli/bench_report.h), called directly.
