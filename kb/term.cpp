@@ -168,6 +168,14 @@ class TextTable {
     return id;
   }
   std::string_view text(std::uint32_t id) const { return texts_[id]; }
+  // The texts interned as the `from`th or later (0: the first), in the order interned.
+  std::vector<std::string_view> since(std::size_t from) {
+    std::lock_guard lock(mutex_);
+    std::vector<std::string_view> out;
+    for (std::size_t id = from + 1; id < texts_.size(); ++id)
+      out.push_back(texts_[id]);
+    return out;
+  }
   std::size_t size() {
     std::lock_guard lock(mutex_);
     return texts_.size() - 1;
@@ -463,6 +471,10 @@ class CompoundAccess {
  public:
   static Term adopt(std::uint64_t bits) { return Term(Term::Kind::compound, bits); }
 };
+
+std::vector<std::string_view> interned_texts(std::size_t from) {
+  return texts().since(from);
+}
 
 std::vector<Term> interned_compounds(std::size_t from) {
   std::vector<Term> out;

@@ -175,6 +175,9 @@ InternedCounts interned_counts();
 /// The live compound terms made after the first `from` (in the order made), to see what a run that
 /// keeps growing the table makes: `interned_compounds(interned_counts().made)` later.
 std::vector<Term> interned_compounds(std::size_t from);
+/// The texts interned after the first `from` (InternedCounts::texts), in the order interned: what
+/// names and strings a long run keeps making (texts live as long as the process).
+std::vector<std::string_view> interned_texts(std::size_t from);
 
 /// What collect_compounds did.
 struct CollectionStats {

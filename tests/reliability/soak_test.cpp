@@ -6,6 +6,8 @@
 // heap while idle, and that nothing is interned while idle. It reports what is left of growth with
 // work: per order in the second half of the stream.
 //
+// The agents step on two threads (the synchronous step, RunOptions::agent_threads).
+//
 // Not in the default run: ctest label `soak` (ctest -L soak; the default invocations use -LE soak).
 #if defined(__SANITIZE_ADDRESS__)
 #define INTERRAP_SOAK_ASAN 1
@@ -84,6 +86,8 @@ constexpr std::size_t kMaxSecondHalfHeldGrowth = 256;
 /// are reused, so only new high-water marks add (+8.9 KiB in the grid, +9.1 KiB on KHEPERA at commit
 /// time, 0.4 KiB per order).
 constexpr double kMaxSecondHalfTableGrowthBytes = 32.0 * 1024;
+/// The threads the agents' cycles run on.
+constexpr unsigned kSteppingThreads = 2;
 /// Invariant bounds, as in fault_invariants_test.
 constexpr double kMaxGridPushingSeconds = 6.0;
 constexpr double kMaxKheperaPushingSeconds = 15.0;
@@ -169,7 +173,17 @@ struct SoakResult {
               patterns_end = 0;  // pattern slots in the agents' own libraries, summed
   bool mid_taken = false, idle_taken = false;
   std::string grown;  // the functors of the compound terms interned after the warm-up, most first
+  std::string new_texts;  // the texts interned after kMidSeconds, the first ones
 };
+
+// The first `n` texts interned after the first `from`, quoted.
+std::string texts_since(std::size_t from, std::size_t n) {
+  std::string out;
+  const std::vector<std::string_view> texts = kb::interned_texts(from);
+  for (std::size_t i = 0; i < texts.size() && i < n; ++i)
+    out += (i ? ", \"" : "\"") + std::string(texts[i]) + "\"";
+  return out;
+}
 
 // "name/arity count, ..." of the compound terms interned after the first `from`, the six most common.
 std::string grown_functors(std::size_t from) {
@@ -204,6 +218,9 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
   // The dock stays open to the end: the fleet idles once the orders have ended (the orders no fleet
   // could do are refused at their release and no longer keep the run going).
   options.until_time_limit = true;
+  // The agents step on two threads (the synchronous step, RunOptions::agent_threads): what a fleet on a
+  // multi-core host runs, and what must stay flat with terms made and dropped on several threads.
+  options.agent_threads = kSteppingThreads;
   for (const auto& spec : fault_specs) {
     std::string error;
     auto f = domains::parse_fault_option(spec, s, error);
@@ -251,6 +268,7 @@ SoakResult soak(domains::WorldKind world, const std::vector<std::string>& fault_
   kb::collect_compounds();
   r.held_end = kb::interned_counts().compounds;
   r.grown = grown_functors(r.interned_warm.made);
+  r.new_texts = texts_since(r.interned_mid.texts, 40);
   r.patterns_end = library_patterns(agents);
   r.summary = simulation.summary();
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -327,6 +345,8 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
       (static_cast<double>(r.interned_idle.bytes) - static_cast<double>(r.interned_mid.bytes)) / 1024.0 *
           per_second_half_order);
   std::printf("%s: new compound terms by functor: %s\n", label.c_str(), r.grown.c_str());
+  std::printf("%s: texts interned after %.0f s, the first: %s\n", label.c_str(), kMidSeconds,
+              r.new_texts.c_str());
   // The slots grow to what the busiest moment needs (several plans of an agent at once), then stay.
   EXPECT_LT(r.patterns_end, r.patterns_mid + r.patterns_mid / 8) << label << ": the libraries grew";
   EXPECT_LT(heap_growth, kMaxHeapGrowthBytes) << label << ": the heap grew after the warm-up";
