@@ -13,20 +13,27 @@
 
 namespace interrap::cli {
 
-/// A whole number from `least` to the largest 64-bit one, written in decimal digits only.
-inline CLI::Validator whole_number_at_least(std::uint64_t least) {
+/// A whole number from `least` to `most`, written in decimal digits only.
+inline CLI::Validator whole_number_in(std::uint64_t least, std::uint64_t most) {
+  const bool unbounded = most == std::numeric_limits<std::uint64_t>::max();
   return CLI::Validator(
-      [least](std::string& text) -> std::string {
+      [least, most](std::string& text) -> std::string {
         std::uint64_t value = 0;
         const char* end = text.data() + text.size();
         const auto [stop, error] = std::from_chars(text.data(), end, value);
-        if (text.empty() || error != std::errc() || stop != end || value < least) {
-          return "expected a whole number from " + std::to_string(least) + " to " +
-                 std::to_string(std::numeric_limits<std::uint64_t>::max()) + ", got '" + text + "'";
+        if (text.empty() || error != std::errc() || stop != end || value < least || value > most) {
+          return "expected a whole number from " + std::to_string(least) + " to " + std::to_string(most) +
+                 ", got '" + text + "'";
         }
         return {};
       },
-      least == 0 ? std::string() : ">=" + std::to_string(least));
+      unbounded ? (least == 0 ? std::string() : ">=" + std::to_string(least))
+                : std::to_string(least) + ".." + std::to_string(most));
+}
+
+/// A whole number from `least` to the largest 64-bit one, written in decimal digits only.
+inline CLI::Validator whole_number_at_least(std::uint64_t least) {
+  return whole_number_in(least, std::numeric_limits<std::uint64_t>::max());
 }
 
 /// A finite number greater than zero (a duration in seconds, for instance).

@@ -443,8 +443,7 @@ void add_run_flags(CLI::App& app, RunCommandOptions& options_, bool outputs) {
                    "and decides on the same world, and the world does their actions in agent order "
                    "after every cycle; the result is the same for any N (default: the sequential "
                    "step, agent after agent, each seeing the moves before it)")
-      ->check(whole_number_at_least(1))
-      ->check(CLI::Range(1u, 256u));
+      ->check(whole_number_in(1, 256));
   if (!outputs) return;
   run_app->add_option("--trace", options->trace, "Write the BBC trace, one JSON line per agent cycle");
   run_app

@@ -310,7 +310,7 @@ struct Simulation::Impl final : OrderOffice {
   RunOptions options;
   std::unique_ptr<World> world;
   std::unique_ptr<reactor::WorkerPool> pool;  // the synchronous step's threads
-  DockState* dock = nullptr;  // the world's
+  DockState* dock = nullptr;                  // the world's
   std::vector<std::unique_ptr<Agent>> agents;
   std::vector<OrderRecord> orders;
   std::vector<std::optional<std::string>> impossible_reasons;  // per order: why no fleet could do it

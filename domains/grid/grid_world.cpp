@@ -222,7 +222,8 @@ void GridInterface::blocked(int other) {
   me.pushed = true;
   me.collisions.count(true, false, other < 0);
   if (other >= 0) world_.agents_[static_cast<std::size_t>(other)].collisions.count(false, true, false);
-  world_.step_collisions_.push_back(CollisionEvent{static_cast<int>(agent_), other, true, false, world_.time_});
+  world_.step_collisions_.push_back(
+      CollisionEvent{static_cast<int>(agent_), other, true, false, world_.time_});
 }
 
 reactor::ActionStatus GridInterface::act(kb::Symbol name, std::span<const kb::Term> arguments) {

@@ -19,9 +19,9 @@
 #include <span>
 #include <vector>
 
+#include "reactor/worker_pool.h"
 #include "warehouse/route_planner.h"
 #include "warehouse/step_negotiation.h"
-#include "reactor/worker_pool.h"
 
 namespace interrap::warehouse {
 

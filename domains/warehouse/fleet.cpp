@@ -8,10 +8,10 @@
 #include <random>
 #include <span>
 
+#include "reactor/worker_pool.h"
 #include "warehouse/agent_body.h"
 #include "warehouse/configuration_search.h"
 #include "warehouse/route_planner.h"
-#include "reactor/worker_pool.h"
 
 namespace interrap::warehouse {
 

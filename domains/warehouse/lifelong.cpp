@@ -14,10 +14,10 @@
 #include "cooperation/contract_net.h"
 #include "cooperation/transport.h"
 #include "kb/term.h"
+#include "reactor/worker_pool.h"
 #include "warehouse/agent_body.h"
 #include "warehouse/route_planner.h"
 #include "warehouse/step_negotiation.h"
-#include "reactor/worker_pool.h"
 
 namespace interrap::warehouse {
 

@@ -23,8 +23,8 @@
 #include <span>
 #include <vector>
 
-#include "warehouse/route_planner.h"
 #include "reactor/worker_pool.h"
+#include "warehouse/route_planner.h"
 
 namespace interrap::warehouse {
 

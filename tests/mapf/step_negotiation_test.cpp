@@ -8,13 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "reactor/worker_pool.h"
 #include "tests/mapf/seeded_fleet.h"
 #include "warehouse/fleet.h"
 #include "warehouse/movingai.h"
 #include "warehouse/route_planner.h"
 #include "warehouse/step_negotiation.h"
 #include "warehouse/validator.h"
-#include "reactor/worker_pool.h"
 
 namespace {
 

@@ -172,7 +172,7 @@ struct SoakResult {
   std::size_t patterns_warm = 0, patterns_mid = 0,
               patterns_end = 0;  // pattern slots in the agents' own libraries, summed
   bool mid_taken = false, idle_taken = false;
-  std::string grown;  // the functors of the compound terms interned after the warm-up, most first
+  std::string grown;      // the functors of the compound terms interned after the warm-up, most first
   std::string new_texts;  // the texts interned after kMidSeconds, the first ones
 };
 
