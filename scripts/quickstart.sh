@@ -90,7 +90,8 @@ case "$mode" in
     cmake -S "$here" -B "$tsan_dir" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DINTERRAP_TSAN=ON -DINTERRAP_BUILD_BENCHMARKS=OFF >/dev/null
     cmake --build "$tsan_dir" -j "$jobs" --target kb_term_ownership_test threaded_agents_test mapf_threads_test synchronous_step_test
-    TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+    # tests/tsan.supp: a report inside OMPL, which Debian builds without ThreadSanitizer (the file says why).
+    TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions="$here/tests/tsan.supp" \
       ctest --test-dir "$tsan_dir" --output-on-failure -j "$jobs" -L tsan "$@"
     ;;
   fuzz)

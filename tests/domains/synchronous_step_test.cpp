@@ -40,6 +40,10 @@ Scenario crowded() {
   return s ? *s : Scenario{};
 }
 
+// 300 s of KHEPERA robots: orders done, messages, motion queries on two threads, and short enough for
+// ThreadSanitizer (about 12 times slower) to run a test in well under its five minutes.
+constexpr std::uint64_t kKheperaSteps = 3000;
+
 struct RunResult {
   std::vector<std::string> trace;
   std::string summary;  // to_json() without what the wall clock measures
@@ -102,18 +106,19 @@ TEST(SynchronousStep, GridIsTheSameOnOneTwoAndThreeThreads) {
 }
 
 TEST(SynchronousStep, KheperaIsTheSameOnOneAndTwoThreads) {
-  const RunResult one = run(WorldKind::khepera, 1, 4000);
-  const RunResult two = run(WorldKind::khepera, 2, 4000);
+  const RunResult one = run(WorldKind::khepera, 1, kKheperaSteps);
+  const RunResult two = run(WorldKind::khepera, 2, kKheperaSteps);
   expect_same(one, two, "khepera, 1 and 2 threads");
-  EXPECT_GT(one.raw.orders_done, 5u);
+  EXPECT_GT(one.raw.orders_done, 3u);
   EXPECT_GT(one.raw.messages, 100u);
+  EXPECT_GT(one.raw.motion_query_seconds.size(), 10u);
 }
 
 // The KHEPERA robots' wheel primitives only set their own commanded speeds, which no robot senses
 // before the world steps: the step was synchronous already but for grasp_box and put_box, which no two
 // robots of crowded.yaml try on one box in one cycle. So the run is the sequential one, line by line.
 TEST(SynchronousStep, KheperaGivesTheSequentialRun) {
-  expect_same(run(WorldKind::khepera, 0, 4000), run(WorldKind::khepera, 2, 4000), "khepera, sequential");
+  expect_same(run(WorldKind::khepera, 0, kKheperaSteps), run(WorldKind::khepera, 2, kKheperaSteps), "khepera, sequential");
 }
 
 // Two forklifts walk into the free field between them in one step. Sequentially the first one's move
