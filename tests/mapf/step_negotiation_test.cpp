@@ -42,7 +42,7 @@ Plan negotiate(const GridMap& map, const std::vector<Cell>& starts, const std::v
     negotiation.set_distances(i, fields[i]);
     here[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
   }
-  reactor::WorkerPool pool(threads);
+  interrap::reactor::WorkerPool pool(threads);
   std::vector<CellIndex> next(n);
   Plan plan;
   auto record = [&] {
