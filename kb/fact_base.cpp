@@ -324,11 +324,22 @@ __attribute__((always_inline)) inline std::int64_t Relation::find_slot(std::span
   }
 }
 
+// find_slot's probe, returning the row id it compared: a hit then has the id at hand, where reading it
+// back from the slot's bucket made BM_Contains/present and BM_JoinTwoAtoms/at_cell 4 to 5% slower
+// (docs/knowledge-base.md, "The write path").
 std::int64_t Relation::find(std::span<const Term> arguments) const {
-  const std::int64_t slot = find_slot(arguments, hash_terms(arguments));
-  if (slot < 0) return -1;
-  const auto s = static_cast<std::size_t>(slot);
-  return std::int64_t{buckets_[s / kBucketSlots].ids[s % kBucketSlots]};
+  const std::size_t h = hash_terms(arguments);
+  if (arguments.size() != arity()) return -1;
+  const std::size_t mask = bucket_mask_;
+  const std::uint16_t tag = tag_of(h);
+  for (std::size_t b = h & mask;; b = (b + 1) & mask) {
+    const Bucket& bucket = buckets_[b];
+    for (unsigned lanes = bucket.match(tag); lanes != 0; lanes &= lanes - 1) {
+      const std::uint32_t id = bucket.ids[static_cast<unsigned>(std::countr_zero(lanes)) / 2];
+      if (std::equal(arguments.begin(), arguments.end(), row(id).begin())) return std::int64_t{id};
+    }
+    if (bucket.overflow == 0) return -1;
+  }
 }
 
 void Relation::grow_table() {
