@@ -118,7 +118,8 @@ TEST(SynchronousStep, KheperaIsTheSameOnOneAndTwoThreads) {
 // before the world steps: the step was synchronous already but for grasp_box and put_box, which no two
 // robots of crowded.yaml try on one box in one cycle. So the run is the sequential one, line by line.
 TEST(SynchronousStep, KheperaGivesTheSequentialRun) {
-  expect_same(run(WorldKind::khepera, 0, kKheperaSteps), run(WorldKind::khepera, 2, kKheperaSteps), "khepera, sequential");
+  expect_same(run(WorldKind::khepera, 0, kKheperaSteps), run(WorldKind::khepera, 2, kKheperaSteps),
+              "khepera, sequential");
 }
 
 // Two forklifts walk into the free field between them in one step. Sequentially the first one's move
