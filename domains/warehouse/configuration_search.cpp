@@ -39,7 +39,7 @@ std::uint64_t hash_cells(std::span<const CellIndex> cells) {
 
 bool search_configurations(const FloorGraph& graph, std::span<const CellIndex> starts,
                            std::span<const CellIndex> goals,
-                           std::span<const std::span<const std::uint16_t>> fields, reactor::WorkerPool& pool,
+                           std::span<const std::span<const std::uint16_t>> fields, WorkerPool& pool,
                            std::vector<Route>& routes, ConfigurationSearchCounters& counters) {
   const std::size_t n = starts.size();
   routes.clear();

@@ -19,9 +19,9 @@
 #include <span>
 #include <vector>
 
-#include "reactor/worker_pool.h"
 #include "warehouse/route_planner.h"
 #include "warehouse/step_negotiation.h"
+#include "warehouse/worker_pool.h"
 
 namespace interrap::warehouse {
 
@@ -44,7 +44,7 @@ struct ConfigurationSearchCounters {
 /// empty, when the search ran out of room (kMaxSearchCells) or tried every configuration.
 bool search_configurations(const FloorGraph& graph, std::span<const CellIndex> starts,
                            std::span<const CellIndex> goals,
-                           std::span<const std::span<const std::uint16_t>> fields, reactor::WorkerPool& pool,
+                           std::span<const std::span<const std::uint16_t>> fields, WorkerPool& pool,
                            std::vector<Route>& routes, ConfigurationSearchCounters& counters);
 
 }  // namespace interrap::warehouse

@@ -8,10 +8,10 @@
 #include <random>
 #include <span>
 
-#include "reactor/worker_pool.h"
 #include "warehouse/agent_body.h"
 #include "warehouse/configuration_search.h"
 #include "warehouse/route_planner.h"
+#include "warehouse/worker_pool.h"
 
 namespace interrap::warehouse {
 
@@ -194,7 +194,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   const auto negotiation_start = Clock::now();
   const FloorGraph graph(map);
   const std::size_t n = starts.size();
-  reactor::WorkerPool pool(options.threads);
+  WorkerPool pool(options.threads);
   std::vector<RouteScratch> scratch(pool.threads());
 
   std::vector<std::unique_ptr<WarehouseAgent>> agents(n);

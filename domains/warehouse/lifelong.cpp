@@ -14,10 +14,10 @@
 #include "cooperation/contract_net.h"
 #include "cooperation/transport.h"
 #include "kb/term.h"
-#include "reactor/worker_pool.h"
 #include "warehouse/agent_body.h"
 #include "warehouse/route_planner.h"
 #include "warehouse/step_negotiation.h"
+#include "warehouse/worker_pool.h"
 
 namespace interrap::warehouse {
 
@@ -213,7 +213,7 @@ LifelongRun run_lifelong(const GridMap& map, const std::vector<Cell>& starts,
   const auto run_start = Clock::now();
   const FloorGraph graph(map);
   const std::size_t n = starts.size();
-  reactor::WorkerPool pool(options.threads);
+  WorkerPool pool(options.threads);
 
   cooperation::InProcessTransport transport;
   cooperation::ManagerPolicy policy;

@@ -42,8 +42,7 @@ void StepNegotiation::set_distances(std::size_t agent, std::span<const std::uint
   distances_[agent] = distances;
 }
 
-void StepNegotiation::step(std::span<const CellIndex> here, std::span<CellIndex> next,
-                           reactor::WorkerPool& pool) {
+void StepNegotiation::step(std::span<const CellIndex> here, std::span<CellIndex> next, WorkerPool& pool) {
   // The highest priority first: the longest wait since the goal, then the tie-breaker.
   std::sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) {
     if (waited_[a] != waited_[b]) return waited_[a] > waited_[b];
@@ -59,7 +58,7 @@ void StepNegotiation::step(std::span<const CellIndex> here, std::span<CellIndex>
 
 bool StepNegotiation::decide(std::span<const CellIndex> here, std::span<CellIndex> next,
                              std::span<const std::uint32_t> order, std::span<const Commitment> commitments,
-                             reactor::WorkerPool& pool) {
+                             WorkerPool& pool) {
   assert(here.size() == agents_ && next.size() == agents_ && order.size() == agents_);
   ++counters_.steps;
   if (++stamp_ == 0) {

@@ -23,8 +23,8 @@
 #include <span>
 #include <vector>
 
-#include "reactor/worker_pool.h"
 #include "warehouse/route_planner.h"
+#include "warehouse/worker_pool.h"
 
 namespace interrap::warehouse {
 
@@ -58,14 +58,14 @@ class StepNegotiation {
   /// One time step: every agent's next cell from `here` (distinct cells), written to `next`, on
   /// `pool`'s workers for the ranking. `next` holds no vertex and no swap conflict. The priorities are
   /// the paper's (the wait since the goal, then the tie-breaker), updated after the step.
-  void step(std::span<const CellIndex> here, std::span<CellIndex> next, reactor::WorkerPool& pool);
+  void step(std::span<const CellIndex> here, std::span<CellIndex> next, WorkerPool& pool);
 
   /// One time step with the priority order `order` (every agent once, highest first) and the agents of
   /// `commitments` committed to their cells (each the agent's cell or a neighbour). False when no step
   /// without conflict keeps the commitments; else `next` as step(). The priorities are not updated.
   bool decide(std::span<const CellIndex> here, std::span<CellIndex> next,
               std::span<const std::uint32_t> order, std::span<const Commitment> commitments,
-              reactor::WorkerPool& pool);
+              WorkerPool& pool);
 
   /// True when agent i stood on its goal (distance 0) after the last step.
   bool at_goal(std::size_t agent, CellIndex cell) const { return distances_[agent][cell] == 0; }

@@ -8,13 +8,13 @@
 #include <string>
 #include <vector>
 
-#include "reactor/worker_pool.h"
 #include "tests/mapf/seeded_fleet.h"
 #include "warehouse/fleet.h"
 #include "warehouse/movingai.h"
 #include "warehouse/route_planner.h"
 #include "warehouse/step_negotiation.h"
 #include "warehouse/validator.h"
+#include "warehouse/worker_pool.h"
 
 namespace {
 
@@ -42,7 +42,7 @@ Plan negotiate(const GridMap& map, const std::vector<Cell>& starts, const std::v
     negotiation.set_distances(i, fields[i]);
     here[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
   }
-  interrap::reactor::WorkerPool pool(threads);
+  WorkerPool pool(threads);
   std::vector<CellIndex> next(n);
   Plan plan;
   auto record = [&] {
