@@ -1,7 +1,9 @@
 // interrap run --processes: the fleet in processes on this machine (docs/distribution.md). Starts a
 // mosquitto broker on a free loopback port from the shipped configuration with a generated password
 // per process, one `interrap agent` process per forklift and the `interrap world` process, which
-// prints the summary; waits for the world, then for the agents, and stops the broker.
+// prints the summary; waits for the world, then for the agents, and stops the broker. With
+// --process-fault broker:restart@N it stops the broker at the start of world step N and starts it again
+// on the same port kBrokerDowntime later, in the middle of the run.
 
 #include <signal.h>
 #include <stdlib.h>
@@ -31,6 +33,16 @@ namespace interrap::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+// How long --process-fault broker:restart@N keeps the broker away: longer than the 1 s step deadline
+// the test gives, so that a deadline that counted the outage would crash every agent.
+constexpr std::chrono::seconds kBrokerDowntime{3};
+
+// The world asks for the broker fault with SIGUSR1 (interrap world --signal-parent-at-step).
+volatile std::sig_atomic_t broker_fault_due = 0;
+extern "C" void on_broker_fault(int) {
+  broker_fault_due = 1;
+}
 
 // A password of 32 hex digits (128 bits) from the system's random source.
 std::string generate_password(std::random_device& random) {
@@ -65,19 +77,28 @@ struct ProcessFault {
   std::string cycles;
 };
 
+// broker:restart@N is the world's fault (its agent is "broker", its flag --signal-parent-at-step).
 std::optional<ProcessFault> parse_process_fault(const std::string& spec, const domains::Scenario& scenario,
                                                 std::string& error) {
   const std::size_t colon = spec.find(':'), at = spec.find('@');
-  error = "--process-fault: expected F:kill@N or F:stall@N (N cycles, at least 1), found '" + spec + "'";
+  error =
+      "--process-fault: expected F:kill@N, F:stall@N (N cycles) or broker:restart@N (N a world step), "
+      "N at least 1, found '" +
+      spec + "'";
   if (colon == std::string::npos || at == std::string::npos || at < colon) return std::nullopt;
   ProcessFault f;
   f.agent = spec.substr(0, colon);
   const std::string kind = spec.substr(colon + 1, at - colon - 1);
   f.cycles = spec.substr(at + 1);
-  if (kind != "kill" && kind != "stall") return std::nullopt;
   if (f.cycles.empty() || f.cycles.size() > 12 ||
       f.cycles.find_first_not_of("0123456789") != std::string::npos || std::stoull(f.cycles) == 0)
     return std::nullopt;
+  if (f.agent == "broker") {
+    if (kind != "restart") return std::nullopt;
+    f.flag = "--signal-parent-at-step";
+    return f;
+  }
+  if (kind != "kill" && kind != "stall") return std::nullopt;
   f.flag = kind == "kill" ? "--kill-self-after" : "--stall-after";
   bool known = false;
   for (const auto& forklift : scenario.forklifts)
@@ -134,10 +155,15 @@ int run_in_processes(const RunCommandOptions& options) {
     return kExitUsage;
   }
   const std::string self(self_path, static_cast<std::size_t>(n));
-  char dir_template[] = "/tmp/interrap-processes-XXXXXX";
-  if (mkdtemp(dir_template) == nullptr) {
-    std::cerr << "interrap run: error: --processes: cannot make a directory in /tmp: " << std::strerror(errno)
-              << "\n";
+  // The broker's configuration, passwords and database in a fresh directory of $TMPDIR (else /tmp), only
+  // this user's (mkdtemp makes it 0700), removed at the end.
+  const char* tmpdir = std::getenv("TMPDIR");
+  std::string dir_template =
+      (tmpdir != nullptr && *tmpdir != '\0' ? std::string(tmpdir) : std::string("/tmp")) +
+      "/interrap-processes-XXXXXX";
+  if (mkdtemp(dir_template.data()) == nullptr) {
+    std::cerr << "interrap run: error: --processes: cannot make a directory '" << dir_template
+              << "': " << std::strerror(errno) << "\n";
     return kExitUsage;
   }
   const fs::path dir(dir_template);
@@ -183,10 +209,32 @@ int run_in_processes(const RunCommandOptions& options) {
                                   std::to_string(options.step_deadline)};
     for (const std::string& a : run_flags(options, true))
       args.push_back(a);
+    for (const ProcessFault& f : faults) {
+      if (f.agent != "broker") continue;
+      args.insert(args.end(), {f.flag, f.cycles});
+    }
+    // Not SA_RESTART: the signal interrupts the wait for the world below.
+    struct sigaction fault_action {};
+    fault_action.sa_handler = on_broker_fault;
+    sigemptyset(&fault_action.sa_mask);
+    struct sigaction previous_fault {};
+    broker_fault_due = 0;
+    sigaction(SIGUSR1, &fault_action, &previous_fault);
     const pid_t world = spawn(self, args, broker_options.users[0].second);
     int status = 0;
     while (world > 0 && waitpid(world, &status, 0) < 0 && errno == EINTR) {
+      if (broker_fault_due == 0) continue;
+      broker_fault_due = 0;
+      // A clean stop: the broker saves the sessions and the queued QoS-1 copies, and loads them again.
+      broker->stop();
+      std::this_thread::sleep_for(kBrokerDowntime);
+      try {
+        broker->start();
+      } catch (const cooperation::BrokerError& e) {
+        std::cerr << "interrap run: error: --processes: cannot start the broker again: " << e.what() << "\n";
+      }
     }
+    sigaction(SIGUSR1, &previous_fault, nullptr);
     if (world > 0 && WIFEXITED(status)) {
       exit_code = WEXITSTATUS(status);
     } else {

@@ -508,7 +508,8 @@ void add_run_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   run_app->add_option("--process-fault", options->process_faults,
                       "With --processes, for tests: F:kill@N kills agent F's process (SIGKILL) after its "
-                      "N-th cycle, F:stall@N makes it never answer after its N-th cycle (repeatable)");
+                      "N-th cycle, F:stall@N makes it never answer after its N-th cycle, broker:restart@N "
+                      "stops the broker at world step N and starts it 3 s later (repeatable)");
   run_app->callback([options, &exit_code] {
     exit_code = options->processes ? run_in_processes(*options) : run_simulation(*options);
   });

@@ -13,7 +13,7 @@ if(NOT MOSQUITTO_FOUND)
 endif()
 find_package(Threads REQUIRED)
 
-add_library(interrap_mqtt mqtt_transport.cpp broker_process.cpp)
+add_library(interrap_mqtt mqtt_transport.cpp fragments.cpp broker_process.cpp)
 add_library(interrap::mqtt ALIAS interrap_mqtt)
 target_include_directories(interrap_mqtt PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_link_libraries(interrap_mqtt PUBLIC interrap::cooperation PRIVATE PkgConfig::MOSQUITTO Threads::Threads)

@@ -85,6 +85,7 @@ struct MqttTransport::Event {
   std::string epoch;
   std::string sequence;
   std::string sent_at;
+  std::string fragment;  // the fragment header, empty for a whole message
 
   static Event make(Kind kind, Client* client, int message_id = 0, int reason = 0) {
     Event e;
@@ -108,6 +109,10 @@ MqttTransport::MqttTransport(MqttOptions options) : options_(std::move(options))
   }
   if (options_.port <= 0 || options_.port > 65535)
     throw std::invalid_argument("MqttOptions.port must be in 1..65535, got " + std::to_string(options_.port));
+  if (options_.max_message_bytes == 0)
+    throw std::invalid_argument("MqttOptions.max_message_bytes must be at least 1");
+  assembler_ =
+      std::make_unique<FragmentAssembler>(options_.max_fragmented_bytes, options_.max_fragmented_bytes);
   init_library();
 }
 
@@ -228,6 +233,8 @@ void MqttTransport::register_agent(std::string_view agent) {
         e.sequence = value;
       else if (k == kSentAtProperty)
         e.sent_at = value;
+      else if (k == kFragmentProperty)
+        e.fragment = value;
       std::free(key);
       std::free(value);
     }
@@ -323,34 +330,57 @@ void MqttTransport::send(Message message, double now) {
   char sent_at[32];
   auto [end, ec] = std::to_chars(sent_at, sent_at + sizeof sent_at, now);
   *(ec == std::errc() ? end : sent_at) = '\0';
+  // A text over one payload goes in fragments; one over the bound not at all, and says so.
+  const bool too_big = text.size() > options_.max_fragmented_bytes;
+  if (too_big) {
+    ++mqtt_.too_big;
+    last_send_error_ = text.substr(0, 60) + "... of " + std::to_string(text.size()) + " bytes, over the " +
+                       std::to_string(options_.max_fragmented_bytes) + " a message may have: not sent";
+  }
+  const std::vector<std::string_view> pieces = FragmentAssembler::split(text, options_.max_message_bytes);
   for (std::size_t i = 0; i < shared->receivers.size(); ++i) {
     const std::string& receiver = shared->receivers[i];
     ++counters_.sent;
     Delivery delivery{shared, now, now, static_cast<std::uint32_t>(i)};
-    if (sender == clients_.end() || !valid_agent_name(receiver) || text.size() > options_.max_message_bytes) {
+    if (sender == clients_.end() || !valid_agent_name(receiver) || too_big || pieces.empty()) {
       mark_undeliverable(std::move(delivery));
       continue;
     }
     Client& client = *sender->second;
-    const std::uint64_t sequence = ++client.next_sequence[receiver];
-    const std::string sequence_text = std::to_string(sequence);
-    mosquitto_property* properties = nullptr;
-    mosquitto_property_add_string_pair(&properties, MQTT_PROP_USER_PROPERTY, kEpochProperty, epoch_.c_str());
-    mosquitto_property_add_string_pair(&properties, MQTT_PROP_USER_PROPERTY, kSequenceProperty,
-                                       sequence_text.c_str());
-    mosquitto_property_add_string_pair(&properties, MQTT_PROP_USER_PROPERTY, kSentAtProperty, sent_at);
-    int mid = 0;
+    std::uint64_t& next_sequence = client.next_sequence[receiver];
+    const std::uint64_t first = next_sequence + 1;
     const std::string t = topic(client.name, receiver);
-    const int rc = mosquitto_publish_v5(client.handle, &mid, t.c_str(), static_cast<int>(text.size()),
-                                        text.data(), 1, false, properties);
-    mosquitto_property_free_all(&properties);
-    // MOSQ_ERR_NO_CONN for QoS 1: libmosquitto keeps the message and sends it when it reconnects.
-    if (rc == MOSQ_ERR_SUCCESS || rc == MOSQ_ERR_NO_CONN) {
-      unacknowledged_.insert_or_assign({&client, mid}, std::move(delivery));
-      ++mqtt_.unacknowledged;
-    } else {
-      ++counters_.dropped;
+    bool failed = false;
+    for (std::size_t k = 0; k < pieces.size(); ++k) {
+      const std::uint64_t sequence = ++next_sequence;
+      const std::string sequence_text = std::to_string(sequence);
+      mosquitto_property* properties = nullptr;
+      mosquitto_property_add_string_pair(&properties, MQTT_PROP_USER_PROPERTY, kEpochProperty,
+                                         epoch_.c_str());
+      mosquitto_property_add_string_pair(&properties, MQTT_PROP_USER_PROPERTY, kSequenceProperty,
+                                         sequence_text.c_str());
+      mosquitto_property_add_string_pair(&properties, MQTT_PROP_USER_PROPERTY, kSentAtProperty, sent_at);
+      if (pieces.size() > 1) {
+        const std::string header = to_string(FragmentHeader{
+            static_cast<std::uint32_t>(k + 1), static_cast<std::uint32_t>(pieces.size()), first});
+        mosquitto_property_add_string_pair(&properties, MQTT_PROP_USER_PROPERTY, kFragmentProperty,
+                                           header.c_str());
+        ++mqtt_.fragments_sent;
+      }
+      int mid = 0;
+      const int rc = mosquitto_publish_v5(client.handle, &mid, t.c_str(), static_cast<int>(pieces[k].size()),
+                                          pieces[k].data(), 1, false, properties);
+      mosquitto_property_free_all(&properties);
+      // MOSQ_ERR_NO_CONN for QoS 1: libmosquitto keeps the message and sends it when it reconnects.
+      if (rc == MOSQ_ERR_SUCCESS || rc == MOSQ_ERR_NO_CONN) {
+        unacknowledged_.insert_or_assign(
+            {&client, mid}, k == 0 ? std::optional<Delivery>(delivery) : std::optional<Delivery>());
+        ++mqtt_.unacknowledged;
+      } else {
+        failed = true;
+      }
     }
+    if (failed) ++counters_.dropped;
   }
 }
 
@@ -374,10 +404,10 @@ void MqttTransport::poll() {
         --mqtt_.unacknowledged;
         if (e.reason >= 0x80) {
           ++mqtt_.refused;
-          ++counters_.dropped;
+          if (it->second) ++counters_.dropped;
         } else if (e.reason == MQTT_RC_NO_MATCHING_SUBSCRIBERS) {
           ++mqtt_.acknowledged;
-          mark_undeliverable(std::move(it->second));
+          if (it->second) mark_undeliverable(std::move(*it->second));
         } else {
           ++mqtt_.acknowledged;
         }
@@ -394,6 +424,20 @@ void MqttTransport::poll() {
 void MqttTransport::reject(std::uint64_t MqttCounters::*counter, std::string reason) {
   ++(mqtt_.*counter);
   last_rejection_ = std::move(reason);
+}
+
+bool MqttTransport::seen_before(const std::string& stream, std::uint64_t sequence) {
+  SeenCopies& seen = seen_[stream];
+  if (sequence <= seen.contiguous || !seen.above.insert(sequence).second) return true;
+  while (seen.above.size() > kDuplicateWindow) {
+    seen.contiguous = *seen.above.begin();
+    seen.above.erase(seen.above.begin());
+  }
+  while (!seen.above.empty() && *seen.above.begin() == seen.contiguous + 1) {
+    seen.above.erase(seen.above.begin());
+    ++seen.contiguous;
+  }
+  return false;
 }
 
 void MqttTransport::handle_arrival(Event& e) {
@@ -419,6 +463,45 @@ void MqttTransport::handle_arrival(Event& e) {
   if (topic_sender.empty()) {
     reject(&MqttCounters::misaddressed, "misaddressed: topic " + e.topic + " is not an inbox of " + receiver);
     return;
+  }
+  bool numbered = false;
+  const std::uint64_t sequence = parse_unsigned(e.sequence, numbered);
+  std::string stream = receiver;
+  stream += '\n';
+  stream += topic_sender;
+  stream += '\n';
+  stream += e.epoch;
+  bool checked_for_duplicates = false;
+  if (!e.fragment.empty()) {
+    // A fragment: each has its own seq, so a second copy of one is dropped before it is kept.
+    std::string error;
+    const std::optional<FragmentHeader> header = parse_fragment_header(e.fragment, error);
+    if (!header || !numbered || sequence == 0 || e.epoch.empty()) {
+      reject(&MqttCounters::malformed,
+             "malformed: " + (header ? std::string("a fragment without epoch and seq") : error) + " on " +
+                 e.topic);
+      return;
+    }
+    if (seen_before(stream, sequence)) {
+      reject(&MqttCounters::duplicates, "duplicate: seq " + e.sequence + " on " + e.topic);
+      return;
+    }
+    std::string whole;
+    switch (assembler_->add(stream, sequence, *header, e.payload, whole, error)) {
+      case FragmentAssembler::Result::incomplete:
+        return;
+      case FragmentAssembler::Result::malformed:
+        reject(&MqttCounters::malformed, "malformed: " + error + " on " + e.topic);
+        return;
+      case FragmentAssembler::Result::oversized:
+        reject(&MqttCounters::oversized, "oversized: " + error + " on " + e.topic);
+        return;
+      case FragmentAssembler::Result::complete:
+        ++mqtt_.reassembled;
+        e.payload = std::move(whole);
+        checked_for_duplicates = true;
+        break;
+    }
   }
   kb::Diagnostics diagnostics;
   std::optional<Message> message = parse_message(e.payload, diagnostics, e.topic);
@@ -446,27 +529,10 @@ void MqttTransport::handle_arrival(Event& e) {
     return;
   }
   // Duplicates of QoS 1: the same (epoch, seq) from the same sender to the same receiver.
-  bool numbered = false;
-  const std::uint64_t sequence = parse_unsigned(e.sequence, numbered);
-  if (numbered && sequence > 0 && !e.epoch.empty()) {
-    std::string key = receiver;
-    key += '\n';
-    key += topic_sender;
-    key += '\n';
-    key += e.epoch;
-    SeenCopies& seen = seen_[key];
-    if (sequence <= seen.contiguous || !seen.above.insert(sequence).second) {
-      reject(&MqttCounters::duplicates, "duplicate: seq " + e.sequence + " on " + e.topic);
-      return;
-    }
-    while (seen.above.size() > kDuplicateWindow) {
-      seen.contiguous = *seen.above.begin();
-      seen.above.erase(seen.above.begin());
-    }
-    while (!seen.above.empty() && *seen.above.begin() == seen.contiguous + 1) {
-      seen.above.erase(seen.above.begin());
-      ++seen.contiguous;
-    }
+  if (!checked_for_duplicates && numbered && sequence > 0 && !e.epoch.empty() &&
+      seen_before(stream, sequence)) {
+    reject(&MqttCounters::duplicates, "duplicate: seq " + e.sequence + " on " + e.topic);
+    return;
   }
   double sent_at = 0.0;
   if (!e.sent_at.empty()) {

@@ -34,12 +34,14 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "cooperation/mqtt/fragments.h"
 #include "cooperation/transport.h"
 
 struct mosquitto;
@@ -68,6 +70,10 @@ struct MqttOptions {
   /// The largest payload accepted from the network, and sent: 64 KiB is 100 times the longest message
   /// the FORKS protocols send (a joint plan's proposal, about 600 bytes).
   std::size_t max_message_bytes = 64 * 1024;
+  /// A longer message travels as numbered fragments of max_message_bytes (cooperation/mqtt/fragments.h)
+  /// up to this many bytes in all; a longer one is not sent (MqttCounters::too_big). It is also the most
+  /// the fragments of unfinished messages may hold in a receiving transport.
+  std::size_t max_fragmented_bytes = 16 * 1024 * 1024;
   /// How long register_agent waits for the broker's answer to the first connection.
   std::chrono::milliseconds connect_timeout{5000};
   /// Shortest and longest wait between reconnection attempts, seconds (doubling in between).
@@ -87,7 +93,10 @@ struct MqttCounters {
   std::uint64_t refused = 0;         ///< copies sent and refused by the broker (PUBACK >= 0x80, e.g. ACL)
   std::uint64_t connections = 0;     ///< successful connections, first ones and reconnections
   std::uint64_t disconnections = 0;  ///< connections lost without this transport asking
-  std::uint64_t unacknowledged = 0;  ///< copies sent and not yet acknowledged or refused
+  std::uint64_t unacknowledged = 0;  ///< publishes sent and not yet acknowledged or refused
+  std::uint64_t fragments_sent = 0;  ///< publishes that were fragments of a longer message
+  std::uint64_t reassembled = 0;     ///< messages that arrived in fragments and were joined
+  std::uint64_t too_big = 0;         ///< messages not sent: over max_fragmented_bytes (undeliverable)
 
   friend bool operator==(const MqttCounters&, const MqttCounters&) = default;
 };
@@ -145,6 +154,9 @@ class MqttTransport final : public Transport {
   /// Why the last copy from the network was dropped ("forged: topic sender mallory, :sender alice"),
   /// empty when none was.
   const std::string& last_rejection() const { return last_rejection_; }
+  /// Why the last message could not be sent, naming it and its size ("(inform :sender f1 ... of
+  /// 20000000 bytes, over the 16777216 a message may have: not sent"), empty when none failed.
+  const std::string& last_send_error() const { return last_send_error_; }
 
   /// The topic a copy from `sender` to `receiver` is published on.
   std::string topic(std::string_view sender, std::string_view receiver) const;
@@ -165,6 +177,9 @@ class MqttTransport final : public Transport {
   void queue(Event event);
   void handle_arrival(Event& event);
   void reject(std::uint64_t MqttCounters::*counter, std::string reason);
+  /// True when (epoch, seq) of this stream (receiver '\n' sender '\n' epoch) arrived before; else
+  /// remembers it.
+  bool seen_before(const std::string& stream, std::uint64_t sequence);
   void mark_undeliverable(Delivery delivery);
 
   MqttOptions options_;
@@ -177,13 +192,16 @@ class MqttTransport final : public Transport {
   std::deque<Event> events_;
 
   // Only this transport's caller's thread.
-  std::map<std::pair<const Client*, int>, Delivery> unacknowledged_;  // by (client, message id)
+  // By (client, message id); a fragment after the first holds no delivery (its message counts once).
+  std::map<std::pair<const Client*, int>, std::optional<Delivery>> unacknowledged_;
   detail::NameMap<std::deque<Delivery>> ready_;
   std::map<std::string, SeenCopies, std::less<>> seen_;  // by receiver '\n' sender '\n' epoch
   std::vector<Delivery> undeliverable_;
   TransportCounters counters_;
   MqttCounters mqtt_;
   std::string last_rejection_;
+  std::string last_send_error_;
+  std::unique_ptr<FragmentAssembler> assembler_;
 };
 
 }  // namespace interrap::cooperation

@@ -51,7 +51,7 @@ AgentProcess::AgentProcess(const Scenario& scenario, const reactor::PatternLibra
       index_(index),
       id_(scenario.forklifts[index].id),
       transport_(transport),
-      mailbox_(transport, id_),
+      mailbox_(transport, id_, process.outage),
       process_(process),
       wif_(std::make_unique<RemoteInterface>(*this, options.world)) {}
 
@@ -61,7 +61,7 @@ void AgentProcess::send(const ProtocolMessage& message) {
   transport_.send(envelope(message, id_, std::string(kWorldName)), 0.0);
 }
 
-std::optional<ProtocolMessage> AgentProcess::next(Clock::time_point deadline) {
+std::optional<ProtocolMessage> AgentProcess::next(Clock::time_point& deadline) {
   for (;;) {
     const std::optional<cooperation::Delivery> arrived = mailbox_.next(deadline);
     if (!arrived) return std::nullopt;
@@ -90,15 +90,20 @@ std::optional<ProtocolMessage> AgentProcess::next(Clock::time_point deadline) {
 reactor::ActionStatus AgentProcess::execute(const kb::Term& primitive) {
   const std::uint64_t k = ++executed_;
   send(Execute{step_, k, primitive});
-  const auto deadline = Clock::now() + process_.world_timeout;
-  while (!world_silent_) {
+  auto deadline = Clock::now() + process_.world_timeout;
+  while (!world_silent_ && !finished_) {
     std::optional<ProtocolMessage> m = next(deadline);
     if (!m) break;
     if (auto* e = std::get_if<Executed>(&*m); e != nullptr && e->step == step_ && e->k == k) return e->status;
+    if (std::holds_alternative<Finish>(*m)) {
+      // A free-running world may end the run while this cycle still runs: the rest of it is in vain.
+      finished_ = true;
+      return reactor::ActionStatus::failure;
+    }
     ++dropped_;
     last_rejection_ = "a message out of turn while a primitive ran";
   }
-  world_silent_ = true;
+  if (!finished_) world_silent_ = true;
   return reactor::ActionStatus::failure;
 }
 
@@ -110,6 +115,7 @@ void AgentProcess::cycle(StepRequest request) {
   inbox_ = std::move(request.inbox);
   runtime_->cycle(request.now);
   ++cycles_;
+  if (finished_) return;
   if (process_.after_cycle) process_.after_cycle(cycles_);
   Done done;
   done.step = step_;
@@ -141,7 +147,7 @@ AgentProcessEnd AgentProcess::run() {
   const auto give_up = Clock::now() + process_.world_timeout;
   while (!start && Clock::now() < give_up) {
     send(Ready{});
-    const auto deadline = std::min(give_up, Clock::now() + process_.ready_interval);
+    auto deadline = std::min(give_up, Clock::now() + process_.ready_interval);
     while (!start) {
       std::optional<ProtocolMessage> m = next(deadline);
       if (!m) break;
@@ -155,13 +161,19 @@ AgentProcessEnd AgentProcess::run() {
       scenario_, library_, options_, index_, *wif_, inbox_, [this](const kb::Term& m) { sent_.push_back(m); },
       trace_.get());
   while (!world_silent_) {
-    std::optional<ProtocolMessage> m = next(Clock::now() + process_.world_timeout);
+    if (finished_) {
+      transport_.flush(std::chrono::seconds(5));
+      return AgentProcessEnd::finished;
+    }
+    auto deadline = Clock::now() + process_.world_timeout;
+    std::optional<ProtocolMessage> m = next(deadline);
     if (!m) break;
     if (std::holds_alternative<Finish>(*m)) {
       transport_.flush(std::chrono::seconds(5));
       return AgentProcessEnd::finished;
     }
-    if (auto* s = std::get_if<StepRequest>(&*m); s != nullptr && s->step == step_ + 1) {
+    // The next step in lockstep; a free-running world skips the steps this agent missed.
+    if (auto* s = std::get_if<StepRequest>(&*m); s != nullptr && s->step > step_) {
       cycle(std::move(*s));
       continue;
     }

@@ -22,6 +22,8 @@ struct AgentProcessOptions {
   /// How long the agent waits for the world (its start, its next step request, the status of a
   /// primitive) before it gives up.
   std::chrono::milliseconds world_timeout{60000};
+  /// How long a broker outage may hold the world timeout (Mailbox).
+  OutagePolicy outage;
   /// How often the agent says ready until the world starts it.
   std::chrono::milliseconds ready_interval{500};
   /// Called with the number of cycles run after each cycle, before the agent answers: where a test's
@@ -55,7 +57,8 @@ class AgentProcess {
  private:
   class RemoteInterface;
   class CollectingTrace;
-  std::optional<ProtocolMessage> next(std::chrono::steady_clock::time_point deadline);
+  /// Moves `deadline` by the broker outages meanwhile (Mailbox::next).
+  std::optional<ProtocolMessage> next(std::chrono::steady_clock::time_point& deadline);
   void send(const ProtocolMessage& message);
   reactor::ActionStatus execute(const kb::Term& primitive);
   void cycle(StepRequest request);
@@ -81,6 +84,7 @@ class AgentProcess {
   std::uint64_t dropped_ = 0;
   std::string last_rejection_;
   bool world_silent_ = false;
+  bool finished_ = false;  // the world said finish in the middle of a cycle
 };
 
 }  // namespace interrap::domains::remote

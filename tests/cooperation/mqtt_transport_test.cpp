@@ -167,6 +167,66 @@ TEST(MqttOptionsTest, UnusableOptionsAreRefusedWithTheField) {
   EXPECT_EQ(message(good), "accepted");
 }
 
+// No broker needed: the reassembly of fragments (cooperation/mqtt/fragments.h) on its own.
+TEST(FragmentAssemblerTest, JoinsFragmentsInOrderWhateverOrderTheyCome) {
+  FragmentAssembler a(100, 1000);
+  std::string whole, error;
+  EXPECT_EQ(a.add("s", 12, FragmentHeader{3, 3, 10}, "ghi", whole, error),
+            FragmentAssembler::Result::incomplete);
+  EXPECT_EQ(a.add("s", 10, FragmentHeader{1, 3, 10}, "abc", whole, error),
+            FragmentAssembler::Result::incomplete);
+  EXPECT_EQ(a.buffered_bytes(), 6u);
+  EXPECT_EQ(a.partial(), 1u);
+  EXPECT_EQ(a.add("s", 11, FragmentHeader{2, 3, 10}, "def", whole, error),
+            FragmentAssembler::Result::complete);
+  EXPECT_EQ(whole, "abcdefghi");
+  EXPECT_EQ(a.buffered_bytes(), 0u);
+  EXPECT_EQ(a.partial(), 0u);
+  const auto pieces = FragmentAssembler::split("abcdefg", 3);
+  EXPECT_EQ(pieces, (std::vector<std::string_view>{"abc", "def", "g"}));
+}
+
+TEST(FragmentAssemblerTest, BadHeadersAndFragmentsAreRefusedWithAReason) {
+  std::string error;
+  EXPECT_EQ(parse_fragment_header("2/5/17", error), (FragmentHeader{2, 5, 17}));
+  for (const char* bad : {"", "x", "1/1/5", "0/2/5", "3/2/5", "1/2/0", "1/2", "1/2/3/4", "-1/2/3", "1/2/ 3",
+                          "1/99999999999/3", "1/2/18446744073709551615"}) {
+    error.clear();
+    EXPECT_FALSE(parse_fragment_header(bad, error)) << bad;
+    EXPECT_FALSE(error.empty()) << bad;
+  }
+  parse_fragment_header("x", error);
+  EXPECT_EQ(error, "fragment header 'x' is not K/N/FIRST");
+
+  FragmentAssembler a(10, 15);
+  std::string whole;
+  // A seq that does not fit its header, a count that changes, an empty fragment.
+  EXPECT_EQ(a.add("s", 7, FragmentHeader{1, 2, 5}, "ab", whole, error), FragmentAssembler::Result::malformed);
+  EXPECT_EQ(error, "fragment 1/2 has seq 7, not FIRST + K - 1 = 5");
+  EXPECT_EQ(a.add("s", 5, FragmentHeader{1, 2, 5}, "ab", whole, error),
+            FragmentAssembler::Result::incomplete);
+  EXPECT_EQ(a.add("s", 6, FragmentHeader{2, 3, 5}, "cd", whole, error), FragmentAssembler::Result::malformed);
+  EXPECT_EQ(error, "fragment 2/3 of a message of 2 fragments");
+  EXPECT_EQ(a.partial(), 0u);  // the message's fragments so far went with it
+  EXPECT_EQ(a.add("s", 1, FragmentHeader{1, 2, 1}, "", whole, error), FragmentAssembler::Result::malformed);
+  EXPECT_EQ(error, "fragment 1/2 is empty");
+  // Past the bound of one message, and past the bound of what all unfinished ones hold.
+  EXPECT_EQ(a.add("s", 20, FragmentHeader{1, 3, 20}, "123456", whole, error),
+            FragmentAssembler::Result::incomplete);
+  EXPECT_EQ(a.add("s", 21, FragmentHeader{2, 3, 20}, "78901", whole, error),
+            FragmentAssembler::Result::oversized);
+  EXPECT_EQ(error, "fragment 2/3: the message grows past 10 bytes");
+  EXPECT_EQ(a.buffered_bytes(), 0u);
+  EXPECT_EQ(a.add("s", 30, FragmentHeader{1, 2, 30}, "12345678", whole, error),
+            FragmentAssembler::Result::incomplete);
+  EXPECT_EQ(a.add("t", 40, FragmentHeader{1, 2, 40}, "12345678", whole, error),
+            FragmentAssembler::Result::oversized);
+  EXPECT_EQ(error, "fragment 1/2: unfinished messages would hold more than 15 bytes");
+  // The first message still completes.
+  EXPECT_EQ(a.add("s", 31, FragmentHeader{2, 2, 30}, "9", whole, error), FragmentAssembler::Result::complete);
+  EXPECT_EQ(whole, "123456789");
+}
+
 class MqttTransportTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -415,6 +475,107 @@ TEST_F(MqttTransportTest, OversizedMessagesAreCountedAndDropped) {
   // Nor does the transport send one.
   bob.send(big, 1.0);
   EXPECT_EQ(bob.counters().undeliverable, 1u);
+}
+
+TEST_F(MqttTransportTest, AMessageOverOnePayloadArrivesWholeFromFragments) {
+  auto alice = agent("alice");
+  auto bob = agent("bob");
+  Message big = numbered(1);
+  big.content = kb::Term::string(std::string(200000, 'x') + "end");
+  const std::string text = to_string(big);
+  alice->send(big, 2.5);
+  alice->send(numbered(2), 2.5);
+  ASSERT_TRUE(await(*bob, "bob", 2));
+  const auto got = bob->receive("bob", 3.0);
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_TRUE(to_string(*got[0]) == text) << to_string(*got[0]).size() << " bytes, sent " << text.size();
+  EXPECT_EQ(got[0].sent_at, 2.5);
+  EXPECT_EQ(got[1]->content.as_integer(), 2);
+  // 200,0xx bytes in payloads of 64 KiB: four fragments.
+  EXPECT_EQ(alice->mqtt_counters().fragments_sent, 4u);
+  EXPECT_TRUE(alice->flush(10s));
+  EXPECT_EQ(alice->mqtt_counters().acknowledged, 5u);
+  EXPECT_EQ(alice->counters().undeliverable, 0u);
+  EXPECT_EQ(bob->mqtt_counters().arrived, 5u);
+  EXPECT_EQ(bob->mqtt_counters().reassembled, 1u);
+  EXPECT_EQ(bob->mqtt_counters().malformed + bob->mqtt_counters().oversized, 0u);
+}
+
+TEST_F(MqttTransportTest, AMessageOverTheFragmentBoundIsNotSentAndSaysSo) {
+  MqttOptions o = options();
+  o.max_fragmented_bytes = 100000;
+  MqttTransport alice(o);
+  alice.register_agent("alice");
+  auto bob = agent("bob");
+  Message big = numbered(1);
+  big.content = kb::Term::string(std::string(150000, 'x'));
+  const std::size_t size = to_string(big).size();
+  alice.send(big, 1.0);
+  EXPECT_EQ(alice.mqtt_counters().too_big, 1u);
+  EXPECT_EQ(alice.counters().undeliverable, 1u);
+  EXPECT_EQ(alice.mqtt_counters().fragments_sent, 0u);
+  EXPECT_EQ(alice.last_send_error(), to_string(big).substr(0, 60) + "... of " + std::to_string(size) +
+                                         " bytes, over the 100000 a message may have: not sent");
+  EXPECT_EQ(alice.last_send_error().substr(0, 30), "(inform :sender alice :receive");
+  alice.send(numbered(2), 1.0);
+  ASSERT_TRUE(await(*bob, "bob", 1));
+  EXPECT_EQ(bob->receive("bob", 1.0)[0]->content.as_integer(), 2);
+}
+
+TEST_F(MqttTransportTest, MalformedAndOversizedFragmentsAreCountedAndDropped) {
+  MqttOptions o = options();
+  o.max_fragmented_bytes = 3000;
+  MqttTransport bob(o);
+  bob.register_agent("bob");
+  RawClient mallory(broker_->port(), "mallory", kPasswords.at("mallory"));
+  const std::string topic = "interrap/mallory/to/bob";
+  auto fragment = [](const std::string& header, const std::string& seq) {
+    return std::vector<std::pair<std::string, std::string>>{
+        {"interrap-epoch", "e1"}, {"interrap-seq", seq}, {"interrap-fragment", header}};
+  };
+  const std::string chunk(1000, 'y');
+  struct Case {
+    std::string header, seq, rejection;
+  };
+  const Case malformed[] = {
+      {"x", "1", "malformed: fragment header 'x' is not K/N/FIRST on " + topic},
+      {"3/2/2", "2", "malformed: fragment header '3/2/2': need 1 <= K <= N, N >= 2, FIRST >= 1 on " + topic},
+      {"2/2/3", "9", "malformed: fragment 2/2 has seq 9, not FIRST + K - 1 = 4 on " + topic},
+      {"1/2/5", "", "malformed: a fragment without epoch and seq on " + topic},
+  };
+  std::uint64_t arrived = 0;
+  for (const Case& c : malformed) {
+    EXPECT_EQ(mallory.publish(topic, chunk, fragment(c.header, c.seq)), 0);
+    ASSERT_TRUE(await_arrivals(bob, ++arrived));
+    EXPECT_EQ(bob.last_rejection(), c.rejection);
+  }
+  EXPECT_EQ(bob.mqtt_counters().malformed, 4u);
+  // Four fragments of 1,000 bytes: past the 3,000 a message may have at the fourth.
+  for (int k = 1; k <= 4; ++k)
+    EXPECT_EQ(mallory.publish(topic, chunk, fragment(std::to_string(k) + "/4/10", std::to_string(9 + k))), 0);
+  arrived += 4;
+  ASSERT_TRUE(await_arrivals(bob, arrived));
+  EXPECT_EQ(bob.mqtt_counters().oversized, 1u);
+  EXPECT_EQ(bob.last_rejection(), "oversized: fragment 4/4: the message grows past 3000 bytes on " + topic);
+  // A message in two fragments that parses: it arrives, once, though its first fragment came twice.
+  const std::string text = to_string(numbered(7, "mallory"));
+  const std::string half1 = text.substr(0, text.size() / 2), half2 = text.substr(text.size() / 2);
+  EXPECT_EQ(mallory.publish(topic, half1, fragment("1/2/20", "20")), 0);
+  EXPECT_EQ(mallory.publish(topic, half1, fragment("1/2/20", "20")), 0);
+  EXPECT_EQ(mallory.publish(topic, half2, fragment("2/2/20", "21")), 0);
+  ASSERT_TRUE(await(bob, "bob", 1));
+  const auto got = bob.receive("bob", 1.0);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0]->content.as_integer(), 7);
+  EXPECT_EQ(bob.mqtt_counters().reassembled, 1u);
+  EXPECT_EQ(bob.mqtt_counters().duplicates, 1u);
+  // Fragments that join into no message are malformed as a whole message would be.
+  EXPECT_EQ(mallory.publish(topic, "(inform :sen", fragment("1/2/30", "30")), 0);
+  EXPECT_EQ(mallory.publish(topic, "der", fragment("2/2/30", "31")), 0);
+  arrived += 5;
+  ASSERT_TRUE(await_arrivals(bob, arrived));
+  EXPECT_EQ(bob.mqtt_counters().malformed, 5u);
+  EXPECT_EQ(bob.mqtt_counters().reassembled, 2u);
 }
 
 TEST_F(MqttTransportTest, ADuplicateCopyIsDroppedOnce) {

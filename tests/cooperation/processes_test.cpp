@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
 #include <regex>
 #include <string>
 
@@ -16,6 +17,8 @@
 
 namespace interrap::tests {
 namespace {
+
+namespace fs = std::filesystem;
 
 const std::string kCli = INTERRAP_CLI;
 const std::string kScenarios = std::string(INTERRAP_SOURCE_DIR) + "/domains/forks/scenarios/";
@@ -137,6 +140,85 @@ TEST_F(ProcessesTest, ASlowAgentMissesItsDeadlineAndIsACrashedRobot) {
   EXPECT_EQ(without_wall_times(slow.summary), without_wall_times(one.summary));
 }
 
+// The broker stopped at the start of world step 20 and started again 3 s later, longer than the 2 s
+// step deadline: every process reconnects to its persistent session, the copies queued meanwhile
+// arrive, and the steps wait for the broker instead of crashing the agents. The run is the run in one
+// process, summary and trace.
+TEST_F(ProcessesTest, ABrokerRestartInTheMiddleOfALockstepRunLosesNothing) {
+  const Run one = run("--seed 7", false, "restart_one");
+  const auto started = std::chrono::steady_clock::now();
+  const Run many = run("--seed 7 --step-deadline 2 --process-fault broker:restart@20", true, "restart_many");
+  ASSERT_FALSE(many.summary.empty()) << many.cli.err;
+  EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::seconds(3));  // the broker was away
+  EXPECT_NE(
+      many.cli.err.find("interrap world: the broker connection was away 1 time; the steps waited for it"),
+      std::string::npos)
+      << many.cli.err;
+  EXPECT_NE(many.summary.find("\"crashed\":[]"), std::string::npos) << many.summary;
+  EXPECT_EQ(many.cli.exit_code, one.cli.exit_code) << many.cli.err;
+  EXPECT_EQ(without_wall_times(many.summary), without_wall_times(one.summary));
+  EXPECT_TRUE(many.trace == one.trace)
+      << "the traces differ (" << many.trace.size() << " and " << one.trace.size() << " bytes)";
+}
+
+// A counter of the summary JSON ("missed_steps"), or -1.
+double summary_counter(const std::string& summary, const std::string& name) {
+  const std::regex counter("\"" + name + "\":([0-9.e+-]+)");
+  std::smatch m;
+  return std::regex_search(summary, m, counter) ? std::stod(m[1].str()) : -1.0;
+}
+
+// Free-running: `interrap world --free-running` with its own broker and four `interrap agent`s, f3
+// stalled after its 10th cycle. The world keeps the wall clock (40 steps of 0.2 s take at least 8 s);
+// f3 misses its steps and after 3 in a row is a crashed robot; the others go on; the summary counts
+// the missed steps. Timing decides the rest of the run, so only that much is asserted.
+TEST_F(ProcessesTest, FreeRunningWorldStepsOnTheWallClockAndAStalledAgentMissesSteps) {
+  const fs::path dir = test_temp_path("free");
+  cooperation::BrokerProcessOptions options;
+  options.config_template = fs::path(INTERRAP_SOURCE_DIR) / "cooperation/mqtt/broker/mosquitto.conf";
+  options.acl = fs::path(INTERRAP_SOURCE_DIR) / "cooperation/mqtt/broker/acl";
+  options.work_dir = dir / "broker";
+  const std::vector<std::string> names{"world", "f1", "f2", "f3", "f4"};
+  for (const std::string& n : names)
+    options.users.emplace_back(n, n + "-password");
+  cooperation::BrokerProcess broker(options);
+  broker.start();
+  const std::string url = "mqtt://127.0.0.1:" + std::to_string(broker.port());
+  const std::string summary = (dir / "summary.json").string();
+  std::string command;
+  for (const std::string& n : names) {
+    if (n == "world") continue;
+    command += "INTERRAP_BROKER_PASSWORD=" + n + "-password " + kCli + " agent --id " + n + " --broker " +
+               url + " --world-timeout 30" + (n == "f3" ? " --stall-after 10" : "") + " 2>'" +
+               (dir / n).string() + ".err' & " + (n == "f3" ? "stalled=$!; " : "");
+  }
+  command += "INTERRAP_BROKER_PASSWORD=world-password " + kCli + " world --broker " + url +
+             " --free-running --step-period 0.2 --missed-steps 3 --steps 40 --summary-json '" + summary +
+             "'; code=$?; kill -9 $stalled; wait; exit $code";
+  const auto started = std::chrono::steady_clock::now();
+  const CliRun r = run_command("(" + command + ")");
+  EXPECT_GE(std::chrono::steady_clock::now() - started, std::chrono::seconds(8));
+  const std::string json = read_file(summary);
+  ASSERT_FALSE(json.empty()) << r.err;
+  EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.exit_code << r.err;
+  EXPECT_NE(json.find("\"steps\":40"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"crashed\":[\"f3\"]"), std::string::npos) << json;
+  // f3 never answers its 10th cycle: it misses steps 10, 11 and 12 at least, and crashes in step 12 (at
+  // 11 s) or later.
+  static const std::regex crash("crash:f3@([0-9]+)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(json, m, crash)) << json;
+  EXPECT_GE(std::stoi(m[1].str()), 11);
+  EXPECT_GE(summary_counter(json, "missed_steps"), 3.0) << json;
+  EXPECT_GE(summary_counter(json, "dropped_actions"), 0.0) << json;
+  EXPECT_NE(r.out.find("missed_steps"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("interrap world: free-running: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(" agents crashed"), std::string::npos) << r.err;
+  broker.stop();
+  std::error_code ignored;
+  fs::remove_all(dir, ignored);
+}
+
 TEST(ProcessesCli, BadFlagsAreDiagnosticsWithExitTwo) {
   const std::string password = "INTERRAP_BROKER_PASSWORD=x " + kCli;
   const struct {
@@ -151,7 +233,9 @@ TEST(ProcessesCli, BadFlagsAreDiagnosticsWithExitTwo) {
        "--id: the scenario has no forklift 'f9' (it has f1, f2, f3, f4)"},
       {kCli + " run --processes --process-fault f9:kill@3",
        "--process-fault: the scenario has no forklift 'f9'"},
-      {kCli + " run --processes --process-fault f1:explode@3", "expected F:kill@N or F:stall@N"},
+      {kCli + " run --processes --process-fault f1:explode@3", "expected F:kill@N, F:stall@N (N cycles)"},
+      {kCli + " run --processes --process-fault broker:kill@3", "or broker:restart@N (N a world step)"},
+      {password + " world --broker 127.0.0.1:1 --step-period 0.5", "--step-period requires --free-running"},
       // No broker there: the agent says who it is and why it stops.
       {password + " agent --id f1 --broker 127.0.0.1:1 --world-timeout 1",
        "interrap agent: error: agent f1: cannot connect to the broker at 127.0.0.1:1: Connection refused"},
