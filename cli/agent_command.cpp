@@ -28,9 +28,29 @@ struct AgentCommandOptions {
   double world_timeout = 60.0;
   std::optional<std::uint64_t> kill_after;   // a process fault, for tests: SIGKILL after N cycles
   std::optional<std::uint64_t> stall_after;  // a process fault, for tests: never answer after N cycles
+  std::string slow_primitive;                // a process fault, for tests: N:MS, one primitive late
 };
 
+// --slow-primitive N:MS: the first primitive after cycle N waits MS milliseconds before it is sent.
+bool parse_slow_primitive(const std::string& spec, std::uint64_t& after, std::uint64_t& ms) {
+  const std::size_t colon = spec.find(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == spec.size() || spec.size() > 24) return false;
+  const std::string n = spec.substr(0, colon), d = spec.substr(colon + 1);
+  if (n.find_first_not_of("0123456789") != std::string::npos ||
+      d.find_first_not_of("0123456789") != std::string::npos)
+    return false;
+  after = std::stoull(n);
+  ms = std::stoull(d);
+  return ms > 0 && ms <= 600000;
+}
+
 int run_agent(const AgentCommandOptions& options) {
+  std::uint64_t slow_after = 0, slow_ms = 0;
+  if (!options.slow_primitive.empty() && !parse_slow_primitive(options.slow_primitive, slow_after, slow_ms)) {
+    std::cerr << "interrap agent: error: --slow-primitive: expected N:MS (MS 1..600000), found '"
+              << options.slow_primitive << "'\n";
+    return kExitUsage;
+  }
   std::unique_ptr<RunSetup> setup = prepare_run(options.run, "agent");
   if (!setup) return kExitUsage;
   const auto& forklifts = setup->scenario.forklifts;
@@ -74,6 +94,13 @@ int run_agent(const AgentCommandOptions& options) {
         std::this_thread::sleep_for(std::chrono::seconds(1));
     };
   }
+  if (slow_ms > 0) {
+    process.before_execute = [after = slow_after, ms = slow_ms, done = false](std::uint64_t cycle) mutable {
+      if (done || cycle <= after) return;
+      done = true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+    };
+  }
   domains::remote::AgentProcess agent(setup->scenario, setup->library, setup->run_options, index, transport,
                                       process);
   const domains::remote::AgentProcessEnd end = agent.run();
@@ -114,6 +141,9 @@ void add_agent_command(CLI::App& app, int& exit_code) {
       ->add_option("--stall-after", options->stall_after,
                    "A process fault, for tests: after this many cycles the agent never answers again")
       ->check(whole_number_at_least(1));
+  agent_app->add_option(
+      "--slow-primitive", options->slow_primitive,
+      "A process fault, for tests: N:MS, the first primitive after cycle N is sent MS ms late");
   agent_app->callback([options, &exit_code] { exit_code = run_agent(*options); });
 }
 

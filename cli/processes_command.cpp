@@ -161,8 +161,9 @@ int run_in_processes(const RunCommandOptions& options) {
   std::string dir_template =
       (tmpdir != nullptr && *tmpdir != '\0' ? std::string(tmpdir) : std::string("/tmp")) +
       "/interrap-processes-XXXXXX";
+  const std::string wanted = dir_template;  // mkdtemp changes the Xs even when it fails
   if (mkdtemp(dir_template.data()) == nullptr) {
-    std::cerr << "interrap run: error: --processes: cannot make a directory '" << dir_template
+    std::cerr << "interrap run: error: --processes: cannot make a directory '" << wanted
               << "': " << std::strerror(errno) << "\n";
     return kExitUsage;
   }

@@ -55,8 +55,8 @@ class BrokerHosting final : public AgentHosting {
     server_.finish();
     const domains::remote::WorldServerCounters& c = server_.counters();
     if (server_.free_running())
-      std::cerr << "interrap world: free-running: " << c.missed_steps << " missed steps, "
-                << c.dropped_actions << " dropped actions, " << c.crashed << " agents crashed\n";
+      std::cerr << "interrap world: free-running: missed steps " << c.missed_steps << ", dropped actions "
+                << c.dropped_actions << ", crashed agents " << c.crashed << "\n";
     if (c.outages > 0)
       std::cerr << "interrap world: the broker connection was away " << c.outages << " time"
                 << (c.outages == 1 ? "" : "s") << "; the steps waited for it\n";

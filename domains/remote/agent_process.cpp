@@ -89,6 +89,7 @@ std::optional<ProtocolMessage> AgentProcess::next(Clock::time_point& deadline) {
 
 reactor::ActionStatus AgentProcess::execute(const kb::Term& primitive) {
   const std::uint64_t k = ++executed_;
+  if (process_.before_execute) process_.before_execute(cycles_ + 1);
   send(Execute{step_, k, primitive});
   auto deadline = Clock::now() + process_.world_timeout;
   while (!world_silent_ && !finished_) {

@@ -29,6 +29,9 @@ struct AgentProcessOptions {
   /// Called with the number of cycles run after each cycle, before the agent answers: where a test's
   /// process faults (a kill, a stall) come in. Empty: nothing.
   std::function<void(std::uint64_t cycles)> after_cycle;
+  /// Called before each primitive is sent to the world, with the number of the cycle it belongs to
+  /// (1, 2, ...): where a test's slow agent comes in. Empty: nothing.
+  std::function<void(std::uint64_t cycle)> before_execute;
 };
 
 /// How an agent process ended.

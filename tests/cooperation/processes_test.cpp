@@ -168,10 +168,12 @@ double summary_counter(const std::string& summary, const std::string& name) {
   return std::regex_search(summary, m, counter) ? std::stod(m[1].str()) : -1.0;
 }
 
-// Free-running: `interrap world --free-running` with its own broker and four `interrap agent`s, f3
-// stalled after its 10th cycle. The world keeps the wall clock (40 steps of 0.2 s take at least 8 s);
-// f3 misses its steps and after 3 in a row is a crashed robot; the others go on; the summary counts
-// the missed steps. Timing decides the rest of the run, so only that much is asserted.
+// Free-running: `interrap world --free-running` with its own broker and four `interrap agent`s: f3
+// stalls after its 10th cycle, f2 sends its first primitive after cycle 5 300 ms late. The world keeps
+// the wall clock (40 steps of 0.2 s take at least 8 s); f2's late primitive fails without being
+// executed and f2 misses two steps but goes on; f3 misses its steps and after 4 in a row is a crashed
+// robot; the summary counts the missed steps and dropped actions. Timing decides the rest of the run,
+// so only that much is asserted.
 TEST_F(ProcessesTest, FreeRunningWorldStepsOnTheWallClockAndAStalledAgentMissesSteps) {
   const fs::path dir = test_temp_path("free");
   cooperation::BrokerProcessOptions options;
@@ -189,11 +191,12 @@ TEST_F(ProcessesTest, FreeRunningWorldStepsOnTheWallClockAndAStalledAgentMissesS
   for (const std::string& n : names) {
     if (n == "world") continue;
     command += "INTERRAP_BROKER_PASSWORD=" + n + "-password " + kCli + " agent --id " + n + " --broker " +
-               url + " --world-timeout 30" + (n == "f3" ? " --stall-after 10" : "") + " 2>'" +
-               (dir / n).string() + ".err' & " + (n == "f3" ? "stalled=$!; " : "");
+               url + " --world-timeout 30" + (n == "f3" ? " --stall-after 10" : "") +
+               (n == "f2" ? " --slow-primitive 5:300" : "") + " 2>'" + (dir / n).string() + ".err' & " +
+               (n == "f3" ? "stalled=$!; " : "");
   }
   command += "INTERRAP_BROKER_PASSWORD=world-password " + kCli + " world --broker " + url +
-             " --free-running --step-period 0.2 --missed-steps 3 --steps 40 --summary-json '" + summary +
+             " --free-running --step-period 0.2 --missed-steps 4 --steps 40 --summary-json '" + summary +
              "'; code=$?; kill -9 $stalled; wait; exit $code";
   const auto started = std::chrono::steady_clock::now();
   const CliRun r = run_command("(" + command + ")");
@@ -203,20 +206,43 @@ TEST_F(ProcessesTest, FreeRunningWorldStepsOnTheWallClockAndAStalledAgentMissesS
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.exit_code << r.err;
   EXPECT_NE(json.find("\"steps\":40"), std::string::npos) << json;
   EXPECT_NE(json.find("\"crashed\":[\"f3\"]"), std::string::npos) << json;
-  // f3 never answers its 10th cycle: it misses steps 10, 11 and 12 at least, and crashes in step 12 (at
-  // 11 s) or later.
+  // f3 never answers its 10th cycle: it misses steps 10 to 13 at least, and crashes in step 13 (at 12 s)
+  // or later.
   static const std::regex crash("crash:f3@([0-9]+)");
   std::smatch m;
   ASSERT_TRUE(std::regex_search(json, m, crash)) << json;
-  EXPECT_GE(std::stoi(m[1].str()), 11);
-  EXPECT_GE(summary_counter(json, "missed_steps"), 3.0) << json;
-  EXPECT_GE(summary_counter(json, "dropped_actions"), 0.0) << json;
+  EXPECT_GE(std::stoi(m[1].str()), 12);
+  EXPECT_GE(summary_counter(json, "missed_steps"), 6.0) << json;
+  EXPECT_GE(summary_counter(json, "dropped_actions"), 1.0) << json;
   EXPECT_NE(r.out.find("missed_steps"), std::string::npos) << r.out;
-  EXPECT_NE(r.err.find("interrap world: free-running: "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find(" agents crashed"), std::string::npos) << r.err;
+  static const std::regex said(
+      "interrap world: free-running: missed steps ([0-9]+), dropped actions ([0-9]+), "
+      "crashed agents 1\n");
+  ASSERT_TRUE(std::regex_search(r.err, m, said)) << r.err;
+  EXPECT_EQ(std::stod(m[1].str()), summary_counter(json, "missed_steps"));
+  EXPECT_EQ(std::stod(m[2].str()), summary_counter(json, "dropped_actions"));
   broker.stop();
   std::error_code ignored;
   fs::remove_all(dir, ignored);
+}
+
+// run --processes keeps its broker's configuration, passwords and database in a fresh directory of
+// $TMPDIR and removes it at the end; a $TMPDIR it cannot write is a diagnostic, exit 2.
+TEST_F(ProcessesTest, TheBrokerDirectoryIsMadeInTmpdirAndRemoved) {
+  const fs::path tmp = test_temp_path("tmpdir");
+  fs::create_directories(tmp);
+  const CliRun r =
+      run_command("TMPDIR='" + tmp.string() + "' " + kCli + " run --processes --steps 3 --quiet");
+  EXPECT_EQ(r.exit_code, 1) << r.err;  // 3 steps do no order
+  EXPECT_TRUE(fs::is_empty(tmp)) << fs::directory_iterator(tmp)->path();
+  const CliRun bad =
+      run_command("TMPDIR='" + (tmp / "none").string() + "' " + kCli + " run --processes --steps 3");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("interrap run: error: --processes: cannot make a directory '" +
+                         (tmp / "none").string() + "/interrap-processes-XXXXXX': No such file or directory"),
+            std::string::npos)
+      << bad.err;
+  fs::remove_all(tmp);
 }
 
 TEST(ProcessesCli, BadFlagsAreDiagnosticsWithExitTwo) {
