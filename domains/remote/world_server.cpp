@@ -12,7 +12,9 @@ using Clock = std::chrono::steady_clock;
 
 // One agent in another process, as the simulation sees it. Its cycle is one exchange: the step
 // request, the primitives its BBC executes (each executed here at once, in the world as it is in the
-// agent's turn), and its done.
+// agent's turn), and its done. In lockstep its run_cycle is that exchange; free-running, the first
+// run_cycle of a step serves every agent's exchange at once (WorldServer::serve_free_step) and each
+// run_cycle only says whether its agent still lives.
 class WorldServer::RemoteAgentHost final : public AgentHost {
  public:
   RemoteAgentHost(WorldServer& server, AgentPort& port) : server_(server), port_(port) {}
