@@ -6,8 +6,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 
 #include "cooperation/message.h"
+#include "cooperation/mqtt/fragments.h"
 #include "domains/remote/protocol.h"
 #include "kb/parser.h"
 #include "kb/printer.h"
@@ -129,6 +131,31 @@ TEST(RemoteProtocol, TheFuzzerSeedsAreProtocolMessages) {
                                                                "fuzz/corpus/protocol")) {
     std::ifstream in(entry.path());
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (text.starts_with("#fragments\n")) {
+      // A series of fragments (fuzz/protocol_fuzzer.cpp): STREAM SEQ K/N/FIRST PAYLOAD a line. Its
+      // first message completes from fragments in the wrong order; the rest are refused.
+      cooperation::FragmentAssembler assembler(4096, 6000);
+      std::istringstream lines(text.substr(11));
+      std::string line, whole, error;
+      std::vector<cooperation::FragmentAssembler::Result> results;
+      while (std::getline(lines, line)) {
+        std::istringstream words(line);
+        std::string stream, header;
+        std::uint64_t seq = 0;
+        words >> stream >> seq >> header;
+        const std::size_t at = stream.size() + std::to_string(seq).size() + header.size() + 3;
+        const auto h = cooperation::parse_fragment_header(header, error);
+        ASSERT_TRUE(h.has_value()) << error;
+        results.push_back(
+            assembler.add(stream, seq, *h, at <= line.size() ? line.substr(at) : "", whole, error));
+        if (results.back() == cooperation::FragmentAssembler::Result::complete) text = whole;
+      }
+      using R = cooperation::FragmentAssembler::Result;
+      EXPECT_EQ(results, (std::vector<R>{R::incomplete, R::incomplete, R::complete, R::incomplete,
+                                         R::malformed, R::malformed, R::malformed}))
+          << entry.path();
+      EXPECT_EQ(error, "fragment 2/2 has seq 9, not FIRST + K - 1 = 6");
+    }
     while (!text.empty() && text.back() == '\n')
       text.pop_back();
     kb::Diagnostics diagnostics;
