@@ -112,7 +112,7 @@ interrap_add_test(mqtt_transport_test SOURCES cooperation/mqtt_transport_test.cp
 # The fleet in processes (domains/remote/): the protocol, and `interrap run --processes` with a real
 # broker and real processes against the run in one process; skips only where no mosquitto is installed.
 interrap_add_test(remote_protocol_test SOURCES domains/remote_protocol_test.cpp LIBS interrap::remote)
-interrap_add_test(processes_test SOURCES cooperation/processes_test.cpp LIBS interrap::mqtt)
+interrap_add_test(processes_test SOURCES cooperation/processes_test.cpp LIBS interrap::mqtt interrap::remote)
 add_dependencies(processes_test interrap)
 
 # The warehouse fleet (issue 19): one-shot runs checked by the independent validator, and the CLI.

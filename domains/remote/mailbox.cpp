@@ -55,6 +55,8 @@ std::optional<cooperation::Delivery> Mailbox::next(Clock::time_point& deadline) 
     transport_.wait_until([this] { return transport_.ready(agent_) > 0; }, slice);
     transport_.receive_into(agent_, 0.0, arrived_);
   }
+  // What came may have come with the connection back: the outage ends now, not at the next wait.
+  if (away_since_) watch_connection(deadline);
   return arrived_[next_++];
 }
 

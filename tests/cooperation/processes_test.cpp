@@ -11,8 +11,12 @@
 #include <filesystem>
 #include <regex>
 #include <string>
+#include <thread>
 
 #include "cooperation/mqtt/broker_process.h"
+#include "cooperation/mqtt/mqtt_transport.h"
+#include "domains/remote/mailbox.h"
+#include "domains/remote/protocol.h"
 #include "tests/command_run.h"
 
 namespace interrap::tests {
@@ -243,6 +247,66 @@ TEST_F(ProcessesTest, TheBrokerDirectoryIsMadeInTmpdirAndRemoved) {
             std::string::npos)
       << bad.err;
   fs::remove_all(tmp);
+}
+
+// The wait under every deadline of the fleet (domains/remote/mailbox.h): while the broker is away the
+// deadline does not run, and once the connection is back the others get the grace to reconnect; but
+// one outage holds it at most the outage limit.
+TEST_F(ProcessesTest, AMailboxDeadlineWaitsForTheBrokerUpToTheOutageLimit) {
+  const fs::path dir = test_temp_path("mailbox");
+  cooperation::BrokerProcessOptions options;
+  options.config_template = fs::path(INTERRAP_SOURCE_DIR) / "cooperation/mqtt/broker/mosquitto.conf";
+  options.acl = fs::path(INTERRAP_SOURCE_DIR) / "cooperation/mqtt/broker/acl";
+  options.work_dir = dir;
+  options.users = {{"world", "w-secret"}, {"f1", "f1-secret"}};
+  cooperation::BrokerProcess broker(options);
+  broker.start();
+  cooperation::MqttOptions mqtt;
+  mqtt.port = broker.port();
+  mqtt.password = [](std::string_view agent) {
+    return std::string(agent == "world" ? "w-secret" : "f1-secret");
+  };
+  cooperation::MqttTransport world(mqtt), f1(mqtt);
+  world.register_agent("world");
+  f1.register_agent("f1");
+  using Clock = std::chrono::steady_clock;
+  {
+    domains::remote::Mailbox mailbox(world, "world",
+                                     {std::chrono::milliseconds(1500), std::chrono::seconds(30)});
+    broker.stop();
+    // Sent while the broker is away: f1's client keeps it and sends it when it is back.
+    f1.send(domains::remote::envelope(domains::remote::Ready{}, "f1", "world"), 0.0);
+    std::thread restart([&] {
+      std::this_thread::sleep_for(std::chrono::seconds(2));
+      broker.start();
+    });
+    const auto started = Clock::now();
+    auto deadline = started + std::chrono::milliseconds(500);
+    const std::optional<cooperation::Delivery> got = mailbox.next(deadline);
+    const auto waited = Clock::now() - started;
+    restart.join();
+    ASSERT_TRUE(got.has_value()) << "the deadline ran while the broker was away";
+    EXPECT_EQ((*got)->sender, "f1");
+    EXPECT_GE(waited, std::chrono::seconds(2));
+    EXPECT_GT(deadline, started + std::chrono::seconds(2));  // moved by the outage
+    EXPECT_EQ(mailbox.outages(), 1u);
+    EXPECT_GE(mailbox.outage_time(), std::chrono::milliseconds(1500));
+  }
+  {
+    domains::remote::Mailbox mailbox(world, "world",
+                                     {std::chrono::milliseconds(500), std::chrono::seconds(1)});
+    ASSERT_TRUE(world.wait_until([&] { return world.connected("world"); }, std::chrono::seconds(10)));
+    broker.stop();
+    const auto started = Clock::now();
+    auto deadline = started + std::chrono::milliseconds(200);
+    EXPECT_FALSE(mailbox.next(deadline).has_value());
+    const auto waited = Clock::now() - started;
+    EXPECT_GE(waited, std::chrono::seconds(1));          // held by the outage...
+    EXPECT_LT(waited, std::chrono::milliseconds(2500));  // ... for its limit only
+    EXPECT_EQ(mailbox.outages(), 0u);                    // it had not ended
+  }
+  std::error_code ignored;
+  fs::remove_all(dir, ignored);
 }
 
 TEST(ProcessesCli, BadFlagsAreDiagnosticsWithExitTwo) {
