@@ -1,8 +1,9 @@
 // MqttTransport against a real mosquitto 2.0 started by each test on a free loopback port from the
 // shipped configuration (cooperation/mqtt/broker/) with a generated password file: message text both
 // ways, refused credentials, the ACL (nobody publishes as or reads for another agent), untrusted input
-// counted and dropped, and no QoS-1 message lost when the broker is killed or restarted. Skips only
-// where the broker binary cannot start, and never under CI=true.
+// counted and dropped, messages over one payload in fragments, and no QoS-1 message lost when the
+// broker is killed or restarted. Skips only where the broker binary cannot start, and never under
+// CI=true.
 #include <gtest/gtest.h>
 #include <mosquitto.h>
 #include <mqtt_protocol.h>

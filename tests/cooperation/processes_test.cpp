@@ -2,8 +2,9 @@
 // world process and one agent process per forklift (the interrap binary), in lockstep. The runs give the
 // summary and the trace of the run in one process; an agent process killed with SIGKILL, or one that
 // stops answering past its step deadline, is the paper's crashed robot: the run is the one in one
-// process with a crash fault at that time. Bad flags are diagnostics with exit 2. Skips only where no
-// mosquitto is installed, and never under CI=true.
+// process with a crash fault at that time. A broker restart in the middle of a lockstep run changes
+// nothing of it. A free-running world keeps the wall clock and counts the steps agents miss. Bad flags
+// are diagnostics with exit 2. Skips only where no mosquitto is installed, and never under CI=true.
 #include <gtest/gtest.h>
 
 #include <chrono>
