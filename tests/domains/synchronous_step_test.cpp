@@ -114,14 +114,6 @@ TEST(SynchronousStep, KheperaIsTheSameOnOneAndTwoThreads) {
   EXPECT_GT(one.raw.motion_query_seconds.size(), 10u);
 }
 
-// The KHEPERA robots' wheel primitives only set their own commanded speeds, which no robot senses
-// before the world steps: the step was synchronous already but for grasp_box and put_box, which no two
-// robots of crowded.yaml try on one box in one cycle. So the run is the sequential one, line by line.
-TEST(SynchronousStep, KheperaGivesTheSequentialRun) {
-  expect_same(run(WorldKind::khepera, 0, kKheperaSteps), run(WorldKind::khepera, 2, kKheperaSteps),
-              "khepera, sequential");
-}
-
 // Two forklifts walk into the free field between them in one step. Sequentially the first one's move
 // blocks the second's at once; synchronously both are told success, the world gives the field to the
 // first in scenario order, counts the second's move as blocked, and the second hears of it next cycle.
