@@ -305,6 +305,60 @@ std::string to_string(const Message& message) {
   return out;
 }
 
+namespace {
+
+// The ids as terms. A string is interned for the life of the process (kb/term.h), and a fleet makes
+// new conversation ids and reply tags for every order, probe and joint plan: carried as strings, a
+// run of weeks would grow the text table without bound (the soak run, docs/reliability.md). So an id
+// travels as id(Chunk, ...), its bytes packed seven to a non-negative integer (the first byte lowest,
+// the last chunk padded with zero bytes), a compound term the collector frees; the empty id is the
+// symbol `id`. An id with a zero byte in it cannot be packed and stays a string; message_from_term
+// reads strings too, as a hand-written message has them.
+constexpr std::size_t kIdBytesPerChunk = 7;
+
+kb::Term id_term(std::string_view id) {
+  if (id.empty()) return kb::Term::symbol("id");
+  if (id.find('\0') != std::string_view::npos) return kb::Term::string(id);
+  std::vector<kb::Term> chunks;
+  chunks.reserve((id.size() + kIdBytesPerChunk - 1) / kIdBytesPerChunk);
+  for (std::size_t i = 0; i < id.size(); i += kIdBytesPerChunk) {
+    std::uint64_t chunk = 0;
+    for (std::size_t k = 0; k < kIdBytesPerChunk && i + k < id.size(); ++k)
+      chunk |= std::uint64_t{static_cast<unsigned char>(id[i + k])} << (8 * k);
+    chunks.push_back(kb::Term::integer(static_cast<std::int64_t>(chunk)));
+  }
+  return kb::Term::compound(kb::Symbol::intern("id"), chunks);
+}
+
+// The id an id_term (or a string) stands for; nullopt for any other shape, for a chunk out of range,
+// and for padding anywhere but at the end of the last chunk.
+std::optional<std::string> id_from_term(const kb::Term& term) {
+  if (term.is_string()) return std::string(term.as_string());
+  if (term.is_symbol()) {
+    if (term.as_symbol().name() == "id") return std::string();
+    return std::nullopt;
+  }
+  if (!term.is_compound() || term.functor().name() != "id") return std::nullopt;
+  const auto chunks = term.arguments();
+  std::string id;
+  id.reserve(chunks.size() * kIdBytesPerChunk);
+  for (std::size_t j = 0; j < chunks.size(); ++j) {
+    if (!chunks[j].is_integer() || chunks[j].as_integer() <= 0 ||
+        chunks[j].as_integer() >= (std::int64_t{1} << (8 * kIdBytesPerChunk)))
+      return std::nullopt;
+    std::uint64_t chunk = static_cast<std::uint64_t>(chunks[j].as_integer());
+    std::size_t bytes = 0;
+    for (; bytes < kIdBytesPerChunk && (chunk >> (8 * bytes)) != 0; ++bytes)
+      if (((chunk >> (8 * bytes)) & 0xff) == 0) return std::nullopt;              // a zero byte inside
+    if (bytes < kIdBytesPerChunk && j + 1 != chunks.size()) return std::nullopt;  // padding inside
+    for (std::size_t k = 0; k < bytes; ++k)
+      id += static_cast<char>((chunk >> (8 * k)) & 0xff);
+  }
+  return id;
+}
+
+}  // namespace
+
 kb::Term to_term(const Message& message) {
   std::vector<kb::Term> receivers;
   receivers.reserve(message.receivers.size());
@@ -314,9 +368,9 @@ kb::Term to_term(const Message& message) {
       kb::Term::symbol(to_string(message.performative)),
       kb::Term::symbol(message.sender),
       receivers.empty() ? kb::Term::symbol("to") : kb::Term::compound(kb::Symbol::intern("to"), receivers),
-      kb::Term::string(message.conversation_id),
-      kb::Term::string(message.reply_with),
-      kb::Term::string(message.in_reply_to),
+      id_term(message.conversation_id),
+      id_term(message.reply_with),
+      id_term(message.in_reply_to),
       message.reply_by ? kb::Term::compound("reply_by", {kb::Term::real(*message.reply_by)})
                        : kb::Term::symbol("no_reply_by"),
       message.content.is_none() ? kb::Term::symbol("no_content")
@@ -328,8 +382,10 @@ kb::Term to_term(const Message& message) {
 std::optional<Message> message_from_term(const kb::Term& term) {
   if (!term.is_compound() || term.functor().name() != "acl" || term.arity() != 8) return std::nullopt;
   const auto a = term.arguments();
-  if (!a[0].is_symbol() || !a[1].is_symbol() || !a[3].is_string() || !a[4].is_string() || !a[5].is_string())
-    return std::nullopt;
+  if (!a[0].is_symbol() || !a[1].is_symbol()) return std::nullopt;
+  std::optional<std::string> conversation_id = id_from_term(a[3]), reply_with = id_from_term(a[4]),
+                             in_reply_to = id_from_term(a[5]);
+  if (!conversation_id || !reply_with || !in_reply_to) return std::nullopt;
   const std::optional<Performative> performative = parse_performative(a[0].as_symbol().name());
   if (!performative) return std::nullopt;
   Message m;
@@ -343,9 +399,9 @@ std::optional<Message> message_from_term(const kb::Term& term) {
   } else if (!(a[2].is_symbol() && a[2].as_symbol().name() == "to")) {
     return std::nullopt;
   }
-  m.conversation_id = std::string(a[3].as_string());
-  m.reply_with = std::string(a[4].as_string());
-  m.in_reply_to = std::string(a[5].as_string());
+  m.conversation_id = std::move(*conversation_id);
+  m.reply_with = std::move(*reply_with);
+  m.in_reply_to = std::move(*in_reply_to);
   if (a[6].is_compound() && a[6].functor().name() == "reply_by" && a[6].arity() == 1 &&
       a[6].arguments()[0].is_number() && std::isfinite(a[6].arguments()[0].as_number())) {
     m.reply_by = a[6].arguments()[0].as_number();

@@ -80,10 +80,12 @@ std::optional<Message> parse_message(std::string_view text, kb::Diagnostics& dia
 
 /// The message as one ground kb term, for a channel that carries terms (an agent's WIF):
 /// acl(Performative, Sender, to(Receiver...), ConversationId, ReplyWith, InReplyTo, ReplyBy, Content)
-/// with the performative a symbol in FIPA spelling, the ids strings, ReplyBy `reply_by(T)` or
-/// `no_reply_by`, and Content `content(C)` or `no_content`.
+/// with the performative a symbol in FIPA spelling, ReplyBy `reply_by(T)` or `no_reply_by`, and
+/// Content `content(C)` or `no_content`. Each id is `id(Chunk, ...)`, its bytes packed seven to an
+/// integer, or the symbol `id` when empty: not a string, since strings are interned for the life of
+/// the process and a fleet makes new ids with every order.
 kb::Term to_term(const Message& message);
-/// The message back from to_term's shape; nullopt for any other term.
+/// The message back from to_term's shape (ids as strings are read too); nullopt for any other term.
 std::optional<Message> message_from_term(const kb::Term& term);
 
 /// Reads any number of messages (a trace: one per line, `//` comments allowed). Every error of the text

@@ -349,6 +349,9 @@ struct Simulation::Impl final : OrderOffice {
     if (m.is_compound() && m.functor().name() == "tell" && m.arity() == 2 && m.arguments()[0].is_symbol()) {
       for (auto& a : agents) {
         if (a->id == m.arguments()[0].as_symbol().name()) {
+          // A crashed robot reads nothing: what is sent to it is lost on the way, as to a dead process,
+          // and does not pile up in an inbox nobody drains (the soak run, docs/reliability.md).
+          if (a->crashed) break;
           a->deliver(kb::Term::compound("message", {kb::Term::symbol(agents[from]->id), m.arguments()[1]}));
           ++messages;
           return;
@@ -684,6 +687,7 @@ struct Simulation::Impl final : OrderOffice {
     world->apply_fault(crash);
     Agent& a = *agents[crash.robot_index];
     a.crashed = true;
+    a.port.inbox.clear();
     if (a.order >= 0 && !allocation) unassign(static_cast<std::size_t>(a.order));
   }
 

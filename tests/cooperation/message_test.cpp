@@ -192,20 +192,64 @@ TEST(MessageTermTest, TheAclTermReadsBackToAnEqualMessage) {
   bare.performative = Performative::inform_done;
   bare.sender = "f1";
   EXPECT_EQ(kb::to_string(to_term(bare)),
-            R"(acl('inform-done', f1, to, "", "", "", no_reply_by, no_content))");
+            R"(acl('inform-done', f1, to, id, id, id, no_reply_by, no_content))");
   EXPECT_EQ(message_from_term(to_term(bare)), bare);
   Message one = bare;
   one.receivers = {"dock"};
   one.reply_by = 3.0;
   one.content = kb::Term::real(4.5);
   EXPECT_EQ(kb::to_string(to_term(one)),
-            R"(acl('inform-done', f1, to(dock), "", "", "", reply_by(3.0), content(4.5)))");
+            R"(acl('inform-done', f1, to(dock), id, id, id, reply_by(3.0), content(4.5)))");
   EXPECT_EQ(message_from_term(to_term(one)), one);
-  for (const char* other : {"order(o1, apples, a, t1)", "acl(cfp, f1, to, \"\", \"\", \"\", no_reply_by)",
-                            "acl(shout, f1, to, \"\", \"\", \"\", no_reply_by, no_content)",
-                            "acl(cfp, f1, to(1), \"\", \"\", \"\", no_reply_by, no_content)",
-                            "acl(cfp, f1, to, \"\", \"\", \"\", soon, no_content)"})
+  // Strings for ids, as a hand-written message has them, read as well.
+  const std::optional<Message> handwritten =
+      message_from_term(term("acl(cfp, dock, to(f1), \"o1#1\", \"\", \"\", no_reply_by, no_content)"));
+  ASSERT_TRUE(handwritten.has_value());
+  EXPECT_EQ(handwritten->conversation_id, "o1#1");
+  for (const char* other :
+       {"order(o1, apples, a, t1)", "acl(cfp, f1, to, id(0), id, id, no_reply_by, no_content)",
+        "acl(cfp, f1, to, id(-5), id, id, no_reply_by, no_content)",
+        "acl(cfp, f1, to, id(72057594037927936), id, id, no_reply_by, no_content)",
+        "acl(cfp, f1, to, id(97, 98), id, id, no_reply_by, no_content)",
+        "acl(cfp, f1, to, id(a), id, id, no_reply_by, no_content)",
+        "acl(cfp, f1, to, ids, id, id, no_reply_by, no_content)",
+        "acl(cfp, f1, to, \"\", \"\", \"\", no_reply_by)",
+        "acl(shout, f1, to, \"\", \"\", \"\", no_reply_by, no_content)",
+        "acl(cfp, f1, to(1), \"\", \"\", \"\", no_reply_by, no_content)",
+        "acl(cfp, f1, to, \"\", \"\", \"\", soon, no_content)"})
     EXPECT_FALSE(message_from_term(term(other)).has_value()) << other;
+}
+
+// Ids travel packed into integers, seven bytes each, so that a fleet's new conversation ids make
+// compound terms the collector frees rather than texts interned for good.
+TEST(MessageTermTest, IdsArePackedIntoIntegersAndReadBack) {
+  Message m;
+  m.performative = Performative::cfp;
+  m.sender = "dock";
+  m.conversation_id = "o93#1";      // five bytes: one chunk
+  m.reply_with = "o93#1/award";     // eleven: two chunks, the second padded
+  m.in_reply_to = "o93#1/f12/rep";  // thirteen
+  const kb::Term t = to_term(m);
+  // 'o' 111, '9' 57, '3' 51, '#' 35, '1' 49, the first byte lowest.
+  const std::int64_t o93_1 = 111 + (57LL << 8) + (51LL << 16) + (35LL << 24) + (49LL << 32);
+  EXPECT_EQ(kb::to_string(t.arguments()[3]), "id(" + std::to_string(o93_1) + ")");
+  EXPECT_EQ(t.arguments()[4].arity(), 2u);
+  EXPECT_EQ(t.arguments()[5].arity(), 2u);
+  const std::size_t texts_before = kb::interned_counts().texts;
+  for (int i = 0; i < 100; ++i) {
+    m.conversation_id = "o" + std::to_string(1000 + i) + "#1/f7/report";
+    const std::optional<Message> back = message_from_term(to_term(m));
+    ASSERT_TRUE(back.has_value());
+    EXPECT_EQ(back->conversation_id, m.conversation_id);
+  }
+  EXPECT_EQ(kb::interned_counts().texts, texts_before);
+  // Exactly seven bytes fill one chunk; an id with a zero byte stays a string.
+  m.conversation_id = "abcdefg";
+  EXPECT_EQ(to_term(m).arguments()[3].arity(), 1u);
+  EXPECT_EQ(message_from_term(to_term(m))->conversation_id, "abcdefg");
+  m.conversation_id = std::string("a\0b", 3);
+  EXPECT_TRUE(to_term(m).arguments()[3].is_string());
+  EXPECT_EQ(message_from_term(to_term(m))->conversation_id, m.conversation_id);
 }
 
 }  // namespace
