@@ -489,12 +489,9 @@ TEST(JointPlans, AHeadOnAisleDeadlockIsResolvedOnlyByTheCooperativePath) {
   EXPECT_EQ(counter(coop, "paths.cooperative_planning"), counter(coop, "deadlocks"));
   EXPECT_EQ(counter(coop, "deadlocks_unresolved"), 0.0);
   // The yielder's BBC ran the joint plan: a make_way requested by its PBC with no parent (no
-  // plan_<agent>_<n> root nor p<n>_ node in the line; the BBC's note joint_plan_agreed may be there).
+  // plan_<agent>_<n> root nor p<n>_ node in the line).
   std::string made_way;
-  for (std::string line : trace.lines) {
-    for (auto at = line.find("joint_plan_agreed"); at != std::string::npos;
-         at = line.find("joint_plan_agreed"))
-      line.erase(at, std::string_view("joint_plan_agreed").size());
+  for (const std::string& line : trace.lines) {
     if (line.find("\"activated\":[\"make_way(") != std::string::npos &&
         line.find("plan_") == std::string::npos)
       made_way = line;
