@@ -313,6 +313,14 @@ std::unique_ptr<RunSetup> prepare_run(const RunCommandOptions& options, const ch
 }
 
 int run_simulation(const RunCommandOptions& options, const AgentHostingFactory& hosting) {
+  // Ctrl-C asks the run to stop from the first moment: one that comes while the scenario, patterns and
+  // plans load stops the run before its first step, with its summary, rather than killing the process
+  // (under a sanitizer the loading alone can take seconds). The previous handler is back on every path.
+  stop_requested.store(false);
+  struct InterruptHandler {
+    void (*previous)(int) = std::signal(SIGINT, on_interrupt);
+    ~InterruptHandler() { std::signal(SIGINT, previous); }
+  } interrupt_handler;
   std::unique_ptr<RunSetup> setup = prepare_run(options, hosting ? "world" : "run");
   if (!setup) return kExitUsage;
   const domains::Scenario* scenario = &setup->scenario;
@@ -355,17 +363,11 @@ int run_simulation(const RunCommandOptions& options, const AgentHostingFactory& 
     if (!hosted) return kExitUsage;
     run_options.hosts = hosted->hosts();
   }
-  stop_requested.store(false);
-  auto previous = std::signal(SIGINT, on_interrupt);
   domains::Simulation simulation(*scenario, setup->library, run_options);
-  if (hosted && !hosted->start()) {
-    std::signal(SIGINT, previous);
-    return kExitUsage;
-  }
+  if (hosted && !hosted->start()) return kExitUsage;
   domains::RunSummary summary = simulation.run();
   if (hosted) hosted->finish();
   summary.selection = setup->selection;
-  std::signal(SIGINT, previous);
   progress.finish();
   if (recording) {
     const std::vector<domains::StepSnapshot> snapshots = recorder.take();

@@ -373,8 +373,9 @@ TEST(Cli, SvgOrHtmlToAnUnwritablePathIsAnInputError) {
 }
 
 TEST(Cli, NoProgressBarWhenStderrIsNotATerminal) {
-  // 1.6 s of a long KHEPERA run: long enough for the bar, but stderr is a file here.
-  CliRun r = run_cli("sh -c 'exec timeout --preserve-status --signal=INT 1.6 " + std::string(INTERRAP_CLI) +
+  // 3 s of a long KHEPERA run: long enough for the bar, but stderr is a file here. (A SIGINT while the
+  // run still loads, as under a sanitizer on a busy machine, stops it before its first step: exit 1 too.)
+  CliRun r = run_cli("sh -c 'exec timeout --preserve-status --signal=INT 3 " + std::string(INTERRAP_CLI) +
                          long_run_args() + "'",
                      /*raw=*/true);
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
