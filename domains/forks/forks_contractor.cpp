@@ -432,7 +432,8 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     std::vector<std::pair<std::string, int>> who;
     for (const Member& m : e.members)
       who.emplace_back(m.name, node(m.cell));
-    for (const auto& [id, c] : planner_.forklifts_seen()) {
+    for (const auto& [seen, c] : planner_.forklifts_seen()) {
+      const std::string& id = seen;  // a lambda may not capture a structured binding before C++20's clang 16
       if (std::none_of(who.begin(), who.end(), [&](const auto& w) { return w.first == id; }))
         who.emplace_back(id, node(c));
     }

@@ -82,7 +82,10 @@ TEST(CcInEveryAgent, TheContractNetReachesEachForkliftThroughItsWif) {
   EXPECT_GE(counter(summary, "cc_refusals"), 1.0);
   ASSERT_EQ(heard.size(), 2u);
   for (const domains::OrderRecord& order : summary.orders) {
-    for (const auto& [agent, messages] : heard) {
+    for (const auto& entry : heard) {
+      // Named copies of the pair's halves: clang before 16 does not capture structured bindings.
+      const auto& agent = entry.first;
+      const auto& messages = entry.second;
       const auto told = [&](Performative p, const std::string& content) {
         return std::count_if(messages.begin(), messages.end(), [&](const Message& m) {
           return m.sender == "dock" &&
@@ -199,7 +202,9 @@ TEST(CcInEveryAgent, AYielderRefusesWithAReasonAndTheFinderProposesAnotherPlan) 
   EXPECT_EQ(counter(summary, "deadlocks_unresolved"), 0.0);
   ASSERT_GT(counter(summary, "joint_plans_refused"), 0.0) << summary.to_json();
   std::size_t refusals = 0, followed = 0;
-  for (const auto& [finder, messages] : heard) {
+  for (const auto& entry : heard) {
+    const auto& finder = entry.first;  // named copies: clang before 16 does not capture bindings
+    const auto& messages = entry.second;
     for (std::size_t k = 0; k < messages.size(); ++k) {
       const Message& m = messages[k];
       if (m.performative != Performative::refuse || !m.content.is_compound() ||

@@ -752,8 +752,9 @@ TEST_F(MqttTransportTest, ContractNetAllocatesAnOrderOverTheBroker) {
   std::vector<std::unique_ptr<MqttTransport>> transports;
   std::vector<std::unique_ptr<ContractNetContractor>> contractors;
   const std::map<std::string, double> costs{{"f1", 30.0}, {"f2", 10.0}, {"f3", 20.0}};
-  for (const auto& [name, cost] : costs) {
+  for (const auto& [name, bid] : costs) {
     transports.push_back(agent(name));
+    const double cost = bid;  // clang before 16 does not capture structured bindings
     contractors.push_back(std::make_unique<ContractNetContractor>(
         name, *transports.back(), [cost](const CallForProposals&) -> std::optional<double> { return cost; }));
     manager.add_contractor(name);
