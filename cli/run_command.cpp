@@ -59,8 +59,14 @@ void print_summary(const domains::RunSummary& s, std::ostream& out) {
                                     (s.interrupted ? ", interrupted" : ""));
   std::string orders = std::to_string(s.orders_total) + " total, " + std::to_string(s.orders_done) +
                        " done, " + std::to_string(s.orders_failed) + " failed";
-  if (s.orders_impossible > 0)
-    orders += " (" + std::to_string(s.orders_impossible) + " of them no fleet could do)";
+  if (s.orders_impossible > 0 || s.orders_lost_to_faults > 0) {
+    std::string of;
+    if (s.orders_impossible > 0) of = std::to_string(s.orders_impossible) + " of them no fleet could do";
+    if (s.orders_lost_to_faults > 0)
+      of += (of.empty() ? "" : ", ") + std::to_string(s.orders_lost_to_faults) +
+            (of.empty() ? " of them" : "") + " no fleet could have done after the faults";
+    orders += " (" + of + ")";
+  }
   rows.emplace_back("orders", orders);
   if (!s.selection.empty()) rows.emplace_back("selection", s.selection);
   double order_seconds = 0.0;

@@ -11,14 +11,6 @@ std::string location_name(Cell c) {
   return "l_" + std::to_string(c.x) + "_" + std::to_string(c.y);
 }
 
-namespace {
-
-bool floor_cell(const Scenario& s, Cell c) {
-  return s.inside(c) && !s.is_wall(c) && s.shelf_at(c) == nullptr && s.truck_at(c) == nullptr;
-}
-
-}  // namespace
-
 std::string forks_problem(const Scenario& scenario, const ForksQuery& query) {
   std::set<std::string> goods{query.goods};
   if (query.carrying) goods.insert(*query.carrying);
@@ -42,9 +34,17 @@ std::string forks_problem(const Scenario& scenario, const ForksQuery& query) {
   std::set<std::string> locations{location_name(query.position)};
   std::vector<std::pair<std::string, std::string>> serves;
   auto add_place = [&](const std::string& id, Cell c) {
+    const auto held = [&](Cell n) {
+      return std::find(query.held.begin(), query.held.end(), n) != query.held.end();
+    };
+    bool free_field = false;
     for (Heading h : {Heading::north, Heading::east, Heading::south, Heading::west}) {
       const Cell n = step(c, h);
-      if (!floor_cell(scenario, n)) continue;
+      free_field = free_field || (scenario.is_floor(n) && !held(n));
+    }
+    for (Heading h : {Heading::north, Heading::east, Heading::south, Heading::west}) {
+      const Cell n = step(c, h);
+      if (!scenario.is_floor(n) || (free_field && held(n))) continue;
       locations.insert(location_name(n));
       serves.emplace_back(location_name(n), id);
     }
@@ -109,7 +109,7 @@ void ForksAbstraction::seed(kb::FactBase& world) {
   auto add_place = [&](const std::string& id, Cell c) {
     for (Heading h : {Heading::north, Heading::east, Heading::south, Heading::west}) {
       const Cell n = step(c, h);
-      if (!floor_cell(scenario_, n)) continue;
+      if (!scenario_.is_floor(n)) continue;
       const kb::Term l = kb::Term::symbol(location_name(n));
       world.assert_fact(kb::Term::compound("serves", {l, kb::Term::symbol(id)}));
       world.assert_fact(kb::Term::compound("field_at", {l, kb::Term::integer(n.x), kb::Term::integer(n.y)}));
@@ -247,6 +247,13 @@ std::optional<ForksQuery> forks_query(const kb::FactBase& world, const std::stri
     if (who == forklift) q.carrying = std::string(goods);
   });
   if (!placed) return std::nullopt;
+  if (const kb::Relation* r = world.relation({kb::Symbol::intern("agent_at"), 3})) {
+    for (std::uint32_t id : r->rows()) {
+      const auto a = r->row(id);
+      if (a[0].is_symbol() && a[0].as_symbol().name() != forklift && a[1].is_integer() && a[2].is_integer())
+        q.held.push_back({static_cast<int>(a[1].as_integer()), static_cast<int>(a[2].as_integer())});
+    }
+  }
   return q;
 }
 

@@ -32,6 +32,10 @@ struct ForksQuery {
   /// Places believed to have room for a box; empty: the shelves the scenario does not fill. The
   /// destination `to` always has room (the dispatcher checked it).
   std::vector<std::string> room;
+  /// Fields the forklift sees another forklift stand on (agent_at(F, X, Y)). A place is served from
+  /// them only when it has no other serving field: a forklift that waits on one may never leave (it
+  /// crashed, or waits itself), so a plan made or made again while it is seen there goes round it.
+  std::vector<Cell> held;
 };
 
 /// The problem `(treat_order forklift goods from to)` for the dock of `scenario`: objects, the fields

@@ -113,3 +113,145 @@ std::vector<std::optional<std::string>> impossible_orders(const Scenario& scenar
 }
 
 }  // namespace interrap::domains
+
+namespace interrap::domains {
+
+namespace {
+
+std::string cell_words(Cell c) {
+  return "(" + std::to_string(c.x) + ", " + std::to_string(c.y) + ")";
+}
+
+// The fields of the dock that a working forklift can still reach, the crashed ones standing in the
+// way: one breadth-first search from all of them at once.
+std::vector<char> reachable_fields(const Scenario& s, const FaultAftermath& a) {
+  const auto index = [&](Cell c) { return static_cast<std::size_t>(c.y) * s.width + c.x; };
+  std::vector<char> floor(static_cast<std::size_t>(s.width) * s.height, 0);
+  for (int y = 0; y < s.height; ++y) {
+    for (int x = 0; x < s.width; ++x)
+      floor[index({x, y})] = 1;
+  }
+  for (const Cell& w : s.walls)
+    if (s.inside(w)) floor[index(w)] = 0;
+  for (const Shelf& sh : s.shelves)
+    floor[index(sh.cell)] = 0;
+  for (const Truck& t : s.trucks)
+    if (s.inside(t.bay)) floor[index(t.bay)] = 0;
+  for (const FaultAftermath::Crashed& c : a.crashed)
+    if (s.inside(c.cell)) floor[index(c.cell)] = 0;
+  std::vector<char> seen(floor.size(), 0);
+  std::vector<Cell> queue;
+  for (const Cell& c : a.working) {
+    if (s.inside(c) && floor[index(c)] && !seen[index(c)]) {
+      seen[index(c)] = 1;
+      queue.push_back(c);
+    }
+  }
+  for (std::size_t k = 0; k < queue.size(); ++k) {
+    for (Heading h : {Heading::north, Heading::east, Heading::south, Heading::west}) {
+      const Cell n = step(queue[k], h);
+      if (s.inside(n) && floor[index(n)] && !seen[index(n)]) {
+        seen[index(n)] = 1;
+        queue.push_back(n);
+      }
+    }
+  }
+  return seen;
+}
+
+}  // namespace
+
+std::vector<std::optional<std::string>> orders_lost_to_faults(const Scenario& scenario,
+                                                              const FaultAftermath& aftermath,
+                                                              const std::vector<bool>& open) {
+  const std::vector<Order>& orders = scenario.orders;
+  std::vector<std::optional<std::string>> why(orders.size());
+  if (aftermath.crashed.empty()) return why;
+
+  std::string crashed_words;
+  for (const FaultAftermath::Crashed& c : aftermath.crashed)
+    crashed_words += (crashed_words.empty() ? "" : ", ") + c.id + " on " + cell_words(c.cell);
+  const std::vector<char> reach = reachable_fields(scenario, aftermath);
+  const auto served = [&](Cell place) {
+    for (Heading h : {Heading::north, Heading::east, Heading::south, Heading::west}) {
+      const Cell n = step(place, h);
+      if (scenario.inside(n) && reach[static_cast<std::size_t>(n.y) * scenario.width + n.x]) return true;
+    }
+    return false;
+  };
+  const auto unserved = [&](const std::string& what) {
+    return "no working forklift can reach a field serving " + what + " (crashed: " + crashed_words + ")";
+  };
+  bool any_shelf_served = false;
+  for (const Shelf& s : scenario.shelves)
+    any_shelf_served = any_shelf_served || served(s.cell);
+
+  for (std::size_t i = 0; i < orders.size(); ++i) {
+    if (i >= open.size() || !open[i]) continue;
+    const Order& o = orders[i];
+    const Truck* truck = nullptr;
+    for (const Truck& t : scenario.trucks)
+      if (t.id == o.truck) truck = &t;
+    if (truck != nullptr && !served(truck->bay)) {
+      why[i] = unserved("truck " + o.truck);
+    } else if (o.shelf) {
+      for (const Shelf& s : scenario.shelves)
+        if (s.id == *o.shelf && !served(s.cell)) why[i] = unserved("shelf " + s.id);
+    } else if (!any_shelf_served) {
+      why[i] = unserved("any shelf");
+    }
+  }
+
+  // Boxes gone with a crashed forklift: of a kind taken from a truck, the unloads of it from that
+  // truck; taken from a shelf, the loads of it. Supply as in impossible_orders, less what was lost.
+  std::map<std::pair<std::string, std::string>, int> lost;  // (truck or "", goods)
+  std::map<std::string, bool> is_truck;
+  for (const Truck& t : scenario.trucks)
+    is_truck[t.id] = true;
+  for (const FaultAftermath::Crashed& c : aftermath.crashed) {
+    if (!c.goods) continue;
+    ++lost[{is_truck.count(c.box_from) ? c.box_from : std::string(), *c.goods}];
+  }
+  const std::vector<std::optional<std::string>> before = impossible_orders(scenario);
+  for (const auto& [key, n] : lost) {
+    const auto& [truck, goods] = key;
+    const bool unload = !truck.empty();
+    int supply = 0;
+    for (const Truck& t : scenario.trucks) {
+      if (unload && t.id == truck)
+        supply += static_cast<int>(std::count(t.goods.begin(), t.goods.end(), goods));
+    }
+    if (!unload) {
+      for (const Shelf& s : scenario.shelves)
+        supply += static_cast<int>(std::count(s.goods.begin(), s.goods.end(), goods));
+    }
+    std::vector<std::size_t> group;  // the orders that draw on that supply, released last first
+    for (std::size_t i = 0; i < orders.size(); ++i) {
+      const Order& o = orders[i];
+      if (before[i] || o.goods != goods) continue;
+      const bool adds =
+          unload ? o.kind == Order::Kind::load && o.truck == truck : o.kind == Order::Kind::unload;
+      const bool draws =
+          unload ? o.kind == Order::Kind::unload && o.truck == truck : o.kind == Order::Kind::load;
+      if (adds) ++supply;
+      if (draws) group.push_back(i);
+    }
+    int excess = static_cast<int>(group.size()) - (supply - n);
+    std::stable_sort(group.begin(), group.end(),
+                     [&](std::size_t a, std::size_t b) { return orders[a].release > orders[b].release; });
+    for (std::size_t i : group) {
+      if (excess <= 0) break;
+      if (i >= open.size() || !open[i]) continue;
+      if (why[i]) {  // explained already, it takes none of the supply
+        --excess;
+        continue;
+      }
+      why[i] = boxes(n, goods) + (n == 1 ? " was" : " were") + " lost with a crashed forklift (" +
+               crashed_words + "), which leaves fewer than the orders for them";
+      --excess;
+    }
+  }
+  return why;
+}
+
+}  // namespace interrap::domains

@@ -65,6 +65,10 @@ bool Scenario::is_wall(Cell c) const {
   return std::find(walls.begin(), walls.end(), c) != walls.end();
 }
 
+bool Scenario::is_floor(Cell c) const {
+  return inside(c) && !is_wall(c) && shelf_at(c) == nullptr && truck_at(c) == nullptr;
+}
+
 const Shelf* Scenario::shelf_at(Cell c) const {
   auto it = std::find_if(shelves.begin(), shelves.end(), [&](const Shelf& s) { return s.cell == c; });
   return it == shelves.end() ? nullptr : &*it;

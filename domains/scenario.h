@@ -115,6 +115,8 @@ struct Scenario {
   /// that asks every step builds its own grid.
   bool is_wall(Cell c) const;
   bool inside(Cell c) const { return c.x >= 0 && c.y >= 0 && c.x < width && c.y < height; }
+  /// True when a forklift may stand on `c`: inside, and no wall, shelf or truck. Linear too.
+  bool is_floor(Cell c) const;
   /// The shelf on `c`, or null.
   const Shelf* shelf_at(Cell c) const;
   /// The truck whose bay is `c`, or null.

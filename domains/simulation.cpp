@@ -70,6 +70,7 @@ struct Agent {
   std::uint64_t seen_blocked = 0, seen_reactors = 0;
   double seen_replans = 0, seen_joint_plans = 0;
   bool crashed = false;  // a crash fault happened: the agent does nothing any more
+  std::string box_from;  // where the box it carries (or carried last) came from
   // The synchronous step's keeping of what the agent's cycle sends: its messages and trace lines, for
   // the dock to route and write in agent order after every cycle; and whether the cycle answered.
   std::vector<kb::Term> outbox;
@@ -113,6 +114,7 @@ std::string RunSummary::to_json() const {
          ",\"orders_done\":" + std::to_string(orders_done) +
          ",\"orders_failed\":" + std::to_string(orders_failed) +
          ",\"orders_impossible\":" + std::to_string(orders_impossible) +
+         ",\"orders_lost_to_faults\":" + std::to_string(orders_lost_to_faults) +
          ",\"collisions\":" + std::to_string(collisions) +
          ",\"blocked_moves\":" + std::to_string(blocked_moves) + ",\"sim_seconds\":" + number(sim_seconds) +
          ",\"wall_seconds\":" + number(wall_seconds) + ",\"bbc_cycles\":" + std::to_string(bbc_cycles) +
@@ -501,6 +503,11 @@ struct Simulation::Impl final : OrderOffice {
     const auto& transfers = dock->transfers();
     for (std::size_t k = 0; k < transfers.size(); ++k) {
       const Transfer& t = transfers[k];
+      if (t.grasped) {
+        for (auto& a : agents) {
+          if (a->id == t.forklift) a->box_from = t.place;
+        }
+      }
       for (auto& a : agents) {
         if (a->id != t.forklift || a->order < 0) continue;
         OrderRecord& r = orders[static_cast<std::size_t>(a->order)];
@@ -564,6 +571,32 @@ struct Simulation::Impl final : OrderOffice {
     r.finished = time();
     r.reason = std::move(reason);
     if (allocation && !allocation_failing) allocation->order_failed(i, time());
+  }
+
+  // The ground truth's judgement at the end: failed orders that no fleet could have done after the
+  // faults (a crashed forklift in the only way to a truck, a box gone down with one). The agents are
+  // not told; the summary counts them apart from the orders they failed.
+  void judge_orders_lost_to_faults() {
+    FaultAftermath aftermath;
+    for (std::size_t i = 0; i < agents.size(); ++i) {
+      const Agent& a = *agents[i];
+      if (!a.crashed) {
+        aftermath.working.push_back(position(i));
+        continue;
+      }
+      const std::optional<std::string>& box = dock->carried(i);
+      aftermath.crashed.push_back({a.id, position(i), box, box ? a.box_from : std::string()});
+    }
+    if (aftermath.crashed.empty()) return;
+    std::vector<bool> open(orders.size());
+    for (std::size_t i = 0; i < orders.size(); ++i)
+      open[i] = orders[i].state == OrderState::failed && !orders[i].impossible;
+    const std::vector<std::optional<std::string>> lost = orders_lost_to_faults(scenario_, aftermath, open);
+    for (std::size_t i = 0; i < orders.size(); ++i) {
+      if (!lost[i]) continue;
+      orders[i].lost_to_faults = true;
+      orders[i].reason += "; after the faults no fleet could have done it: " + *lost[i];
+    }
   }
 
   // Orders end for good, so the first one still open only moves forward: a step costs the same after
@@ -767,6 +800,7 @@ struct Simulation::Impl final : OrderOffice {
       if (const std::string wait = waiting_for(i); !wait.empty()) reason += ": it waited for " + wait;
       fail_order(i, std::move(reason));
     }
+    judge_orders_lost_to_faults();
     wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   }
 
@@ -779,6 +813,7 @@ struct Simulation::Impl final : OrderOffice {
       if (o.state == OrderState::done) ++s.orders_done;
       if (o.state == OrderState::failed) ++s.orders_failed;
       if (o.impossible) ++s.orders_impossible;
+      if (o.lost_to_faults) ++s.orders_lost_to_faults;
     }
     s.blocked_moves = world->blocked_moves();
     s.collisions = collisions();

@@ -234,6 +234,9 @@ struct OrderRecord {
   std::string reason;  ///< why it failed
   /// No fleet could do it (domains/order_feasibility.h): it fails at its release, never offered.
   bool impossible = false;
+  /// Failed, and after the run's faults no fleet could have done it (orders_lost_to_faults in
+  /// domains/order_feasibility.h), as the ground truth judges at the end.
+  bool lost_to_faults = false;
   bool from_taken = false;  ///< the box has left its source
 };
 
@@ -255,6 +258,9 @@ struct RunSummary {
   /// Of the failed orders, those that no fleet could do (OrderRecord::impossible): the agents failed
   /// orders_failed - orders_impossible.
   std::size_t orders_impossible = 0;
+  /// Of the failed orders, those that no fleet could have done after the faults
+  /// (OrderRecord::lost_to_faults).
+  std::size_t orders_lost_to_faults = 0;
   std::uint64_t collisions = 0;  ///< blocked moves in the grid; contacts in Box2D
   std::uint64_t blocked_moves = 0;
   double sim_seconds = 0.0;

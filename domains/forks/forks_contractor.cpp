@@ -217,8 +217,10 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     if (busy && now - route_at_ >= 1.0) {
       route_ = planner_.order_route();
       route_at_ = now;
-      // On the field that serves its place (no route left) it is taking or putting the box, not held up.
-      if (route_.size() < best_left_ || route_.empty()) {
+      // Reaching the field that serves its place (no route left) is progress once: it takes or puts
+      // the box there. Coming back to it again and again (two forklifts dodging each other in step in
+      // front of their shelves) is not, or the dodge would go on for ever unseen.
+      if (route_.size() < best_left_) {
         best_left_ = route_.size();
         progress_at_ = now;
       }

@@ -27,7 +27,7 @@ struct ForksCooperationOptions {
   cooperation::ManagerPolicy manager{.bidding_time = 3.0,
                                      .completion_timeout = 120.0,
                                      .reannounce_delay = 2.0,
-                                     .max_rounds_without_proposals = 50,
+                                     .max_rounds_without_proposals = 1000,
                                      .max_awards = 6,
                                      .reannounce_on_failure = true,
                                      .close_when_all_answered = true,

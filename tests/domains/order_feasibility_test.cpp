@@ -135,5 +135,74 @@ TEST(OrderFeasibility, AnUnloadRefusedForItsDepartureSuppliesNoLoad) {
             "the shelves never hold more than 0 boxes of plums and this is the 1st order to load them");
 }
 
+// --- After the faults (orders_lost_to_faults) ---------------------------------------------------
+
+FaultAftermath::Crashed crashed_at(std::string id, Cell c) {
+  return FaultAftermath::Crashed{std::move(id), c, std::nullopt, {}};
+}
+
+TEST(OrdersLostToFaults, ATruckWhoseEveryServingFieldACrashedForkliftHoldsIsLost) {
+  Scenario s = small_dock();  // t1's bay (5, 1) is served from (4, 1), (5, 0) and (5, 2)
+  add(s, "u", Order::Kind::unload, "pears", 0);
+  add(s, "l", Order::Kind::load, "apples", 0);
+  FaultAftermath a;
+  a.crashed = {crashed_at("c1", {4, 1}), crashed_at("c2", {5, 0}), crashed_at("c3", {5, 2})};
+  a.working = {{0, 0}};
+  const auto why = orders_lost_to_faults(s, a, {true, true});
+  const std::string words =
+      "no working forklift can reach a field serving truck t1 (crashed: c1 on (4, 1), c2 on (5, 0), c3 on "
+      "(5, 2))";
+  EXPECT_EQ(why[0].value_or(""), words);
+  EXPECT_EQ(why[1].value_or(""), words);
+}
+
+TEST(OrdersLostToFaults, AServingFieldLeftFreeAndReachableKeepsTheOrderPossible) {
+  Scenario s = small_dock();
+  add(s, "u", Order::Kind::unload, "pears", 0);
+  FaultAftermath a;
+  a.crashed = {crashed_at("c1", {4, 1})};
+  a.working = {{0, 0}};  // reaches (5, 0) by (4, 0)
+  EXPECT_FALSE(orders_lost_to_faults(s, a, {true})[0].has_value());
+  // Walled in by the crashed ones, the working forklift reaches none.
+  a.crashed = {crashed_at("c1", {1, 0}), crashed_at("c2", {0, 1})};
+  const auto why = orders_lost_to_faults(s, a, {true});
+  EXPECT_EQ(why[0].value_or(""),
+            "no working forklift can reach a field serving truck t1 (crashed: c1 on (1, 0), c2 on (0, 1))");
+}
+
+TEST(OrdersLostToFaults, ABoxLostOnACrashedForkliftTakesTheLastReleasedOpenOrder) {
+  Scenario s = small_dock();
+  s.trucks[0].goods = {"pears", "pears"};
+  add(s, "late", Order::Kind::unload, "pears", 20);
+  add(s, "early", Order::Kind::unload, "pears", 10);
+  FaultAftermath a;
+  a.crashed = {FaultAftermath::Crashed{"c1", Cell{2, 2}, std::string("pears"), "t1"}};
+  a.working = {{0, 0}};
+  const std::string words =
+      "1 box of pears was lost with a crashed forklift (c1 on (2, 2)), which leaves fewer than the orders "
+      "for "
+      "them";
+  auto why = orders_lost_to_faults(s, a, {true, true});
+  EXPECT_EQ(why[0].value_or(""), words);
+  EXPECT_FALSE(why[1].has_value());
+  // The late one done, the early one is the order the lost box leaves without.
+  why = orders_lost_to_faults(s, a, {false, true});
+  EXPECT_FALSE(why[0].has_value());
+  EXPECT_EQ(why[1].value_or(""), words);
+  // With a box to spare (three pears, two orders), nothing is lost.
+  s.trucks[0].goods.push_back("pears");
+  why = orders_lost_to_faults(s, a, {true, true});
+  EXPECT_FALSE(why[0].has_value());
+  EXPECT_FALSE(why[1].has_value());
+}
+
+TEST(OrdersLostToFaults, WithoutACrashNothingIsLost) {
+  Scenario s = small_dock();
+  add(s, "u", Order::Kind::unload, "pears", 0);
+  FaultAftermath a;
+  a.working = {{0, 0}};
+  EXPECT_FALSE(orders_lost_to_faults(s, a, {true})[0].has_value());
+}
+
 }  // namespace
 }  // namespace interrap::domains

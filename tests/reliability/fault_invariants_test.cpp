@@ -151,12 +151,18 @@ TEST(FaultInvariants, CrowdedGridWithACrashAndLostMessagesOverTwentySeeds) {
     longest = std::max(longest, expect_bounded_pushing(r.summary, kMaxGridPushingSeconds, label));
     EXPECT_GT(r.summary.dropped_messages, 0u) << label;
     done += r.summary.orders_done;
+    // Issue 15's bar, of the orders a fleet could still do after the crash (f3 dies on the only field
+    // serving truck t1 on some seeds, or with a box on its forks): at least 26 of 28, and at most two
+    // failed by the agents.
+    const std::size_t lost = r.summary.orders_lost_to_faults;
+    EXPECT_GE(r.summary.orders_done + lost, 26u) << label;
+    EXPECT_LE(r.summary.orders_failed - r.summary.orders_impossible - lost, 2u) << label;
     for (const auto& o : r.summary.orders) {
       if (o.holders.size() > 1 && o.holders[o.holders.size() - 2] == "f3") ++reallocated;
     }
   }
   EXPECT_GT(reallocated, 0u) << "no order of the crashed forklift was given to another in 20 runs";
-  EXPECT_GE(done, 20u * 10u) << "fewer than 10 of 28 orders done per run on average";
+  EXPECT_GE(done, 20u * 25u) << "fewer than 25 of 28 orders done per run on average";
   std::cout << "longest push in the grid over 20 seeds: " << longest << " s\n";
 }
 
