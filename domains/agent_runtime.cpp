@@ -132,8 +132,4 @@ std::vector<double> LocalAgentHost::motion_query_seconds() const {
   return runtime_.layers() ? runtime_.layers()->motion_query_seconds() : std::vector<double>{};
 }
 
-kb::CooperationView LocalAgentHost::cooperation_view() {
-  return runtime_.blackboard().cooperation_view();
-}
-
 }  // namespace interrap::domains

@@ -52,8 +52,6 @@ class AgentHost {
   virtual std::vector<std::pair<std::string, double>> counters() const = 0;
   /// The upper layers' motion query wall times (AgentLayers::motion_query_seconds).
   virtual std::vector<double> motion_query_seconds() const = 0;
-  /// The agent's knowledge base as the dock's CC reaches it (OrderOffice::agent_cooperation_view).
-  virtual kb::CooperationView cooperation_view() = 0;
 };
 
 /// One agent's stack over a lower WIF: what an agent process runs, and what LocalAgentHost wraps.
@@ -104,7 +102,6 @@ class LocalAgentHost final : public AgentHost {
   bool has_layers() const override;
   std::vector<std::pair<std::string, double>> counters() const override;
   std::vector<double> motion_query_seconds() const override;
-  kb::CooperationView cooperation_view() override;
 
  private:
   AgentRuntime runtime_;

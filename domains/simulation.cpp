@@ -262,9 +262,6 @@ struct Simulation::Impl final : OrderOffice {
   void tell_agent(std::size_t a, const kb::Term& message) override {
     if (!agents[a]->crashed) agents[a]->deliver(message);
   }
-  kb::CooperationView agent_cooperation_view(std::size_t a) override {
-    return agents[a]->host->cooperation_view();
-  }
   bool agent_idle(std::size_t a) const override { return agents[a]->order < 0 && !agents[a]->crashed; }
   bool drop_message(double now) override {
     const bool lost = schedule.drop_message(now);

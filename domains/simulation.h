@@ -131,9 +131,6 @@ class OrderOffice {
   /// its upper layers after that cycle (AgentLayers::receive). How a CC passes its commitments to its own
   /// agent.
   virtual void tell_agent(std::size_t agent, const kb::Term& message) = 0;
-  /// The forklift's knowledge base as its CC reaches it: world and mental model read only, the social
-  /// model (where the CC keeps its commitments) read and write.
-  virtual kb::CooperationView agent_cooperation_view(std::size_t agent) = 0;
   /// True when the forklift has no order and works (has not crashed).
   virtual bool agent_idle(std::size_t agent) const = 0;
   virtual Cell place_cell(std::string_view place) const = 0;

@@ -132,11 +132,6 @@ void AgentProcess::cycle(StepRequest request) {
                                               motion.end());
     motion_reported_ = motion.size();
   }
-  std::vector<kb::Term> mental = runtime_->blackboard().planning_view().mental().facts();
-  if (mental != mental_reported_) {
-    done.mental = mental;
-    mental_reported_ = std::move(mental);
-  }
   send(done);
   // As the simulation does after each step: the terms nothing holds any more are freed.
   if (options_.collect_terms_after > 0) kb::collect_compounds_if_grown(options_.collect_terms_after);

@@ -83,7 +83,6 @@ class AgentProcess {
   std::uint64_t executed_ = 0;  // primitives of this cycle
   std::uint64_t cycles_ = 0;
   std::size_t motion_reported_ = 0;
-  std::vector<kb::Term> mental_reported_;
   std::uint64_t dropped_ = 0;
   std::string last_rejection_;
   bool world_silent_ = false;

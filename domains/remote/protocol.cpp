@@ -182,9 +182,7 @@ Term to_term(const ProtocolMessage& message) {
       const Term report =
           Term::compound("report", {natural(d.report.reactor_successes), Term::string(d.report.selected),
                                     list("counters", counters), list("motion", motion)});
-      const Term mental = d.mental ? list("mental", *d.mental) : Term::symbol("same");
-      return Term::compound("done",
-                            {natural(d.step), list("sent", d.sent), list("trace", trace), report, mental});
+      return Term::compound("done", {natural(d.step), list("sent", d.sent), list("trace", trace), report});
     }
     Term operator()(const Finish&) const { return Term::symbol("finish"); }
   };
@@ -245,7 +243,7 @@ std::optional<ProtocolMessage> from_term(const Term& t, std::string& error) {
     return Executed{*step, *k, *status};
   }
   if (name == "done") {
-    if (!read.arity(t, 5)) return std::nullopt;
+    if (!read.arity(t, 4)) return std::nullopt;
     Done d;
     const auto step = natural_of(args[0]);
     if (!step) return read.fail<ProtocolMessage>("done: expected a step number");
@@ -262,15 +260,6 @@ std::optional<ProtocolMessage> from_term(const Term& t, std::string& error) {
     auto report = read.report(args[3]);
     if (!report) return std::nullopt;
     d.report = std::move(*report);
-    if (!(args[4].is_symbol() && args[4].as_symbol().name() == "same")) {
-      const auto mental = items(args[4], "mental");
-      if (!mental)
-        return read.fail<ProtocolMessage>("done: expected mental(...) or same as the 5th argument");
-      for (const Term& f : *mental) {
-        if (!f.is_callable()) return read.fail<ProtocolMessage>("mental: expected facts");
-      }
-      d.mental.emplace(mental->begin(), mental->end());
-    }
     return d;
   }
   return read.fail<ProtocolMessage>("unknown protocol term " + std::string(name) + "/" +

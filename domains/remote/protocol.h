@@ -11,14 +11,14 @@
 //   agent -> world   execute(N, K, Primitive)               the K-th primitive of its cycle, name(args)
 //   world -> agent   executed(N, K, Status)                 its status now: running, success, failure
 //   agent -> world   done(N, sent(M...), trace(L...), report(Reactors, Selected, counters(c(Name,
-//                    Value)...), motion(Seconds...)), Mental)
+//                    Value)...), motion(Seconds...)))
 //                                                          the cycle is over
 //   world -> agent   finish                                 the run is over: the agent process ends
 //
 // C is add(Fact), del(Fact) or set(Old, New) (a replace in place), in the order the world's interface
 // made the changes, so that the agent's world model gets its facts in the same order as in one
-// process; S is status(Name, Status); Mental is mental(Fact...), the agent's mental model when it
-// changed since the last done, else `same`. An empty list is its bare name (`inbox`).
+// process; S is status(Name, Status). An empty list is its bare name (`inbox`). Nothing of the agent's
+// knowledge base but what its WIF sends travels: the world never sees its mental or social model.
 //
 // Decoding never trusts its input: a term of another shape is an error with a reason, never a crash.
 
@@ -83,7 +83,6 @@ struct Done {
   std::vector<kb::Term> sent;
   std::vector<std::string> trace;
   AgentReport report;
-  std::optional<std::vector<kb::Term>> mental;  ///< absent: unchanged
 };
 struct Finish {};
 

@@ -97,7 +97,6 @@ class WorldServer::RemoteAgentHost final : public AgentHost {
     return all;
   }
   std::vector<double> motion_query_seconds() const override { return motion_; }
-  kb::CooperationView cooperation_view() override { return mirror_.cooperation_view(); }
 
   const std::string& id() const { return port_.id; }
   bool ready = false;
@@ -137,20 +136,11 @@ class WorldServer::RemoteAgentHost final : public AgentHost {
     motion_.insert(motion_.end(), done.report.motion_query_seconds.begin(),
                    done.report.motion_query_seconds.end());
     report_ = std::move(done.report);
-    if (done.mental) {
-      // The agent's mental model as the dock's CC reads it (OrderOffice::agent_cooperation_view) while
-      // that CC lives beside the world.
-      kb::FactBase& mental = mirror_.planning_view().mental();
-      mental.clear();
-      for (const kb::Term& f : *done.mental)
-        mental.assert_fact(f);
-    }
   }
 
   WorldServer& server_;
   AgentPort& port_;
   kb::FactBase shadow_;
-  kb::Blackboard mirror_;
   AgentReport report_;
   std::vector<double> motion_;
   std::uint64_t step_ = 0;

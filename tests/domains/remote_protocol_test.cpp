@@ -71,7 +71,6 @@ TEST(RemoteProtocol, DoneSurvivesItsTextForm) {
   d.report.selected = "walk#2";
   d.report.counters = {{"plans", 2.0}, {"planning_seconds", 0.125}};
   d.report.motion_query_seconds = {0.0015};
-  d.mental = std::vector<Term>{atom("order_goal(o1, deliver(o1))")};
   const auto back = std::get<Done>(through_text(d));
   EXPECT_EQ(back.step, 4u);
   EXPECT_EQ(back.sent, d.sent);
@@ -80,10 +79,7 @@ TEST(RemoteProtocol, DoneSurvivesItsTextForm) {
   EXPECT_EQ(back.report.selected, "walk#2");
   EXPECT_EQ(back.report.counters, d.report.counters);
   EXPECT_EQ(back.report.motion_query_seconds, d.report.motion_query_seconds);
-  EXPECT_EQ(back.mental, d.mental);
-  d.mental.reset();
   d.sent.clear();
-  EXPECT_FALSE(std::get<Done>(through_text(d)).mental.has_value());
   EXPECT_EQ(kb::to_string(to_term(d)).find("sent,"), 8u);  // done(4, sent, ...: an empty list is its name
 }
 
@@ -114,12 +110,14 @@ TEST(RemoteProtocol, OtherShapesAreRefusedWithTheirReason) {
             "statuses: expected status(Name, running|success|failure)");
   EXPECT_EQ(decode_error("step(1, 0.5, percepts, statuses, mail)"),
             "step: expected inbox(...) as the 5th argument");
-  EXPECT_EQ(decode_error("done(1, sent, trace(3), report(0, \"\", counters, motion), same)"),
+  EXPECT_EQ(decode_error("done(1, sent, trace(3), report(0, \"\", counters, motion))"),
             "trace: expected strings");
-  EXPECT_EQ(decode_error("done(1, sent, trace, report(0, \"\", counters(c(\"x\", y)), motion), same)"),
+  EXPECT_EQ(decode_error("done(1, sent, trace, report(0, \"\", counters(c(\"x\", y)), motion))"),
             "counters: expected c(\"name\", Number)");
-  EXPECT_EQ(decode_error("done(1, sent, trace, report(0, \"\", counters, motion(-1.0)), same)"),
+  EXPECT_EQ(decode_error("done(1, sent, trace, report(0, \"\", counters, motion(-1.0)))"),
             "motion: expected seconds, a number >= 0");
+  EXPECT_EQ(decode_error("done(1, sent, trace, report(0, \"\", counters, motion), same)"),
+            "done: expected 4 arguments, found 5");  // the mental model no longer travels
   EXPECT_EQ(decode_error("start(2)"), "start: expected 0 or 1");
 }
 
