@@ -54,17 +54,25 @@ std::optional<ForksPlanLibrary> ForksPlanLibrary::load(kb::Diagnostics& diagnost
 
 std::optional<std::vector<domains::Cell>> forks_landmarks(FloorGeometry& geometry, domains::Cell from,
                                                           domains::Cell to,
-                                                          std::span<const domains::Cell> avoid) {
-  // First around the forklifts in the way, then through them (they may move on).
-  std::vector<ObstacleId> added;
-  for (const domains::Cell& c : avoid) {
-    if (c == from || c == to || !geometry.walkable(c)) continue;
-    added.push_back(geometry.block_cell(c));
-  }
+                                                          std::span<const domains::Cell> avoid,
+                                                          std::span<const domains::Cell> never) {
+  // First around the forklifts in the way, then through them (they may move on); never through one
+  // presumed crashed.
+  const auto block = [&](std::span<const domains::Cell> cells, std::vector<ObstacleId>& added) {
+    for (const domains::Cell& c : cells) {
+      if (c == from || c == to || !geometry.walkable(c)) continue;
+      added.push_back(geometry.block_cell(c));
+    }
+  };
+  std::vector<ObstacleId> wrecks, added;
+  block(never, wrecks);
+  block(avoid, added);
   GridRoute route = grid_route(geometry, from, to);
   for (ObstacleId id : added)
     geometry.remove_obstacle(id);
   if (!route && !added.empty()) route = grid_route(geometry, from, to);
+  for (ObstacleId id : wrecks)
+    geometry.remove_obstacle(id);
   if (!route) return std::nullopt;
   return route.landmarks;
 }
@@ -282,6 +290,7 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
   }
 
   void hold_goals(bool held) override { pbc_.hold_goals(held); }
+  void presume_crashed(std::vector<domains::Cell> fields) override { wrecks_ = std::move(fields); }
 
   bool works_on(std::string_view order) const override {
     const kb::Relation* r = mental().relation({order_goal_, 2});
@@ -383,6 +392,7 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
       return std::nullopt;
     }
     query->problem = "order";
+    query->held.insert(query->held.end(), wrecks_.begin(), wrecks_.end());
     const std::string text = domains::forks_problem(context_.scenario, *query);
     return parse_problem(text, "<problem " + context_.id + ">", domain_, diagnostics);
   }
@@ -407,9 +417,10 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
       const std::optional<domains::Heading> heading = my_heading();
       if (me && heading) avoid.push_back(domains::step(*me, *heading));
     }
+    avoid.insert(avoid.end(), wrecks_.begin(), wrecks_.end());
     const auto landmarks = context_.world == WorldKind::khepera
                                ? khepera_landmarks(*from, *to, avoid)
-                               : forks_landmarks(geometry_, *from, *to, avoid);
+                               : forks_landmarks(geometry_, *from, *to, avoid, wrecks_);
     if (!landmarks) {
       error = "no route from " + domains::location_name(*from) + " to " + domains::location_name(*to);
       return std::nullopt;
@@ -537,6 +548,7 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
   planner::MotionPlanner motion_{dock_floor_map(context_.scenario)};
   std::vector<double> motion_query_seconds_;  // wall time of each OMPL query, for the summary only
   std::uint64_t motion_replans_ = 0;
+  std::vector<domains::Cell> wrecks_;  // fields of forklifts its CC presumes crashed (presume_crashed)
   std::uint64_t motion_fallbacks_ = 0;
   PlanningComponent pbc_;
   const Domain& domain_;

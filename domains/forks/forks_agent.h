@@ -34,9 +34,11 @@ struct ForksPlanLibrary {
 /// The landmarks of a motion subplan on the dock grid from `from` to `to`: the first field, the fields
 /// where the route turns, the last; consecutive landmarks share a row or column with nothing static
 /// between them. Fields in `avoid` (forklifts seen in the way) are kept out of the route when a route
-/// around them exists. Nothing when no route exists.
+/// around them exists; fields in `never` (forklifts presumed crashed) always. Nothing when no route
+/// exists.
 std::optional<std::vector<Cell>> forks_landmarks(planner::FloorGeometry& geometry, Cell from, Cell to,
-                                                 std::span<const Cell> avoid);
+                                                 std::span<const Cell> avoid,
+                                                 std::span<const Cell> never = {});
 
 /// The fields a KHEPERA robot drives through to follow an OMPL path from `from` to `to`: `path` is the
 /// simplified path's landmarks in metres; each is snapped to the field it lies in, and where two
@@ -93,6 +95,9 @@ class ForksPlanner {
   virtual void passed_by(std::size_t fields) = 0;
   /// While held, its plans fail against the robots a joint plan moves: they do not count as attempts.
   virtual void hold_goals(bool held) = 0;
+  /// The fields of the forklifts its CC presumes crashed (they never answered while it waited for
+  /// them): its routes and the fields it serves places from go round them from now on.
+  virtual void presume_crashed(std::vector<Cell> fields) = 0;
 };
 
 /// The cooperation layer above a FORKS PBC, in the same agent: it hears every message after the PBC,

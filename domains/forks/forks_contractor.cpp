@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -54,6 +55,12 @@ constexpr double kWaitHoldSeconds = 60.0;
 constexpr double kAskSeconds = 10.0;
 // The route a waiting forklift tells with its probes: its next fields, enough for a yield field off it.
 constexpr std::size_t kToldRouteFields = 12;
+// A forklift that others wait for tells each of them, again this often while they wait, whether it has
+// an order (idle(...) or busy(...)): so a waiter knows it is alive. One that a forklift has waited
+// for kPresumeSeconds without a word from it is presumed crashed, the paper's robot that lost contact:
+// the waiter's routes go round its field from then on, until it is heard from or seen elsewhere.
+constexpr double kTellAgainSeconds = 10.0;
+constexpr double kPresumeSeconds = 35.0;
 
 kb::Term cell_term(Cell c) {
   return kb::Term::compound("cell", {kb::Term::integer(c.x), kb::Term::integer(c.y)});
@@ -129,6 +136,7 @@ class ForksContractorLayer final : public ForksCooperationLayer {
 
   void after_cycle(double now) override {
     for (const auto& [from, t] : heard_) {
+      heard_from_[from] = now;
       std::optional<Message> m = cooperation::message_from_term(t);
       // The WIF says who sent it; a message that claims another sender is not taken.
       if (m && m->sender == from) {
@@ -185,7 +193,8 @@ class ForksContractorLayer final : public ForksCooperationLayer {
             {"joint_plans_refused", static_cast<double>(refused_)},
             {"joint_plans_failed", static_cast<double>(failed_)},
             {"paths.cooperative_planning", static_cast<double>(resolved_)},
-            {"deadlocks_given_up", static_cast<double>(given_up_)}};
+            {"deadlocks_given_up", static_cast<double>(given_up_)},
+            {"forklifts_presumed_crashed_by_forklifts", static_cast<double>(presumed_crashed_)}};
   }
 
  private:
@@ -287,6 +296,49 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     }
     if (!blocker) probes_.set_note(std::nullopt);
     probes_.wait_for(blocker, now);
+    presume(blocker, now);
+  }
+
+  // A forklift waited for since `waited_since_` that has said nothing since is presumed crashed; one
+  // presumed crashed that is heard from, or seen on another field, is not any more. The presumptions
+  // are presumed_crashed(F, cell(X, Y)) in the social model, and the PBC's routes go round them.
+  void presume(const std::optional<std::string>& blocker, double now) {
+    if (blocker != waited_for_) {
+      waited_for_ = blocker;
+      waited_since_ = now;
+    }
+    bool changed = std::erase_if(presumed_, [&](const Presumed& p) {
+                     const auto heard = heard_from_.find(p.name);
+                     bool alive = heard != heard_from_.end() && heard->second > p.since;
+                     for (const auto& [id, c] : planner_.forklifts_seen())
+                       alive = alive || (id == p.name && !(c == p.cell));
+                     if (alive) social().retract_fact(p.fact);
+                     return alive;
+                   }) > 0;
+    if (waited_for_ && now - waited_since_ >= kPresumeSeconds &&
+        std::none_of(presumed_.begin(), presumed_.end(),
+                     [&](const Presumed& p) { return p.name == *waited_for_; })) {
+      const auto heard = heard_from_.find(*waited_for_);
+      std::optional<Cell> at;
+      for (const auto& [id, c] : planner_.forklifts_seen())
+        if (id == *waited_for_) at = c;
+      for (const Answer& a : answers_)
+        if (!at && a.name == *waited_for_) at = a.cell;
+      if ((heard == heard_from_.end() || heard->second < waited_since_) && at) {
+        Presumed p{*waited_for_, *at, now,
+                   kb::Term::compound("presumed_crashed", {kb::Term::symbol(*waited_for_), cell_term(*at)})};
+        social().assert_fact(p.fact);
+        presumed_.push_back(std::move(p));
+        ++presumed_crashed_;
+        changed = true;
+      }
+    }
+    if (changed) {
+      std::vector<Cell> fields;
+      for (const Presumed& p : presumed_)
+        fields.push_back(p.cell);
+      planner_.presume_crashed(std::move(fields));
+    }
   }
 
   // The fields a forklift on `me` is blocked by: the one it faces and the one after, the next two of
@@ -307,21 +359,23 @@ class ForksContractorLayer final : public ForksCooperationLayer {
   // make way.
   void tell_idle(double now) {
     const std::vector<std::string> waiters = probes_.waited_by();
-    std::erase_if(told_idle_, [&](const std::string& w) {
-      return std::find(waiters.begin(), waiters.end(), w) == waiters.end();
+    const bool idle = !planner_.has_order();
+    std::erase_if(told_idle_, [&](const Told& t) {
+      return std::find(waiters.begin(), waiters.end(), t.waiter) == waiters.end() || t.idle != idle ||
+             now - t.at >= kTellAgainSeconds;
     });
-    if (planner_.has_order()) return;
     const std::optional<Cell> me = planner_.my_field();
     if (!me) return;
     for (const std::string& w : waiters) {
-      if (std::find(told_idle_.begin(), told_idle_.end(), w) != told_idle_.end()) continue;
-      told_idle_.push_back(w);
+      if (std::any_of(told_idle_.begin(), told_idle_.end(), [&](const Told& t) { return t.waiter == w; }))
+        continue;
+      told_idle_.push_back({w, idle, now});
       Message m;
       m.performative = Performative::inform;
       m.sender = context_.id;
       m.receivers = {w};
       m.conversation_id = "waits:" + w;
-      m.content = kb::Term::compound("idle", {kb::Term::symbol(context_.id), cell_term(*me)});
+      m.content = kb::Term::compound(idle ? "idle" : "busy", {kb::Term::symbol(context_.id), cell_term(*me)});
       transport_.send(std::move(m), now);
     }
   }
@@ -892,7 +946,25 @@ class ForksContractorLayer final : public ForksCooperationLayer {
     double at = 0.0;
   };
   std::vector<Answer> answers_;
-  std::vector<std::string> told_idle_;
+  // The waiters it told whether it has an order: whom, what, when.
+  struct Told {
+    std::string waiter;
+    bool idle = false;
+    double at = 0.0;
+  };
+  std::vector<Told> told_idle_;
+  // Forklifts presumed crashed (presume): whom, on which field, since when, the social model's fact.
+  struct Presumed {
+    std::string name;
+    Cell cell;
+    double since = 0.0;
+    kb::Term fact;
+  };
+  std::vector<Presumed> presumed_;
+  std::map<std::string, double> heard_from_;  // when each forklift's last message arrived
+  std::optional<std::string> waited_for_;     // whom it has waited for since waited_since_
+  double waited_since_ = 0.0;
+  std::uint64_t presumed_crashed_ = 0;
   // Deadlocks and joint plans.
   std::optional<Member> idle_blocker_;  // the forklift it waits for, which said it has no order
   Episode episode_;
