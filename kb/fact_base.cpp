@@ -145,10 +145,26 @@ __attribute__((always_inline)) inline bool record_terms(std::span<const Term> fr
 }
 }  // namespace
 
+namespace {
+// Writes a change member by member where it goes. Assigning a Change{...} made GCC build it on the
+// stack with narrow stores and copy it with a 16-byte load, which cannot take its value from them:
+// a store-forwarding stall of a dozen cycles per change, a third of replace_fact.
+__attribute__((always_inline)) inline void write_change(Change* c, ChangeKind kind, PredicateKey predicate,
+                                                        std::uint32_t offset, std::uint32_t relation,
+                                                        bool replaced) {
+  c->kind = kind;
+  c->predicate = predicate;
+  c->arguments_offset = offset;
+  c->relation = relation;
+  c->replaced = replaced;
+}
+}  // namespace
+
 void Journal::record(ChangeKind kind, PredicateKey predicate, std::uint32_t relation,
                      std::span<const Term> arguments, bool first_change) {
   reserve_more(1, arguments.size());
-  changes_[changes_size_++] = Change{kind, predicate, static_cast<std::uint32_t>(arguments_size_), relation};
+  write_change(changes_.get() + changes_size_++, kind, predicate, static_cast<std::uint32_t>(arguments_size_),
+               relation, false);
   if (record_terms(arguments, arguments_.get() + arguments_size_)) holds_compounds_ = true;
   arguments_size_ += arguments.size();
   if (first_change) note_first_change(predicate, relation);
@@ -163,8 +179,9 @@ __attribute__((always_inline)) inline void Journal::record_replace(PredicateKey 
   reserve_more(2, 2 * n);
   const auto offset = static_cast<std::uint32_t>(arguments_size_);
   Change* c = changes_.get() + changes_size_;
-  c[0] = Change{ChangeKind::retracted, predicate, offset, relation, true};
-  c[1] = Change{ChangeKind::asserted, predicate, offset + static_cast<std::uint32_t>(n), relation, true};
+  write_change(c, ChangeKind::retracted, predicate, offset, relation, true);
+  write_change(c + 1, ChangeKind::asserted, predicate, offset + static_cast<std::uint32_t>(n), relation,
+               true);
   changes_size_ += 2;
   Term* at = arguments_.get() + arguments_size_;
   arguments_size_ += 2 * n;

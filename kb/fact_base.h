@@ -169,8 +169,12 @@ class alignas(64) Relation {
     // lookup that hits waits for; elsewhere GCC's and Clang's vector extension and a multiply).
     unsigned match(std::uint16_t tag) const {
 #if defined(__SSE2__)
+      // The tag is broadcast from a 32-bit general register (movd, pshufd): _mm_set1_epi16 let GCC
+      // keep the 16-bit tag on the stack and reload it 32 bits wide, a store the load cannot take its
+      // value from, which stalled every probe of replace_fact by a dozen cycles.
+      const __m128i pattern = _mm_shuffle_epi32(_mm_cvtsi32_si128(static_cast<int>(tag * 0x10001u)), 0);
       const __m128i lanes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(tags));
-      const __m128i equal = _mm_cmpeq_epi16(lanes, _mm_set1_epi16(static_cast<short>(tag)));
+      const __m128i equal = _mm_cmpeq_epi16(lanes, pattern);
       return static_cast<unsigned>(_mm_movemask_epi8(equal)) & 0x5555u;
 #else
       using Lanes = std::uint16_t __attribute__((vector_size(16)));
