@@ -330,7 +330,9 @@ __attribute__((always_inline)) inline std::int64_t Relation::find_slot(std::span
   if (arguments.size() != arity()) return -1;
   const std::size_t mask = bucket_mask_;
   const std::uint16_t tag = tag_of(h);
-  for (std::size_t b = h & mask;; b = (b + 1) & mask) {
+  // The write path matches the whole bucket at once: a check of the home lane first (as find() does)
+  // made replace_fact slower, by a branch that churn makes unpredictable.
+  for (std::size_t b = first_bucket(h);; b = (b + 1) & mask) {
     const Bucket& bucket = buckets_[b];
     for (unsigned lanes = bucket.match(tag); lanes != 0; lanes &= lanes - 1) {
       const auto lane = static_cast<unsigned>(std::countr_zero(lanes)) / 2;
@@ -343,19 +345,42 @@ __attribute__((always_inline)) inline std::int64_t Relation::find_slot(std::span
 
 // find_slot's probe, returning the row id it compared: a hit then has the id at hand, where reading it
 // back from the slot's bucket made BM_Contains/present and BM_JoinTwoAtoms/at_cell 4 to 5% slower
-// (docs/knowledge-base.md, "The write path").
-std::int64_t Relation::find(std::span<const Term> arguments) const {
+// (docs/knowledge-base.md, "The write path"). Of `Arity` arguments (0: any number), so that hashing and
+// comparing the usual one to three are unrolled, as in replace_fact.
+template <std::size_t Arity>
+__attribute__((always_inline)) inline std::int64_t Relation::find_in(std::span<const Term> arguments) const {
+  if constexpr (Arity != 0) arguments = std::span<const Term>(arguments.data(), Arity);
   const std::size_t h = hash_terms(arguments);
-  if (arguments.size() != arity()) return -1;
   const std::size_t mask = bucket_mask_;
   const std::uint16_t tag = tag_of(h);
-  for (std::size_t b = h & mask;; b = (b + 1) & mask) {
+  {
+    const Bucket& first = buckets_[first_bucket(h)];
+    const unsigned home = home_lane(h);
+    const std::uint32_t id = first.ids[home];
+    if (first.tags[home] == tag && std::equal(arguments.begin(), arguments.end(), row(id).begin()))
+      return std::int64_t{id};
+  }
+  for (std::size_t b = first_bucket(h);; b = (b + 1) & mask) {
     const Bucket& bucket = buckets_[b];
     for (unsigned lanes = bucket.match(tag); lanes != 0; lanes &= lanes - 1) {
       const std::uint32_t id = bucket.ids[static_cast<unsigned>(std::countr_zero(lanes)) / 2];
       if (std::equal(arguments.begin(), arguments.end(), row(id).begin())) return std::int64_t{id};
     }
     if (bucket.overflow == 0) return -1;
+  }
+}
+
+std::int64_t Relation::find(std::span<const Term> arguments) const {
+  if (arguments.size() != arity()) return -1;
+  switch (arguments.size()) {
+    case 1:
+      return find_in<1>(arguments);
+    case 2:
+      return find_in<2>(arguments);
+    case 3:
+      return find_in<3>(arguments);
+    default:
+      return find_in<0>(arguments);
   }
 }
 
@@ -426,17 +451,21 @@ __attribute__((always_inline)) inline void Relation::vacate(std::size_t slot, st
   const std::size_t found = slot / kBucketSlots;
   buckets_[found].set(static_cast<unsigned>(slot % kBucketSlots), 0, kEmpty);
   // The buckets the fact's insert found full counted it; it no longer passes them.
-  for (std::size_t b = hash & mask; b != found; b = (b + 1) & mask)
+  for (std::size_t b = first_bucket(hash); b != found; b = (b + 1) & mask)
     --buckets_[b].overflow;
 }
 
 __attribute__((always_inline)) inline void Relation::link_into_table(std::uint32_t id, std::size_t hash) {
   const std::size_t mask = bucket_mask_;
   const std::uint16_t tag = tag_of(hash);
-  for (std::size_t b = hash & mask;; b = (b + 1) & mask) {
+  const unsigned home = home_lane(hash);
+  for (std::size_t b = first_bucket(hash);; b = (b + 1) & mask) {
     Bucket& bucket = buckets_[b];
     if (const unsigned empty = bucket.match(0); empty != 0) {
-      bucket.set(static_cast<unsigned>(std::countr_zero(empty)) / 2, tag, id);
+      // The home lane when it is free, else the first free one: a select, not a branch, which under
+      // churn (the home lane taken one time in five) mispredicted often enough to cost a replace 2 ns.
+      const unsigned first_free = static_cast<unsigned>(std::countr_zero(empty)) / 2;
+      bucket.set(((empty >> (2 * home)) & 1u) != 0 ? home : first_free, tag, id);
       return;
     }
     ++bucket.overflow;  // at most half the slots are used, so a bucket with room comes

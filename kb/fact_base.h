@@ -136,7 +136,12 @@ class alignas(64) Relation {
               std::size_t new_hash, bool plain);
   // Asks for the bucket a probe with this hash reads first (FactBase::replace_fact overlaps the probes
   // of the old and the new fact).
-  void prefetch_bucket(std::size_t hash) const { __builtin_prefetch(&buckets_[hash & bucket_mask_]); }
+  void prefetch_bucket(std::size_t hash) const { __builtin_prefetch(&buckets_[first_bucket(hash)]); }
+  // The bucket a probe with this hash reads first.
+  std::size_t first_bucket(std::size_t hash) const { return hash & bucket_mask_; }
+  // find() for facts of `Arity` arguments (0: any number).
+  template <std::size_t Arity>
+  std::int64_t find_in(std::span<const Term> arguments) const;
   // The slot (bucket * kBucketSlots + lane) holding the fact with these arguments and hash, or -1.
   std::int64_t find_slot(std::span<const Term> arguments, std::size_t hash) const;
   // Empties a slot found for `hash`, and takes back the overflow counts of the buckets before it.
@@ -144,9 +149,19 @@ class alignas(64) Relation {
   void link_into_table(std::uint32_t id, std::size_t hash);
   void grow_table();
   // The tag a slot keeps of a hash: its high 16 bits, never 0 (0 marks an empty slot). The bucket is
-  // picked by the low bits, so the two are independent.
+  // picked by low bits (first_bucket), so the two are independent.
   static std::uint16_t tag_of(std::size_t hash) {
     return static_cast<std::uint16_t>((static_cast<std::uint64_t>(hash) >> 48) | 1u);
+  }
+  // The lane of its first bucket a fact takes when it is free, from bits neither the tag nor the bucket
+  // uses. A probe reads that lane's tag and row id first, with plain loads whose addresses the hash
+  // alone gives: a hit at home starts reading its row while the tag is compared (a predicted branch),
+  // where the vector match made the row's address wait for the compare, the movemask and the lane's
+  // index (BM_Contains/present and BM_JoinTwoAtoms/at_cell were 3 to 7% slower than the linear table
+  // of 3454620 for that wait). The vector match is the fallback, for the facts that found their home
+  // lane taken.
+  static unsigned home_lane(std::size_t hash) {
+    return static_cast<unsigned>(static_cast<std::uint64_t>(hash) >> 40) & (kBucketSlots - 1);
   }
 
   static constexpr std::uint32_t kEmpty = 0xffffffffu;
