@@ -157,9 +157,8 @@ class alignas(64) Relation {
   // uses. A probe reads that lane's tag and row id first, with plain loads whose addresses the hash
   // alone gives: a hit at home starts reading its row while the tag is compared (a predicted branch),
   // where the vector match made the row's address wait for the compare, the movemask and the lane's
-  // index (BM_Contains/present and BM_JoinTwoAtoms/at_cell were 3 to 7% slower than the linear table
-  // of 3454620 for that wait). The vector match is the fallback, for the facts that found their home
-  // lane taken.
+  // index (docs/knowledge-base.md, "The write path", has the figures against the linear table of
+  // 3454620). The vector match is the fallback, for the facts that found their home lane taken.
   static unsigned home_lane(std::size_t hash) {
     return static_cast<unsigned>(static_cast<std::uint64_t>(hash) >> 40) & (kBucketSlots - 1);
   }

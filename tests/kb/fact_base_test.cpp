@@ -681,6 +681,94 @@ TEST(ReplaceFactTest, ManyReplacementsStayConsistent) {
   EXPECT_EQ(facts.size(), present);
 }
 
+// Every field of a journal change, for a replace and for a plain assert and retract (the journal writes
+// a change member by member, kb/fact_base.cpp).
+TEST(JournalTest, AReplaceRecordsBothHalvesMarkedReplaced) {
+  FactBase facts;
+  const Symbol reading = Symbol::intern("reading");
+  facts.assert_fact(sym("ready"));
+  const std::vector<Term> old_args{num(4), num(10), num(0)}, new_args{num(4), num(11), num(1)};
+  facts.assert_fact(reading, old_args);
+  facts.begin_cycle();
+  ASSERT_TRUE(facts.replace_fact(reading, old_args, new_args));
+  facts.retract_fact(sym("ready"));
+  const Journal& j = facts.journal();
+  ASSERT_EQ(j.size(), 3u);
+  const Change& retracted = j.changes()[0];
+  const Change& asserted = j.changes()[1];
+  const Change& plain = j.changes()[2];
+  EXPECT_EQ(retracted.kind, ChangeKind::retracted);
+  EXPECT_EQ(asserted.kind, ChangeKind::asserted);
+  EXPECT_TRUE(retracted.replaced);
+  EXPECT_TRUE(asserted.replaced);
+  EXPECT_FALSE(plain.replaced);
+  EXPECT_EQ(plain.kind, ChangeKind::retracted);
+  EXPECT_EQ(retracted.predicate, key("reading", 3));
+  EXPECT_EQ(asserted.predicate, key("reading", 3));
+  EXPECT_EQ(plain.predicate, key("ready", 0));
+  // The relation index is the relation's place in relations(): ready/0 came first.
+  EXPECT_EQ(retracted.relation, 1u);
+  EXPECT_EQ(asserted.relation, 1u);
+  EXPECT_EQ(plain.relation, 0u);
+  EXPECT_EQ(facts.relations()[asserted.relation]->key(), key("reading", 3));
+  EXPECT_EQ(std::vector<Term>(j.arguments(retracted).begin(), j.arguments(retracted).end()), old_args);
+  EXPECT_EQ(std::vector<Term>(j.arguments(asserted).begin(), j.arguments(asserted).end()), new_args);
+  EXPECT_TRUE(j.arguments(plain).empty());
+  EXPECT_EQ(describe(j), (std::vector<std::string>{"-reading(4, 10, 0)", "+reading(4, 11, 1)", "-ready"}));
+  EXPECT_EQ(changed(j), (std::vector<std::string>{"reading/3", "ready/0"}));
+}
+
+// find() reads a fact's home lane first and falls back to the whole bucket (kb/fact_base.h), with a
+// copy of the probe per arity for one to three arguments. Thousands of facts per relation make many
+// facts find their home lane taken; replacing values moves them between buckets. Every present fact
+// must give exactly its row, every absent one -1, at every arity, unrolled or not.
+TEST(FactBaseTest, FindGivesTheRowOfEveryFactAtEveryArity) {
+  std::mt19937 random(16);
+  for (std::uint32_t arity = 1; arity <= 5; ++arity) {
+    FactBase facts;
+    const Symbol p = Symbol::intern("f" + std::to_string(arity));
+    auto args_of = [&](int id, int value) {
+      std::vector<Term> args{num(id)};
+      for (std::uint32_t i = 1; i < arity; ++i)
+        args.push_back(i == 1 ? num(value) : sym("k" + std::to_string(i)));
+      if (arity == 1) args[0] = num(id * 1000 + value);  // one argument carries both
+      return args;
+    };
+    constexpr int kFacts = 3000;
+    std::vector<int> value(kFacts, 0);
+    for (int id = 0; id < kFacts; ++id)
+      ASSERT_TRUE(facts.assert_fact(p, args_of(id, 0)));
+    std::uniform_int_distribution<int> pick(0, kFacts - 1), next(1, 999);
+    for (int step = 0; step < 20000; ++step) {
+      const int id = pick(random), v = next(random);
+      if (v == value[id]) continue;
+      ASSERT_TRUE(facts.replace_fact(p, args_of(id, value[id]), args_of(id, v))) << "arity " << arity;
+      value[id] = v;
+    }
+    const Relation& r = *facts.relation(PredicateKey{p, arity});
+    ASSERT_EQ(r.size(), static_cast<std::size_t>(kFacts));
+    for (int id = 0; id < kFacts; ++id) {
+      const std::vector<Term> args = args_of(id, value[id]);
+      const std::int64_t row = r.find(args);
+      ASSERT_GE(row, 0) << "arity " << arity << " fact " << id;
+      const auto stored = r.row(static_cast<std::uint32_t>(row));
+      ASSERT_TRUE(std::equal(stored.begin(), stored.end(), args.begin(), args.end()))
+          << "arity " << arity << " fact " << id;
+      ASSERT_EQ(r.find(args_of(id, value[id] == 999 ? 1 : value[id] + 1)), -1) << "arity " << arity;
+      if (arity > 1) {
+        // The first-argument index follows the replaced rows.
+        const auto rows = r.rows_with_first(num(id));
+        ASSERT_EQ(rows.size(), 1u);
+        ASSERT_EQ(std::int64_t{rows[0]}, row);
+      }
+    }
+    // A probe of the wrong arity finds nothing.
+    std::vector<Term> longer = args_of(0, value[0]);
+    longer.push_back(num(0));
+    EXPECT_EQ(r.find(longer), -1);
+  }
+}
+
 TEST(JournalTest, RetractAllRecordsEachFact) {
   FactBase facts;
   facts.assert_fact(at("r1", 1, 2));
