@@ -223,7 +223,8 @@ int run_mapf(const MapfOptions& options) {
   warehouse::FleetOptions fleet_options;
   fleet_options.threads = options.threads;
   const warehouse::FleetRun run = warehouse::run_one_shot(*map, starts, goals, fleet_options);
-  const warehouse::Validation validation = warehouse::validate(*map, starts, goals, run.plan);
+  const warehouse::Validation validation =
+      warehouse::validate(*map, starts, goals, run.plan, options.threads);
   const bool solved = run.solved && validation.valid();
   const double wall_ms = ms_since_start();
 

@@ -2,53 +2,103 @@
 
 #include <algorithm>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 namespace interrap::reactor {
 
-WorkerPool::WorkerPool(unsigned threads)
-    : threads_(std::max(1u, threads)),
-      start_(static_cast<std::ptrdiff_t>(threads_)),
-      done_(static_cast<std::ptrdiff_t>(threads_)) {
+namespace {
+
+void relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#else
+  std::this_thread::yield();
+#endif
+}
+
+// kSpins: pauses a worker waits for the next phase before it sleeps (some tens of microseconds), so
+// that the phases of one time step, microseconds apart, find it awake; longer would take the core from
+// the other processes of a shared machine between runs.
+constexpr int kSpins = 4000;
+
+}  // namespace
+
+WorkerPool::WorkerPool(unsigned threads) : threads_(std::max(1u, threads)) {
   for (unsigned w = 1; w < threads_; ++w)
     workers_.emplace_back([this, w] { work(w); });
 }
 
 WorkerPool::~WorkerPool() {
-  stop_ = true;
-  if (!workers_.empty()) start_.arrive_and_wait();
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    stop_.store(true);
+  }
+  wake_.notify_all();
   for (std::thread& t : workers_)
     t.join();
 }
 
 void WorkerPool::run(std::size_t items, const std::function<void(std::size_t, unsigned)>& task,
                      std::size_t grain) {
-  if (threads_ == 1 || items <= 1) {
+  grain = std::max<std::size_t>(1, grain);
+  if (threads_ == 1 || items <= grain) {
     for (std::size_t i = 0; i < items; ++i)
       task(i, 0);
     return;
   }
+  // No worker is inside a phase here (the last one closed with busy_ at 0), so the fields are ours.
   task_ = &task;
   items_ = items;
-  grain_ = std::max<std::size_t>(1, grain);
+  grain_ = grain;
   next_.store(0, std::memory_order_relaxed);
-  start_.arrive_and_wait();
-  work(0);
+  open_.store(true);
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    phase_.fetch_add(1);
+  }
+  wake_.notify_all();
+  take_blocks(0);
+  // Every item is taken: close the phase, then wait for the workers still on their blocks. A worker
+  // that enters after the close sees it and leaves (busy_ before open_, both sequentially consistent).
+  open_.store(false);
+  for (int spin = 0; busy_.load() != 0; ++spin) {
+    if (spin < kSpins)
+      relax();
+    else
+      std::this_thread::yield();
+  }
+}
+
+void WorkerPool::take_blocks(unsigned worker) {
+  while (true) {
+    const std::size_t begin = next_.fetch_add(grain_, std::memory_order_relaxed);
+    if (begin >= items_) return;
+    const std::size_t end = std::min(items_, begin + grain_);
+    for (std::size_t i = begin; i < end; ++i)
+      (*task_)(i, worker);
+  }
 }
 
 void WorkerPool::work(unsigned worker) {
+  std::uint64_t seen = 0;
   while (true) {
-    if (worker != 0) {
-      start_.arrive_and_wait();
-      if (stop_) return;
+    std::uint64_t phase = phase_.load();
+    for (int spin = 0; phase == seen && spin < kSpins && !stop_.load(std::memory_order_relaxed); ++spin) {
+      relax();
+      phase = phase_.load();
     }
-    while (true) {
-      const std::size_t begin = next_.fetch_add(grain_, std::memory_order_relaxed);
-      if (begin >= items_) break;
-      const std::size_t end = std::min(items_, begin + grain_);
-      for (std::size_t i = begin; i < end; ++i)
-        (*task_)(i, worker);
+    if (phase == seen) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [&] { return stop_.load() || phase_.load() != seen; });
+      phase = phase_.load();
     }
-    done_.arrive_and_wait();
-    if (worker == 0) return;
+    if (stop_.load()) return;
+    seen = phase;
+    busy_.fetch_add(1);
+    if (open_.load()) take_blocks(worker);
+    busy_.fetch_sub(1);
   }
 }
 

@@ -1,13 +1,20 @@
 #pragma once
-// A fixed set of worker threads that run one phase of a time step over all agents and wait for each
-// other at its end. Which worker runs which agent varies from run to run; what an agent computes does
-// not depend on it (each reads only the previous phase's messages and writes only its own slots), so
-// results are the same for any number of threads.
+// A fixed set of worker threads that run one phase of a time step over all agents. Which worker runs
+// which agent varies from run to run; what an agent computes does not depend on it (each reads only the
+// previous phase's messages and writes only its own slots), so results are the same for any number of
+// threads.
+//
+// The caller never waits for a worker to wake: it opens the phase, starts on the items itself, and at
+// the end waits only for the workers that took items. On a shared machine a sleeping worker can take
+// a millisecond to be scheduled; a pool whose phases begin and end at a barrier of all its threads pays
+// that twice a phase, and hundreds of phases a run made two threads slower than one (bench/mapf).
 
 #include <atomic>
-#include <barrier>
+#include <condition_variable>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -24,22 +31,27 @@ class WorkerPool {
   unsigned threads() const { return threads_; }
 
   /// Calls task(item, worker) for every item in [0, items), spread over the workers (worker is 0 for the
-  /// calling thread), and returns when all are done. Items are handed out in blocks of `grain`.
+  /// calling thread), and returns when all are done. Items are handed out in blocks of `grain`; a phase
+  /// of one block runs on the calling thread alone.
   void run(std::size_t items, const std::function<void(std::size_t item, unsigned worker)>& task,
            std::size_t grain = 8);
 
  private:
   void work(unsigned worker);
+  void take_blocks(unsigned worker);
 
   unsigned threads_;
   std::vector<std::thread> workers_;
-  std::barrier<> start_;
-  std::barrier<> done_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::atomic<std::uint64_t> phase_{0};  ///< phases opened so far (workers wait for a new one)
+  std::atomic<bool> open_{false};        ///< items of the current phase may still be taken
+  std::atomic<unsigned> busy_{0};        ///< workers inside the current phase
+  std::atomic<bool> stop_{false};
   const std::function<void(std::size_t, unsigned)>* task_ = nullptr;
   std::size_t items_ = 0;
   std::size_t grain_ = 1;
   std::atomic<std::size_t> next_{0};
-  bool stop_ = false;
 };
 
 }  // namespace interrap::reactor

@@ -245,9 +245,13 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   while (!converged && !options.step_negotiation_only) {
     ++stats.rounds;
     active = static_cast<std::uint32_t>(std::min<std::size_t>(n, active + kWave));
-    pool.run(n, [&](std::size_t i, unsigned worker) {
-      agents[i]->negotiate(news, board, rank, order, active, graph, scratch[worker]);
-    });
+    // Blocks of two: a round's work is its few replans, and small blocks spread them over the workers.
+    pool.run(
+        n,
+        [&](std::size_t i, unsigned worker) {
+          agents[i]->negotiate(news, board, rank, order, active, graph, scratch[worker]);
+        },
+        2);
     fresh.clear();
     failed.clear();
     for (std::uint32_t i = 0; i < n; ++i) {

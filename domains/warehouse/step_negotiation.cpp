@@ -15,6 +15,10 @@ std::uint64_t mix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
+// kRankingGrain: agents a worker ranks at a time. One agent's ranking is about 0.1 us, a phase of the
+// pool some microseconds: fleets below this size rank on the calling thread alone.
+constexpr std::size_t kRankingGrain = 256;
+
 }  // namespace
 
 StepNegotiation::StepNegotiation(const FloorGraph& graph, std::size_t agents, std::uint64_t seed)
@@ -123,7 +127,7 @@ bool StepNegotiation::decide(std::span<const CellIndex> here, std::span<CellInde
           candidates_[5 * a + i] = cells[i];
         candidate_count_[a] = static_cast<std::uint8_t>(count);
       },
-      64);
+      kRankingGrain);
   for (const Commitment& c : commitments) {
     if (claim_stamp_[c.cell] == stamp_) return false;  // two agents committed to one cell
     claim_stamp_[c.cell] = stamp_;

@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <cstdlib>
-#include <deque>
+
+#include "reactor/worker_pool.h"
 
 namespace interrap::warehouse {
 
@@ -29,14 +30,15 @@ std::vector<Cell> goals_of(const std::vector<ScenarioAgent>& agents) {
 std::vector<int> bfs_distances(const GridMap& map, Cell from) {
   std::vector<int> distance(static_cast<std::size_t>(map.width) * map.height, -1);
   if (!map.free(from.x, from.y)) return distance;
-  std::deque<Cell> queue;
+  // The cells in the order reached, each once: the queue is a vector and its head an index.
+  std::vector<Cell> queue;
+  queue.reserve(distance.size());
   distance[map.index(from.x, from.y)] = 0;
   queue.push_back(from);
   static constexpr int kDx[] = {1, -1, 0, 0};
   static constexpr int kDy[] = {0, 0, 1, -1};
-  while (!queue.empty()) {
-    const Cell c = queue.front();
-    queue.pop_front();
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const Cell c = queue[head];
     const int d = distance[map.index(c.x, c.y)];
     for (int k = 0; k < 4; ++k) {
       const Cell n{c.x + kDx[k], c.y + kDy[k]};
@@ -66,15 +68,23 @@ std::string at_t(std::size_t t) {
 
 }  // namespace
 
-Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals) {
+Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
+                        unsigned threads) {
   Validation v;
   const std::size_t n = std::min(starts.size(), goals.size());
   v.lower_bounds.assign(n, -1);
+  // One search a goal, each writing its own slot (on `threads` workers); the sums after, in order.
+  reactor::WorkerPool pool(threads);
+  pool.run(
+      n,
+      [&](std::size_t i, unsigned) {
+        if (!map.free(goals[i].x, goals[i].y) || !map.free(starts[i].x, starts[i].y)) return;
+        // From the goal: the same length on the undirected grid.
+        const std::vector<int> d = bfs_distances(map, goals[i]);
+        v.lower_bounds[i] = d[map.index(starts[i].x, starts[i].y)];
+      },
+      4);
   for (std::size_t i = 0; i < n; ++i) {
-    if (!map.free(goals[i].x, goals[i].y) || !map.free(starts[i].x, starts[i].y)) continue;
-    // From the goal: the same length on the undirected grid.
-    const std::vector<int> d = bfs_distances(map, goals[i]);
-    v.lower_bounds[i] = d[map.index(starts[i].x, starts[i].y)];
     if (v.lower_bounds[i] < 0) continue;
     v.sum_of_costs_lb += v.lower_bounds[i];
     v.makespan_lb = std::max(v.makespan_lb, v.lower_bounds[i]);
@@ -83,8 +93,8 @@ Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, con
 }
 
 Validation validate(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
-                    const Plan& plan) {
-  Validation v = lower_bounds(map, starts, goals);
+                    const Plan& plan, unsigned threads) {
+  Validation v = lower_bounds(map, starts, goals, threads);
   const std::size_t n = starts.size();
   if (goals.size() != n) {
     report(v, std::to_string(n) + " starts but " + std::to_string(goals.size()) + " goals");

@@ -50,15 +50,18 @@ struct Validation {
   bool valid() const { return violation_count == 0; }
 };
 
-/// The lower bounds alone (no plan): per-agent BFS lengths, their sum and maximum.
-Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals);
+/// The lower bounds alone (no plan): per-agent BFS lengths, their sum and maximum; the searches on
+/// `threads` threads (the same result for any number).
+Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
+                        unsigned threads = 1);
 
 /// Checks `plan` for agents from `starts` to `goals` on `map`: every step has one cell per agent; step 0 is
 /// the starts and the last step the goals; moves go to a 4-neighbour or wait; no cell is blocked or outside
 /// the map; no two agents share a cell at one time (vertex conflict) or swap cells between t and t+1 (edge
-/// conflict). Fills the costs and the lower bounds whatever it finds.
+/// conflict). Fills the costs and the lower bounds whatever it finds (the lower bounds' searches on
+/// `threads` threads).
 Validation validate(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
-                    const Plan& plan);
+                    const Plan& plan, unsigned threads = 1);
 
 inline constexpr std::size_t kMaxReportedViolations = 1000;
 
