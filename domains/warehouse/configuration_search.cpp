@@ -41,7 +41,7 @@ bool search_configurations(const FloorGraph& graph, std::span<const CellIndex> s
                            std::span<const CellIndex> goals,
                            std::span<const std::span<const std::uint16_t>> fields,
                            std::span<const Route> guides, WorkerPool& pool, std::vector<Route>& routes,
-                           ConfigurationSearchCounters& counters) {
+                           ConfigurationSearchCounters& counters, const std::atomic<bool>* cancel) {
   const std::size_t n = starts.size();
   routes.clear();
   StepNegotiation negotiation(graph, n, 1);
@@ -96,6 +96,7 @@ bool search_configurations(const FloorGraph& graph, std::span<const CellIndex> s
   std::vector<Commitment> commitments;
   std::uint32_t found = kNoAgent;
   while (!open.empty()) {
+    if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) return false;
     const std::uint32_t at = open.back();
     if (std::equal(goals.begin(), goals.end(), reached[at].cells.begin())) {
       found = at;

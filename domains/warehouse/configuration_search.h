@@ -15,6 +15,7 @@
 // It runs in the fleet as a whole (a coordinator of the negotiations), not in one agent: this is where
 // the fleet gives up pure decentralisation, and only when prioritised planning did.
 
+#include <atomic>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -42,11 +43,12 @@ struct ConfigurationSearchCounters {
 /// Routes for agents from `starts` to the cells where their fields (distances_to their goals) are 0:
 /// routes[i] is agent i's cell at t = 0, 1, ..., cut after it arrived for good. False, with routes
 /// empty, when the search ran out of room (kMaxSearchCells) or tried every configuration. `guides`
-/// (guide_paths.h), when not empty, are the agents' guide paths for the negotiation.
+/// (guide_paths.h), when not empty, are the agents' guide paths for the negotiation. When `cancel` is
+/// set (by another thread) the search stops at its next configuration and returns false.
 bool search_configurations(const FloorGraph& graph, std::span<const CellIndex> starts,
                            std::span<const CellIndex> goals,
                            std::span<const std::span<const std::uint16_t>> fields,
                            std::span<const Route> guides, WorkerPool& pool, std::vector<Route>& routes,
-                           ConfigurationSearchCounters& counters);
+                           ConfigurationSearchCounters& counters, const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace interrap::warehouse

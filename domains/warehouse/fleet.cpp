@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cassert>
 #include <chrono>
 #include <memory>
 #include <random>
 #include <span>
+#include <thread>
 
 #include "warehouse/agent_body.h"
 #include "warehouse/configuration_search.h"
@@ -32,6 +34,36 @@ constexpr std::uint32_t kNoMessage = 0xffffffff;
 // settled when an agent first plans. Measured over even-1..5 at 400 agents, one thread: 32 a wave
 // took 8.6 s in all, 16 6.3 s, 8 4.5 s, 4 3.6 s; 4 still gives both workers two searches a round.
 constexpr std::size_t kWave = 4;
+
+// kSpeculativeFleet: from this many agents on, and with two threads or more, the fallback (guide
+// paths, then the configuration search) starts on a thread of its own beside prioritised planning,
+// which keeps the other threads. On even-1..5 of the warehouse prioritised planning converges within
+// its budget at 100 and 200 agents and never at 400; the fallback does not depend on it, so its
+// result is the same whenever it runs, and a run whose planning converges drops it unread. Two long
+// tasks that meet once, where prioritised planning's rounds meet every few hundred microseconds: on a
+// shared machine the second worker is often not running when a round ends.
+constexpr std::size_t kSpeculativeFleet = 300;
+
+// The fallback's plan: guide paths, then the configuration search over the guided step negotiation.
+struct Fallback {
+  std::vector<Route> routes;
+  bool solved = false;
+  GuideCounters guide;
+  ConfigurationSearchCounters search;
+  double guide_ms = 0;
+  double search_ms = 0;
+};
+
+void plan_fallback(const FloorGraph& graph, std::span<const CellIndex> from, std::span<const CellIndex> to,
+                   std::span<const std::span<const std::uint16_t>> fields, WorkerPool& pool, Fallback& out,
+                   const std::atomic<bool>* cancel) {
+  const auto guide_start = Clock::now();
+  const std::vector<Route> guides = plan_guide_paths(graph, from, to, fields, 1, pool, out.guide, cancel);
+  out.guide_ms = ms_since(guide_start);
+  const auto search_start = Clock::now();
+  out.solved = search_configurations(graph, from, to, fields, guides, pool, out.routes, out.search, cancel);
+  out.search_ms = ms_since(search_start);
+}
 
 // A route announcement on the fleet's broadcast channel.
 struct Announcement {
@@ -236,6 +268,31 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   for (std::uint32_t r = 0; r < n; ++r)
     rank[order[r]] = r;
 
+  std::vector<std::span<const std::uint16_t>> fields(n);
+  std::vector<CellIndex> from(n);
+  std::vector<CellIndex> to(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    fields[i] = agents[i]->distances();
+    from[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
+    to[i] = static_cast<CellIndex>(map.index(goals[i].x, goals[i].y));
+  }
+  const bool fallback_wanted = options.step_negotiation_fallback || options.step_negotiation_only;
+  const bool speculate =
+      options.threads >= 2 && n >= kSpeculativeFleet && fallback_wanted && !options.step_negotiation_only;
+  Fallback fallback;
+  std::atomic<bool> cancel{false};
+  std::thread speculative;
+  // Prioritised planning's workers: all but the fallback's thread when it runs beside.
+  std::unique_ptr<WorkerPool> fewer;
+  if (speculate) {
+    fewer = std::make_unique<WorkerPool>(options.threads - 1);
+    speculative = std::thread([&] {
+      WorkerPool one(1);
+      plan_fallback(graph, from, to, fields, one, fallback, &cancel);
+    });
+  }
+  WorkerPool& planning = speculate ? *fewer : pool;
+
   std::vector<Announcement> board;
   std::vector<std::uint32_t> news;
   std::vector<std::uint32_t> fresh;
@@ -246,7 +303,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     ++stats.rounds;
     active = static_cast<std::uint32_t>(std::min<std::size_t>(n, active + kWave));
     // Blocks of two: a round's work is its few replans, and small blocks spread them over the workers.
-    pool.run(
+    planning.run(
         n,
         [&](std::size_t i, unsigned worker) {
           agents[i]->negotiate(news, board, rank, order, active, graph, scratch[worker]);
@@ -295,35 +352,31 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     stats.expansions += agent->expansions;
     stats.deliveries += agent->deliveries;
   }
-  if (!converged && (options.step_negotiation_fallback || options.step_negotiation_only)) {
+  if (!converged && fallback_wanted) {
     // Prioritised planning ran out of orders: the search over the agents' step negotiations instead.
     stats.fallback = true;
-    std::vector<std::span<const std::uint16_t>> fields(n);
-    std::vector<CellIndex> from(n);
-    std::vector<CellIndex> to(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      fields[i] = agents[i]->distances();
-      from[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
-      to[i] = static_cast<CellIndex>(map.index(goals[i].x, goals[i].y));
+    if (speculate) {
+      speculative.join();
+    } else {
+      plan_fallback(graph, from, to, fields, pool, fallback, nullptr);
     }
-    const auto guide_start = Clock::now();
-    GuideCounters guide_counters;
-    const std::vector<Route> guides = plan_guide_paths(graph, from, to, fields, 1, pool, guide_counters);
-    stats.guide_ms = ms_since(guide_start);
-    const auto search_start = Clock::now();
-    std::vector<Route> routes;
-    ConfigurationSearchCounters counters;
-    converged = search_configurations(graph, from, to, fields, guides, pool, routes, counters);
-    stats.search_ms = ms_since(search_start);
-    stats.configurations = counters.configurations;
-    stats.steps_negotiated = counters.negotiations;
-    stats.pushes = counters.steps.pushes;
-    stats.refusals = counters.steps.refusals;
-    stats.swaps = counters.steps.swaps;
-    stats.guide_passes = static_cast<std::uint64_t>(guide_counters.passes);
-    stats.guide_meetings = guide_counters.meetings_last;
+    converged = fallback.solved;
+    stats.guide_ms = fallback.guide_ms;
+    stats.search_ms = fallback.search_ms;
+    stats.configurations = fallback.search.configurations;
+    stats.steps_negotiated = fallback.search.negotiations;
+    stats.pushes = fallback.search.steps.pushes;
+    stats.refusals = fallback.search.steps.refusals;
+    stats.swaps = fallback.search.steps.swaps;
+    stats.guide_passes = static_cast<std::uint64_t>(fallback.guide.passes);
+    stats.guide_meetings = fallback.guide.meetings_last;
     for (std::size_t i = 0; i < n; ++i)
-      agents[i]->adopt(converged ? std::move(routes[i]) : Route{from[i]});
+      agents[i]->adopt(converged ? std::move(fallback.routes[i]) : Route{from[i]});
+  }
+  if (speculative.joinable()) {
+    // Prioritised planning converged: the fallback's plan is not needed.
+    cancel.store(true, std::memory_order_relaxed);
+    speculative.join();
   }
   stats.negotiation_ms = ms_since(negotiation_start);
   if (!converged) {

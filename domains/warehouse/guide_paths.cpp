@@ -152,7 +152,8 @@ Route plan_guide(const FloorGraph& graph, const GuideTable& table, CellIndex sta
 std::vector<Route> plan_guide_paths(const FloorGraph& graph, std::span<const CellIndex> starts,
                                     std::span<const CellIndex> goals,
                                     std::span<const std::span<const std::uint16_t>> fields,
-                                    std::uint64_t seed, WorkerPool& pool, GuideCounters& counters) {
+                                    std::uint64_t seed, WorkerPool& pool, GuideCounters& counters,
+                                    const std::atomic<bool>* cancel) {
   const std::size_t n = starts.size();
   std::uint32_t longest = 0;
   for (std::size_t i = 0; i < n; ++i)
@@ -173,6 +174,7 @@ std::vector<Route> plan_guide_paths(const FloorGraph& graph, std::span<const Cel
       std::swap(order[i - 1], order[draw() % i]);
     std::vector<Route> previous = guides;
     for (std::size_t begin = 0; begin < n; begin += kGuideBatch) {
+      if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) return guides;
       const std::size_t end = std::min(n, begin + kGuideBatch);
       pool.run(
           end - begin,

@@ -17,6 +17,7 @@
 // meets its batch-mates' announced before it more than it planned for plans again first. So the
 // guides are the same for any number of threads.
 
+#include <atomic>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -47,10 +48,12 @@ struct GuideCounters {
 };
 
 /// The guide paths of agents from `starts` to `goals` (fields: distances_to their goals, every goal
-/// reachable); guides[i] runs from starts[i] to goals[i]. `seed` orders the passes.
+/// reachable); guides[i] runs from starts[i] to goals[i]. `seed` orders the passes. When `cancel` is
+/// set (by another thread) the planning stops between two batches and the guides are unfinished.
 std::vector<Route> plan_guide_paths(const FloorGraph& graph, std::span<const CellIndex> starts,
                                     std::span<const CellIndex> goals,
                                     std::span<const std::span<const std::uint16_t>> fields,
-                                    std::uint64_t seed, WorkerPool& pool, GuideCounters& counters);
+                                    std::uint64_t seed, WorkerPool& pool, GuideCounters& counters,
+                                    const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace interrap::warehouse
