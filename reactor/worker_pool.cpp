@@ -48,17 +48,20 @@ void WorkerPool::run(std::size_t items, const std::function<void(std::size_t, un
       task(i, 0);
     return;
   }
-  // No worker is inside a phase here (the last one closed with busy_ at 0), so the fields are ours.
+  // No worker reads the fields now: the last phase closed with busy_ at 0, and a worker that enters
+  // later reads them only once it sees open_.
   task_ = &task;
   items_ = items;
   grain_ = grain;
   next_.store(0, std::memory_order_relaxed);
   open_.store(true);
-  {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    phase_.fetch_add(1);
+  phase_.fetch_add(1);
+  // Only a sleeping worker needs the lock and the system call; a spinning one sees the phase. A worker
+  // counts itself a sleeper before it checks the phase under the lock, so one of the two sees the other.
+  if (sleepers_.load() != 0) {
+    { const std::lock_guard<std::mutex> lock(mutex_); }
+    wake_.notify_all();
   }
-  wake_.notify_all();
   take_blocks(0);
   // Every item is taken: close the phase, then wait for the workers still on their blocks. A worker
   // that enters after the close sees it and leaves (busy_ before open_, both sequentially consistent).
@@ -90,8 +93,12 @@ void WorkerPool::work(unsigned worker) {
       phase = phase_.load();
     }
     if (phase == seen) {
-      std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [&] { return stop_.load() || phase_.load() != seen; });
+      sleepers_.fetch_add(1);
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return stop_.load() || phase_.load() != seen; });
+      }
+      sleepers_.fetch_sub(1);
       phase = phase_.load();
     }
     if (stop_.load()) return;

@@ -47,6 +47,7 @@ class WorkerPool {
   std::atomic<std::uint64_t> phase_{0};  ///< phases opened so far (workers wait for a new one)
   std::atomic<bool> open_{false};        ///< items of the current phase may still be taken
   std::atomic<unsigned> busy_{0};        ///< workers inside the current phase
+  std::atomic<unsigned> sleepers_{0};    ///< workers waiting on wake_ (or about to)
   std::atomic<bool> stop_{false};
   const std::function<void(std::size_t, unsigned)>* task_ = nullptr;
   std::size_t items_ = 0;

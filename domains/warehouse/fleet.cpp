@@ -35,15 +35,6 @@ constexpr std::uint32_t kNoMessage = 0xffffffff;
 // took 8.6 s in all, 16 6.3 s, 8 4.5 s, 4 3.6 s; 4 still gives both workers two searches a round.
 constexpr std::size_t kWave = 4;
 
-// kSpeculativeFleet: from this many agents on, and with two threads or more, the fallback (guide
-// paths, then the configuration search) starts on a thread of its own beside prioritised planning,
-// which keeps the other threads. On even-1..5 of the warehouse prioritised planning converges within
-// its budget at 100 and 200 agents and never at 400; the fallback does not depend on it, so its
-// result is the same whenever it runs, and a run whose planning converges drops it unread. Two long
-// tasks that meet once, where prioritised planning's rounds meet every few hundred microseconds: on a
-// shared machine the second worker is often not running when a round ends.
-constexpr std::size_t kSpeculativeFleet = 300;
-
 // The fallback's plan: guide paths, then the configuration search over the guided step negotiation.
 struct Fallback {
   std::vector<Route> routes;
@@ -277,8 +268,8 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     to[i] = static_cast<CellIndex>(map.index(goals[i].x, goals[i].y));
   }
   const bool fallback_wanted = options.step_negotiation_fallback || options.step_negotiation_only;
-  const bool speculate =
-      options.threads >= 2 && n >= kSpeculativeFleet && fallback_wanted && !options.step_negotiation_only;
+  const bool speculate = options.threads >= 2 && n >= options.speculate_from && fallback_wanted &&
+                         !options.step_negotiation_only;
   Fallback fallback;
   std::atomic<bool> cancel{false};
   std::thread speculative;

@@ -18,6 +18,7 @@
 // A run is a pure function of the map, the agents and the options apart from `threads`: the result is
 // byte-identical for any number of threads.
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -40,6 +41,15 @@ inline constexpr int kDefaultMaxRestarts = 100;
 /// planning and the 400-agent ones give up after 1.6 M states.
 inline constexpr std::uint64_t kDefaultPlanningBudget = 4'000;
 
+/// kSpeculativeFleet: from this many agents on, and with two threads or more, the fallback (guide
+/// paths, then the configuration search) starts on a thread of its own beside prioritised planning,
+/// which keeps the other threads. On even-1..5 of the warehouse prioritised planning converges within
+/// its budget at 100 and 200 agents and never at 400. The fallback does not depend on it, so its
+/// result is the same whenever it runs, and a run whose planning converges cancels it and drops its
+/// plan. Two long tasks that meet once, where prioritised planning's rounds meet every few hundred
+/// microseconds: on a shared machine the second worker is often not running when a round ends.
+inline constexpr std::size_t kSpeculativeFleet = 300;
+
 struct FleetOptions {
   unsigned threads = 1;                    ///< worker threads, counting the caller
   int max_restarts = kDefaultMaxRestarts;  ///< restarts of prioritised planning before the fallback
@@ -50,6 +60,9 @@ struct FleetOptions {
   bool step_negotiation_fallback = true;
   /// No prioritised planning at all: the configuration search from the start.
   bool step_negotiation_only = false;
+  /// Fleets of this many agents or more start the fallback beside prioritised planning when they have
+  /// two threads or more (kSpeculativeFleet). Timing only: the result is the same.
+  std::size_t speculate_from = kSpeculativeFleet;
 };
 
 /// What the agents did, for the summary.

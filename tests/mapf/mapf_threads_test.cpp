@@ -2,6 +2,7 @@
 // ThreadSanitizer too. The step negotiation (one-shot fallback) and the lifelong fleet.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -11,6 +12,7 @@
 #include "warehouse/lifelong.h"
 #include "warehouse/movingai.h"
 #include "warehouse/validator.h"
+#include "warehouse/worker_pool.h"
 
 namespace {
 
@@ -62,6 +64,83 @@ TEST(MapfThreads, PlanningBudgetAndFallbackAreTheSameOnTwoThreadsAsOnOne) {
   EXPECT_EQ(a.statistics.pushes, b.statistics.pushes);
   EXPECT_EQ(a.statistics.swaps, b.statistics.swaps);
   EXPECT_EQ(validate(fleet->map, fleet->starts, fleet->goals, a.plan).violation_count, 0u);
+}
+
+// Prioritised planning converges at 100 agents; with the speculation threshold lowered the fallback
+// starts beside it on two threads and is cancelled unread: the run is the one-thread run.
+TEST(MapfThreads, CancelledSpeculativeFallbackLeavesTheOneThreadResult) {
+  const auto fleet = test_fleets::seeded_warehouse_fleet(100, 3);
+  if (!fleet) GTEST_SKIP() << "no movingai data at " << test_fleets::kWarehouseMap;
+  FleetOptions one;
+  one.speculate_from = 50;
+  FleetOptions two = one;
+  two.threads = 2;
+  const FleetRun a = run_one_shot(fleet->map, fleet->starts, fleet->goals, one);
+  const FleetRun b = run_one_shot(fleet->map, fleet->starts, fleet->goals, two);
+  ASSERT_TRUE(a.solved) << a.failure;
+  ASSERT_TRUE(b.solved) << b.failure;
+  EXPECT_FALSE(a.statistics.fallback);
+  EXPECT_FALSE(b.statistics.fallback);
+  EXPECT_EQ(a.plan, b.plan);
+  EXPECT_EQ(a.statistics.rounds, b.statistics.rounds);
+  EXPECT_EQ(a.statistics.expansions, b.statistics.expansions);
+  EXPECT_EQ(b.statistics.configurations, 0u);
+  EXPECT_EQ(validate(fleet->map, fleet->starts, fleet->goals, b.plan, 2).violation_count, 0u);
+}
+
+// The speculative fallback used (400 agents over the default budget): the plan, the search's and the
+// guides' counters are the one-thread run's, and so is the validator's verdict on two threads.
+TEST(MapfThreads, SpeculativeFallbackGivesTheOneThreadPlan) {
+  const auto fleet = test_fleets::seeded_warehouse_fleet(400, 5);
+  if (!fleet) GTEST_SKIP() << "no movingai data at " << test_fleets::kWarehouseMap;
+  FleetOptions one;
+  FleetOptions two = one;
+  two.threads = 2;
+  const FleetRun a = run_one_shot(fleet->map, fleet->starts, fleet->goals, one);
+  const FleetRun b = run_one_shot(fleet->map, fleet->starts, fleet->goals, two);
+  ASSERT_TRUE(a.solved) << a.failure;
+  EXPECT_TRUE(a.statistics.fallback);
+  EXPECT_TRUE(b.statistics.fallback);
+  EXPECT_EQ(a.plan, b.plan);
+  EXPECT_EQ(a.statistics.rounds, b.statistics.rounds);
+  EXPECT_EQ(a.statistics.configurations, b.statistics.configurations);
+  EXPECT_EQ(a.statistics.guide_passes, b.statistics.guide_passes);
+  EXPECT_EQ(a.statistics.guide_meetings, b.statistics.guide_meetings);
+  EXPECT_EQ(a.statistics.swaps, b.statistics.swaps);
+  const Validation va = validate(fleet->map, fleet->starts, fleet->goals, a.plan, 1);
+  const Validation vb = validate(fleet->map, fleet->starts, fleet->goals, b.plan, 2);
+  EXPECT_EQ(vb.violation_count, 0u);
+  EXPECT_EQ(va.sum_of_costs, vb.sum_of_costs);
+  EXPECT_EQ(va.lower_bounds, vb.lower_bounds);
+  EXPECT_EQ(va.sum_of_costs_lb, vb.sum_of_costs_lb);
+}
+
+// The pool itself: every item of every phase runs once, on a worker the pool has, whatever the
+// items and grain (a phase of one block runs on the caller); thousands of short phases back to back,
+// as the fleets' time steps are. The counts are plain ints, each written by one item a phase: the
+// phases must order the workers' writes (ThreadSanitizer checks it in the tsan stage).
+TEST(MapfThreads, WorkerPoolRunsEveryItemOnceInEveryPhase) {
+  for (const unsigned threads : {1u, 2u, 3u}) {
+    WorkerPool pool(threads);
+    std::vector<int> hits(1000, 0);
+    std::vector<int> expected(1000, 0);
+    std::atomic<bool> bad_worker{false};
+    for (int phase = 0; phase < 3000; ++phase) {
+      const std::size_t items = static_cast<std::size_t>(phase % 7 == 0 ? 1 : phase % 1000);
+      const std::size_t grain = static_cast<std::size_t>(1 + phase % 17);
+      pool.run(
+          items,
+          [&](std::size_t i, unsigned worker) {
+            if (worker >= threads) bad_worker = true;
+            hits[i] += 1 + phase % 3;
+          },
+          grain);
+      for (std::size_t i = 0; i < items; ++i)
+        expected[i] += 1 + phase % 3;
+    }
+    EXPECT_EQ(hits, expected) << threads << " threads";
+    EXPECT_FALSE(bad_worker.load()) << threads << " threads";
+  }
 }
 
 TEST(MapfThreads, LifelongRunIsTheSameOnTwoThreadsAsOnOne) {
