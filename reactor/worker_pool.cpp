@@ -66,12 +66,12 @@ void WorkerPool::run(std::size_t items, const std::function<void(std::size_t, un
   // Every item is taken: close the phase, then wait for the workers still on their blocks. A worker
   // that enters after the close sees it and leaves (busy_ before open_, both sequentially consistent).
   open_.store(false);
-  for (int spin = 0; busy_.load() != 0; ++spin) {
-    if (spin < kSpins)
-      relax();
-    else
-      std::this_thread::yield();
-  }
+  // A short spin, then sleep: a worker that was preempted on its block needs a core, and the caller's
+  // may be the only one free.
+  for (int spin = 0; spin < kSpins && busy_.load() != 0; ++spin)
+    relax();
+  for (unsigned busy = busy_.load(); busy != 0; busy = busy_.load())
+    busy_.wait(busy);
 }
 
 void WorkerPool::take_blocks(unsigned worker) {
@@ -105,7 +105,7 @@ void WorkerPool::work(unsigned worker) {
     seen = phase;
     busy_.fetch_add(1);
     if (open_.load()) take_blocks(worker);
-    busy_.fetch_sub(1);
+    if (busy_.fetch_sub(1) == 1) busy_.notify_all();
   }
 }
 

@@ -1,13 +1,17 @@
 #!/usr/bin/env python3
 """Wall time of `interrap mapf`, process start to the result file, one and two threads side by side.
 
-    bench/mapf/cli_wall.py build/release/cli/interrap /work/shared/data/mapf [repetitions]
+    bench/mapf/cli_wall.py build/release/cli/interrap /work/shared/data/mapf [repetitions [sizes]]
 
-For every scenario even-1..5 and 100, 200, 400 agents it runs the CLI `repetitions` times (default 5)
+For every scenario even-1..5 and 100, 200, 400 agents (or `sizes`, say 400 or 100,200) it runs the CLI `repetitions` times (default 5)
 with one and with two threads, alternating which goes first, and prints the medians of the wall time
 the parent measures (fork to exit, the result file written before the exit) and the result files'
 agreement (they must be byte-identical but for comp_time). The load average is printed before and
-after: on a shared machine a second thread needs a free core to help.
+after: on a shared machine a second thread needs a free core to help. With QUIET=1 in the environment
+every pair waits (up to 20 s) until no other process is running (/proc/stat's procs_running, three
+samples 0.2 s apart), so that the pairs are measured in the machine's quiet moments; the pairs that
+found none are counted. With BEFORE=/path/to/an/older/interrap it runs that binary too, in the same
+rotation, and prints its columns beside.
 """
 import os
 import re
@@ -19,12 +23,33 @@ import time
 
 
 def run(cli, data, scen, agents, threads, out):
+    """Wall time in ms of one run, fork to exit."""
     args = [cli, "mapf", f"{data}/warehouse-10-20-10-2-1.map",
             f"{data}/warehouse-10-20-10-2-1-even-{scen}.scen", "--agents", str(agents),
             "--threads", str(threads), "--out", out]
     start = time.perf_counter()
     subprocess.run(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
     return (time.perf_counter() - start) * 1e3
+
+
+def procs_running():
+    with open("/proc/stat") as f:
+        for line in f:
+            if line.startswith("procs_running"):
+                return int(line.split()[1])
+    return 0
+
+
+def wait_for_quiet():
+    """True when three samples in a row saw this process alone running (within 20 s)."""
+    deadline = time.time() + 20
+    calm = 0
+    while time.time() < deadline:
+        calm = calm + 1 if procs_running() <= 1 else 0
+        if calm >= 3:
+            return True
+        time.sleep(0.2)
+    return False
 
 
 def result_body(path):
@@ -35,22 +60,40 @@ def result_body(path):
 def main():
     cli, data = sys.argv[1], sys.argv[2]
     repetitions = int(sys.argv[3]) if len(sys.argv) > 3 else 5
+    sizes = [int(a) for a in sys.argv[4].split(",")] if len(sys.argv) > 4 else [100, 200, 400]
     print("load average before: %.2f %.2f %.2f" % os.getloadavg())
+    quiet = os.environ.get("QUIET") == "1"
+    noisy = 0
     tmp = tempfile.mkdtemp()
-    print("| agents | scenario | one thread | two threads | two / one | same result |")
-    print("| --- | --- | --- | --- | --- | --- |")
-    for agents in (100, 200, 400):
+    binaries = [("", cli)]
+    if os.environ.get("BEFORE"):
+        binaries.insert(0, ("before, ", os.environ["BEFORE"]))
+    configs = [(label, binary, threads) for label, binary in binaries for threads in (1, 2)]
+    heads = [f"{label}{'one thread' if t == 1 else 'two threads'}" for label, _, t in configs]
+    print("| agents | scenario | " + " | ".join(heads) + " | two / one | same result |")
+    print("| --- | --- | " + " | ".join("---" for _ in heads) + " | --- | --- |")
+    for agents in sizes:
         for scen in range(1, 6):
-            times = {1: [], 2: []}
+            times = [[] for _ in configs]
             for r in range(repetitions):
-                for threads in ((1, 2) if r % 2 == 0 else (2, 1)):
-                    times[threads].append(run(cli, data, scen, agents, threads, f"{tmp}/t{threads}.txt"))
-            same = result_body(f"{tmp}/t1.txt") == result_body(f"{tmp}/t2.txt")
-            one = statistics.median(times[1])
-            two = statistics.median(times[2])
-            print(f"| {agents} | even-{scen} | {one:.0f} ms | {two:.0f} ms | {two / one:.2f} | "
-                  f"{'yes' if same else 'NO'} |", flush=True)
+                if quiet and not wait_for_quiet():
+                    noisy += 1
+                # Alternate the order: the first of a rotation does not always meet the same machine.
+                rotation = list(range(len(configs)))
+                if r % 2 == 1:
+                    rotation.reverse()
+                for k in rotation:
+                    label, binary, threads = configs[k]
+                    times[k].append(run(binary, data, scen, agents, threads, f"{tmp}/r{k}.txt"))
+            bodies = {result_body(f"{tmp}/r{k}.txt") for k in range(len(configs))}
+            medians = [statistics.median(t) for t in times]
+            one, two = medians[-2], medians[-1]
+            cells = " | ".join(f"{m:.0f} ms" for m in medians)
+            print(f"| {agents} | even-{scen} | {cells} | {two / one:.2f} | "
+                  f"{'yes' if len(bodies) == 1 else 'NO'} |", flush=True)
     print("load average after: %.2f %.2f %.2f" % os.getloadavg())
+    if quiet:
+        print(f"pairs that found no quiet moment: {noisy}")
 
 
 if __name__ == "__main__":

@@ -17,13 +17,16 @@
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
+#include "warehouse/agent_body.h"
 #include "warehouse/fleet.h"
 #include "warehouse/lifelong.h"
 #include "warehouse/movingai.h"
 #include "warehouse/validator.h"
+#include "warehouse/worker_pool.h"
 
 namespace {
 
@@ -92,6 +95,42 @@ BENCHMARK(BM_FleetOneShot)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1)
+    ->Repetitions(3);
+
+// The execution phase alone: `agents` warehouse agent bodies (WIF and BBC), one BBC cycle each a time
+// step on the pool, 200 steps. Its time per agent-step against the thread count shows whether the
+// cycles of different agents slow each other down (shared terms, locks) when they run at once.
+void BM_BbcCycles(benchmark::State& state) {
+  const auto agents = static_cast<std::size_t>(state.range(0));
+  const auto threads = static_cast<unsigned>(state.range(1));
+  WorkerPool pool(threads);
+  std::vector<std::unique_ptr<AgentBody>> bodies(agents);
+  for (auto& b : bodies)
+    b = std::make_unique<AgentBody>();
+  constexpr int kSteps = 200;
+  std::vector<int> commanded(agents, kStay);
+  for (auto _ : state) {
+    for (int t = 0; t < kSteps; ++t) {
+      pool.run(
+          agents,
+          [&](std::size_t i, unsigned) {
+            bodies[i]->drive(static_cast<int>((i + static_cast<std::size_t>(t)) % 5));
+            commanded[i] = bodies[i]->commanded();
+          },
+          16);
+    }
+    benchmark::DoNotOptimize(commanded.data());
+  }
+  state.counters["per_agent_step"] =
+      benchmark::Counter(static_cast<double>(kSteps) * static_cast<double>(agents),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+BENCHMARK(BM_BbcCycles)
+    ->ArgNames({"agents", "threads"})
+    ->ArgsProduct({{100, 400, 1000}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->Repetitions(3);
 
 // kLifelongSteps: the steps of one lifelong benchmark run, long enough that the start (every agent
