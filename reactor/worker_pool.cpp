@@ -1,6 +1,7 @@
 #include "reactor/worker_pool.h"
 
 #include <algorithm>
+#include <chrono>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -18,10 +19,25 @@ void relax() {
 #endif
 }
 
-// kSpins: pauses a worker waits for the next phase before it sleeps (some tens of microseconds), so
-// that the phases of one time step, microseconds apart, find it awake; longer would take the core from
-// the other processes of a shared machine between runs.
-constexpr int kSpins = 4000;
+// kSpin: how long a worker waits awake for the next phase before it sleeps, and the caller for the
+// workers on their last blocks. The phases of one time step come some microseconds apart (the world's
+// move between two steps' BBC cycles): a worker awake joins the next at once, one asleep some tens of
+// microseconds late (the wake-up on a VM). Longer would take the core from the machine's other
+// processes between runs.
+constexpr auto kSpin = std::chrono::microseconds(50);
+
+// Spins until `done()` or kSpin has passed; true when done.
+template <typename Done>
+bool spin_until(Done done) {
+  const auto deadline = std::chrono::steady_clock::now() + kSpin;
+  while (true) {
+    for (int k = 0; k < 16; ++k) {
+      if (done()) return true;
+      relax();
+    }
+    if (std::chrono::steady_clock::now() >= deadline) return done();
+  }
+}
 
 }  // namespace
 
@@ -68,8 +84,7 @@ void WorkerPool::run(std::size_t items, const std::function<void(std::size_t, un
   open_.store(false);
   // A short spin, then sleep: a worker that was preempted on its block needs a core, and the caller's
   // may be the only one free.
-  for (int spin = 0; spin < kSpins && busy_.load() != 0; ++spin)
-    relax();
+  spin_until([&] { return busy_.load() == 0; });
   for (unsigned busy = busy_.load(); busy != 0; busy = busy_.load())
     busy_.wait(busy);
 }
@@ -87,12 +102,9 @@ void WorkerPool::take_blocks(unsigned worker) {
 void WorkerPool::work(unsigned worker) {
   std::uint64_t seen = 0;
   while (true) {
+    spin_until([&] { return phase_.load() != seen || stop_.load(std::memory_order_relaxed); });
     std::uint64_t phase = phase_.load();
-    for (int spin = 0; phase == seen && spin < kSpins && !stop_.load(std::memory_order_relaxed); ++spin) {
-      relax();
-      phase = phase_.load();
-    }
-    if (phase == seen) {
+    if (phase == seen && !stop_.load()) {
       sleepers_.fetch_add(1);
       {
         std::unique_lock<std::mutex> lock(mutex_);
