@@ -47,6 +47,7 @@ WorkerPool::WorkerPool(unsigned threads) : threads_(std::max(1u, threads)) {
 }
 
 WorkerPool::~WorkerPool() {
+  wait_beside();
   {
     const std::lock_guard<std::mutex> lock(mutex_);
     stop_.store(true);
@@ -89,6 +90,22 @@ void WorkerPool::run(std::size_t items, const std::function<void(std::size_t, un
     busy_.wait(busy);
 }
 
+void WorkerPool::start_beside(std::function<void()> task) {
+  wait_beside();
+  beside_ = std::move(task);
+  beside_done_.store(false);
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    beside_pending_.store(true);
+  }
+  wake_.notify_all();
+}
+
+void WorkerPool::wait_beside() {
+  while (!beside_done_.load())
+    beside_done_.wait(false);
+}
+
 void WorkerPool::take_blocks(unsigned worker) {
   while (true) {
     const std::size_t begin = next_.fetch_add(grain_, std::memory_order_relaxed);
@@ -101,19 +118,30 @@ void WorkerPool::take_blocks(unsigned worker) {
 
 void WorkerPool::work(unsigned worker) {
   std::uint64_t seen = 0;
+  const bool runs_beside = worker + 1 == threads_;
+  auto beside = [&] { return runs_beside && beside_pending_.load(); };
   while (true) {
-    spin_until([&] { return phase_.load() != seen || stop_.load(std::memory_order_relaxed); });
+    if (beside()) {
+      beside_pending_.store(false);
+      beside_();
+      beside_ = nullptr;
+      beside_done_.store(true);
+      beside_done_.notify_all();
+      continue;
+    }
+    spin_until([&] { return phase_.load() != seen || stop_.load(std::memory_order_relaxed) || beside(); });
     std::uint64_t phase = phase_.load();
-    if (phase == seen && !stop_.load()) {
+    if (phase == seen && !stop_.load() && !beside()) {
       sleepers_.fetch_add(1);
       {
         std::unique_lock<std::mutex> lock(mutex_);
-        wake_.wait(lock, [&] { return stop_.load() || phase_.load() != seen; });
+        wake_.wait(lock, [&] { return stop_.load() || phase_.load() != seen || beside(); });
       }
       sleepers_.fetch_sub(1);
       phase = phase_.load();
     }
     if (stop_.load()) return;
+    if (phase == seen) continue;  // woken for the task beside
     seen = phase;
     busy_.fetch_add(1);
     if (open_.load()) take_blocks(worker);

@@ -36,6 +36,12 @@ class WorkerPool {
   void run(std::size_t items, const std::function<void(std::size_t item, unsigned worker)>& task,
            std::size_t grain = 8);
 
+  /// Hands `task` to the last worker, which runs it beside the phases the caller runs meanwhile and then
+  /// joins them; needs threads() >= 2, and one task at a time. The task must not use this pool.
+  void start_beside(std::function<void()> task);
+  /// Waits until the task of start_beside has ended (at once when none was started).
+  void wait_beside();
+
  private:
   void work(unsigned worker);
   void take_blocks(unsigned worker);
@@ -49,6 +55,9 @@ class WorkerPool {
   std::atomic<unsigned> busy_{0};        ///< workers inside the current phase
   std::atomic<unsigned> sleepers_{0};    ///< workers waiting on wake_ (or about to)
   std::atomic<bool> stop_{false};
+  std::function<void()> beside_;
+  std::atomic<bool> beside_pending_{false};  ///< beside_ handed over, not yet begun
+  std::atomic<bool> beside_done_{true};
   const std::function<void(std::size_t, unsigned)>* task_ = nullptr;
   std::size_t items_ = 0;
   std::size_t grain_ = 1;

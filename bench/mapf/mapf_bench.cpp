@@ -16,6 +16,7 @@
 // Needs ../shared/data/mapf (INTERRAP_DATA_DIR); without it every benchmark skips with a message.
 #include <benchmark/benchmark.h>
 
+#include <ctime>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -56,6 +57,13 @@ std::optional<Instance> load(int agents) {
   return Instance{std::move(*map), starts_of(*rows), goals_of(*rows)};
 }
 
+// CPU time of the whole process so far, every thread's, in ms.
+double process_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
+
 void BM_FleetOneShot(benchmark::State& state) {
   const int agents = static_cast<int>(state.range(0));
   const std::optional<Instance> instance = load(agents);
@@ -67,10 +75,16 @@ void BM_FleetOneShot(benchmark::State& state) {
   options.threads = static_cast<unsigned>(state.range(1));
   options.step_negotiation_only = state.range(2) == 1;
   FleetRun run;
+  double process_cpu = 0;
   for (auto _ : state) {
+    const double before = process_cpu_ms();
     run = run_one_shot(instance->map, instance->starts, instance->goals, options);
+    process_cpu += process_cpu_ms() - before;
     benchmark::DoNotOptimize(run.plan.data());
   }
+  // The CPU of all the run's threads, beside the calling thread's (the CPU column): on a machine with
+  // a free core for each, the wall is about the calling thread's share of the work.
+  state.counters["process_cpu_ms"] = process_cpu / static_cast<double>(state.iterations());
   const Validation v = validate(instance->map, instance->starts, instance->goals, run.plan);
   const double steps = static_cast<double>(std::max<long>(1, v.makespan));
   state.counters["makespan"] = static_cast<double>(v.makespan);

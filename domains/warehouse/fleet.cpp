@@ -8,7 +8,6 @@
 #include <memory>
 #include <random>
 #include <span>
-#include <thread>
 
 #include "warehouse/agent_body.h"
 #include "warehouse/configuration_search.h"
@@ -272,17 +271,13 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
                          !options.step_negotiation_only;
   Fallback fallback;
   std::atomic<bool> cancel{false};
-  std::thread speculative;
-  // Prioritised planning's workers: all but the fallback's thread when it runs beside.
-  std::unique_ptr<WorkerPool> fewer;
   if (speculate) {
-    fewer = std::make_unique<WorkerPool>(options.threads - 1);
-    speculative = std::thread([&] {
+    // On the last worker, which joins prioritised planning's rounds when it is done.
+    pool.start_beside([&] {
       WorkerPool one(1);
       plan_fallback(graph, from, to, fields, one, fallback, &cancel);
     });
   }
-  WorkerPool& planning = speculate ? *fewer : pool;
 
   std::vector<Announcement> board;
   std::vector<std::uint32_t> news;
@@ -294,7 +289,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     ++stats.rounds;
     active = static_cast<std::uint32_t>(std::min<std::size_t>(n, active + kWave));
     // Blocks of two: a round's work is its few replans, and small blocks spread them over the workers.
-    planning.run(
+    pool.run(
         n,
         [&](std::size_t i, unsigned worker) {
           agents[i]->negotiate(news, board, rank, order, active, graph, scratch[worker]);
@@ -347,7 +342,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     // Prioritised planning ran out of orders: the search over the agents' step negotiations instead.
     stats.fallback = true;
     if (speculate) {
-      speculative.join();
+      pool.wait_beside();
     } else {
       plan_fallback(graph, from, to, fields, pool, fallback, nullptr);
     }
@@ -364,10 +359,10 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     for (std::size_t i = 0; i < n; ++i)
       agents[i]->adopt(converged ? std::move(fallback.routes[i]) : Route{from[i]});
   }
-  if (speculative.joinable()) {
+  if (speculate && !stats.fallback) {
     // Prioritised planning converged: the fallback's plan is not needed.
     cancel.store(true, std::memory_order_relaxed);
-    speculative.join();
+    pool.wait_beside();
   }
   stats.negotiation_ms = ms_since(negotiation_start);
   if (!converged) {

@@ -42,12 +42,12 @@ inline constexpr int kDefaultMaxRestarts = 100;
 inline constexpr std::uint64_t kDefaultPlanningBudget = 4'000;
 
 /// kSpeculativeFleet: from this many agents on, and with two threads or more, the fallback (guide
-/// paths, then the configuration search) starts on a thread of its own beside prioritised planning,
-/// which keeps the other threads. On even-1..5 of the warehouse prioritised planning converges within
+/// paths, then the configuration search) starts on one worker beside prioritised planning, whose
+/// rounds run on the other workers and, once the fallback is done, on that one too
+/// (WorkerPool::start_beside). On even-1..5 of the warehouse prioritised planning converges within
 /// its budget at 100 and 200 agents and never at 400. The fallback does not depend on it, so its
 /// result is the same whenever it runs, and a run whose planning converges cancels it and drops its
-/// plan. Two long tasks that meet once, where prioritised planning's rounds meet every few hundred
-/// microseconds: on a shared machine the second worker is often not running when a round ends.
+/// plan.
 inline constexpr std::size_t kSpeculativeFleet = 300;
 
 struct FleetOptions {

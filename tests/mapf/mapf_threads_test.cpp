@@ -2,9 +2,11 @@
 // ThreadSanitizer too. The step negotiation (one-shot fallback) and the lifelong fleet.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tests/mapf/seeded_fleet.h"
@@ -141,6 +143,36 @@ TEST(MapfThreads, WorkerPoolRunsEveryItemOnceInEveryPhase) {
     EXPECT_EQ(hits, expected) << threads << " threads";
     EXPECT_FALSE(bad_worker.load()) << threads << " threads";
   }
+}
+
+// A task beside the phases (the speculative fallback's way): it runs on the last worker while the
+// caller's phases go on without it (every item still once), and the worker serves phases after it.
+TEST(MapfThreads, WorkerPoolRunsATaskBesideThePhases) {
+  WorkerPool pool(2);
+  long beside_sum = 0;
+  std::atomic<bool> release{false};
+  pool.start_beside([&] {
+    while (!release.load())
+      std::this_thread::yield();
+    for (long k = 1; k <= 1000; ++k)
+      beside_sum += k;
+  });
+  std::vector<int> hits(300, 0);
+  std::vector<unsigned> worker_of(300, 99);
+  // The worker is held in the task: these phases run on the caller alone.
+  for (int phase = 0; phase < 100; ++phase)
+    pool.run(hits.size(), [&](std::size_t i, unsigned worker) {
+      ++hits[i];
+      worker_of[i] = worker;
+    });
+  EXPECT_EQ(std::count(worker_of.begin(), worker_of.end(), 0u), 300);
+  release = true;
+  pool.wait_beside();
+  EXPECT_EQ(beside_sum, 500500);
+  for (int phase = 0; phase < 100; ++phase)
+    pool.run(
+        hits.size(), [&](std::size_t i, unsigned) { ++hits[i]; }, 1);
+  EXPECT_EQ(hits, std::vector<int>(300, 200));
 }
 
 TEST(MapfThreads, LifelongRunIsTheSameOnTwoThreadsAsOnOne) {
