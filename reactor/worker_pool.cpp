@@ -24,7 +24,7 @@ void relax() {
 // move between two steps' BBC cycles): a worker awake joins the next at once, one asleep some tens of
 // microseconds late (the wake-up on a VM). Longer would take the core from the machine's other
 // processes between runs.
-constexpr auto kSpin = std::chrono::microseconds(50);
+constexpr auto kSpin = std::chrono::microseconds(20);
 
 // Spins until `done()` or kSpin has passed; true when done.
 template <typename Done>
