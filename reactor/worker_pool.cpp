@@ -19,17 +19,20 @@ void relax() {
 #endif
 }
 
-// kSpin: how long a worker waits awake for the next phase before it sleeps, and the caller for the
-// workers on their last blocks. The phases of one time step come some microseconds apart (the world's
-// move between two steps' BBC cycles): a worker awake joins the next at once, one asleep some tens of
-// microseconds late (the wake-up on a VM). Longer would take the core from the machine's other
-// processes between runs.
-constexpr auto kSpin = std::chrono::microseconds(20);
+// kWorkerSpin: how long a worker waits awake for the next phase before it sleeps; kCallerSpin: how
+// long the caller waits awake for the workers on their last blocks (a block is some microseconds).
+// The phases of one time step come some microseconds apart, and a worker asleep joins a phase some
+// tens of microseconds late (the wake-up on a VM) without holding the caller up. On a loaded machine
+// spinning costs more: a worker that spun away its share is preempted sooner, and one preempted on a
+// block holds the caller up for a scheduling period (at 200 agents a spin of 20 us made two threads
+// 16 - 45 % slower than one, against 0 - 4 % with the barrier pool before).
+constexpr auto kWorkerSpin = std::chrono::microseconds(5);
+constexpr auto kCallerSpin = std::chrono::microseconds(20);
 
-// Spins until `done()` or kSpin has passed; true when done.
+// Spins until `done()` or `spin` has passed; true when done.
 template <typename Done>
-bool spin_until(Done done) {
-  const auto deadline = std::chrono::steady_clock::now() + kSpin;
+bool spin_until(std::chrono::microseconds spin, Done done) {
+  const auto deadline = std::chrono::steady_clock::now() + spin;
   while (true) {
     for (int k = 0; k < 16; ++k) {
       if (done()) return true;
@@ -85,7 +88,7 @@ void WorkerPool::run(std::size_t items, const std::function<void(std::size_t, un
   open_.store(false);
   // A short spin, then sleep: a worker that was preempted on its block needs a core, and the caller's
   // may be the only one free.
-  spin_until([&] { return busy_.load() == 0; });
+  spin_until(kCallerSpin, [&] { return busy_.load() == 0; });
   for (unsigned busy = busy_.load(); busy != 0; busy = busy_.load())
     busy_.wait(busy);
 }
@@ -129,7 +132,8 @@ void WorkerPool::work(unsigned worker) {
       beside_done_.notify_all();
       continue;
     }
-    spin_until([&] { return phase_.load() != seen || stop_.load(std::memory_order_relaxed) || beside(); });
+    spin_until(kWorkerSpin,
+               [&] { return phase_.load() != seen || stop_.load(std::memory_order_relaxed) || beside(); });
     std::uint64_t phase = phase_.load();
     if (phase == seen && !stop_.load() && !beside()) {
       sleepers_.fetch_add(1);
