@@ -242,8 +242,11 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   std::uint16_t longest = 0;
   for (const auto& agent : agents)
     longest = std::max(longest, agent->distance());
-  pool.run(
-      scratch.size(), [&](std::size_t w, unsigned) { scratch[w].prepare(graph, 2u * longest + 64u); }, 1);
+  // On the calling thread: the tables come from its heap, which keeps them for the next run of the
+  // process. A worker's heap gave them back to the system, and every run paid for zeroed pages again
+  // (at 100 agents, two threads, half the process's CPU in the benchmark).
+  for (RouteScratch& s : scratch)
+    s.prepare(graph, 2u * longest + 64u);
 
   // The first priorities: the shortest trip first, so that an agent soon at its goal parks there and the
   // others plan around it, rather than finding its goal crossed by long trips until late (ties: the
