@@ -16,14 +16,18 @@
 // Needs ../shared/data/mapf (INTERRAP_DATA_DIR); without it every benchmark skips with a message.
 #include <benchmark/benchmark.h>
 
+#include <ctime>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
+#include "warehouse/agent_body.h"
 #include "warehouse/fleet.h"
 #include "warehouse/lifelong.h"
 #include "warehouse/movingai.h"
 #include "warehouse/validator.h"
+#include "warehouse/worker_pool.h"
 
 namespace {
 
@@ -53,6 +57,13 @@ std::optional<Instance> load(int agents) {
   return Instance{std::move(*map), starts_of(*rows), goals_of(*rows)};
 }
 
+// CPU time of the whole process so far, every thread's, in ms.
+double process_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
+
 void BM_FleetOneShot(benchmark::State& state) {
   const int agents = static_cast<int>(state.range(0));
   const std::optional<Instance> instance = load(agents);
@@ -64,10 +75,16 @@ void BM_FleetOneShot(benchmark::State& state) {
   options.threads = static_cast<unsigned>(state.range(1));
   options.step_negotiation_only = state.range(2) == 1;
   FleetRun run;
+  double process_cpu = 0;
   for (auto _ : state) {
+    const double before = process_cpu_ms();
     run = run_one_shot(instance->map, instance->starts, instance->goals, options);
+    process_cpu += process_cpu_ms() - before;
     benchmark::DoNotOptimize(run.plan.data());
   }
+  // The CPU of all the run's threads, beside the calling thread's (the CPU column): on a machine with
+  // a free core for each, the wall is about the calling thread's share of the work.
+  state.counters["process_cpu_ms"] = process_cpu / static_cast<double>(state.iterations());
   const Validation v = validate(instance->map, instance->starts, instance->goals, run.plan);
   const double steps = static_cast<double>(std::max<long>(1, v.makespan));
   state.counters["makespan"] = static_cast<double>(v.makespan);
@@ -92,6 +109,42 @@ BENCHMARK(BM_FleetOneShot)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1)
+    ->Repetitions(3);
+
+// The execution phase alone: `agents` warehouse agent bodies (WIF and BBC), one BBC cycle each a time
+// step on the pool, 200 steps. Its time per agent-step against the thread count shows whether the
+// cycles of different agents slow each other down (shared terms, locks) when they run at once.
+void BM_BbcCycles(benchmark::State& state) {
+  const auto agents = static_cast<std::size_t>(state.range(0));
+  const auto threads = static_cast<unsigned>(state.range(1));
+  WorkerPool pool(threads);
+  std::vector<std::unique_ptr<AgentBody>> bodies(agents);
+  for (auto& b : bodies)
+    b = std::make_unique<AgentBody>();
+  constexpr int kSteps = 200;
+  std::vector<int> commanded(agents, kStay);
+  for (auto _ : state) {
+    for (int t = 0; t < kSteps; ++t) {
+      pool.run(
+          agents,
+          [&](std::size_t i, unsigned) {
+            bodies[i]->drive(static_cast<int>((i + static_cast<std::size_t>(t)) % 5));
+            commanded[i] = bodies[i]->commanded();
+          },
+          16);
+    }
+    benchmark::DoNotOptimize(commanded.data());
+  }
+  state.counters["per_agent_step"] =
+      benchmark::Counter(static_cast<double>(kSteps) * static_cast<double>(agents),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+BENCHMARK(BM_BbcCycles)
+    ->ArgNames({"agents", "threads"})
+    ->ArgsProduct({{100, 400, 1000}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->Repetitions(3);
 
 // kLifelongSteps: the steps of one lifelong benchmark run, long enough that the start (every agent

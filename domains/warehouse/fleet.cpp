@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cassert>
 #include <chrono>
 #include <memory>
@@ -32,6 +33,27 @@ constexpr std::uint32_t kNoMessage = 0xffffffff;
 // settled when an agent first plans. Measured over even-1..5 at 400 agents, one thread: 32 a wave
 // took 8.6 s in all, 16 6.3 s, 8 4.5 s, 4 3.6 s; 4 still gives both workers two searches a round.
 constexpr std::size_t kWave = 4;
+
+// The fallback's plan: guide paths, then the configuration search over the guided step negotiation.
+struct Fallback {
+  std::vector<Route> routes;
+  bool solved = false;
+  GuideCounters guide;
+  ConfigurationSearchCounters search;
+  double guide_ms = 0;
+  double search_ms = 0;
+};
+
+void plan_fallback(const FloorGraph& graph, std::span<const CellIndex> from, std::span<const CellIndex> to,
+                   std::span<const std::span<const std::uint16_t>> fields, WorkerPool& pool, Fallback& out,
+                   const std::atomic<bool>* cancel) {
+  const auto guide_start = Clock::now();
+  const std::vector<Route> guides = plan_guide_paths(graph, from, to, fields, 1, pool, out.guide, cancel);
+  out.guide_ms = ms_since(guide_start);
+  const auto search_start = Clock::now();
+  out.solved = search_configurations(graph, from, to, fields, guides, pool, out.routes, out.search, cancel);
+  out.search_ms = ms_since(search_start);
+}
 
 // A route announcement on the fleet's broadcast channel.
 struct Announcement {
@@ -220,8 +242,11 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   std::uint16_t longest = 0;
   for (const auto& agent : agents)
     longest = std::max(longest, agent->distance());
-  pool.run(
-      scratch.size(), [&](std::size_t w, unsigned) { scratch[w].prepare(graph, 2u * longest + 64u); }, 1);
+  // On the calling thread: the tables come from its heap, which keeps them for the next run of the
+  // process. A worker's heap gave them back to the system, and every run paid for zeroed pages again
+  // (at 100 agents, two threads, half the process's CPU in the benchmark).
+  for (RouteScratch& s : scratch)
+    s.prepare(graph, 2u * longest + 64u);
 
   // The first priorities: the shortest trip first, so that an agent soon at its goal parks there and the
   // others plan around it, rather than finding its goal crossed by long trips until late (ties: the
@@ -236,6 +261,27 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   for (std::uint32_t r = 0; r < n; ++r)
     rank[order[r]] = r;
 
+  std::vector<std::span<const std::uint16_t>> fields(n);
+  std::vector<CellIndex> from(n);
+  std::vector<CellIndex> to(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    fields[i] = agents[i]->distances();
+    from[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
+    to[i] = static_cast<CellIndex>(map.index(goals[i].x, goals[i].y));
+  }
+  const bool fallback_wanted = options.step_negotiation_fallback || options.step_negotiation_only;
+  const bool speculate = options.threads >= 2 && n >= options.speculate_from && fallback_wanted &&
+                         !options.step_negotiation_only;
+  Fallback fallback;
+  std::atomic<bool> cancel{false};
+  if (speculate) {
+    // On the last worker, which joins prioritised planning's rounds when it is done.
+    pool.start_beside([&] {
+      WorkerPool one(1);
+      plan_fallback(graph, from, to, fields, one, fallback, &cancel);
+    });
+  }
+
   std::vector<Announcement> board;
   std::vector<std::uint32_t> news;
   std::vector<std::uint32_t> fresh;
@@ -245,9 +291,13 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   while (!converged && !options.step_negotiation_only) {
     ++stats.rounds;
     active = static_cast<std::uint32_t>(std::min<std::size_t>(n, active + kWave));
-    pool.run(n, [&](std::size_t i, unsigned worker) {
-      agents[i]->negotiate(news, board, rank, order, active, graph, scratch[worker]);
-    });
+    // Blocks of two: a round's work is its few replans, and small blocks spread them over the workers.
+    pool.run(
+        n,
+        [&](std::size_t i, unsigned worker) {
+          agents[i]->negotiate(news, board, rank, order, active, graph, scratch[worker]);
+        },
+        2);
     fresh.clear();
     failed.clear();
     for (std::uint32_t i = 0; i < n; ++i) {
@@ -291,35 +341,31 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     stats.expansions += agent->expansions;
     stats.deliveries += agent->deliveries;
   }
-  if (!converged && (options.step_negotiation_fallback || options.step_negotiation_only)) {
+  if (!converged && fallback_wanted) {
     // Prioritised planning ran out of orders: the search over the agents' step negotiations instead.
     stats.fallback = true;
-    std::vector<std::span<const std::uint16_t>> fields(n);
-    std::vector<CellIndex> from(n);
-    std::vector<CellIndex> to(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      fields[i] = agents[i]->distances();
-      from[i] = static_cast<CellIndex>(map.index(starts[i].x, starts[i].y));
-      to[i] = static_cast<CellIndex>(map.index(goals[i].x, goals[i].y));
+    if (speculate) {
+      pool.wait_beside();
+    } else {
+      plan_fallback(graph, from, to, fields, pool, fallback, nullptr);
     }
-    const auto guide_start = Clock::now();
-    GuideCounters guide_counters;
-    const std::vector<Route> guides = plan_guide_paths(graph, from, to, fields, 1, pool, guide_counters);
-    stats.guide_ms = ms_since(guide_start);
-    const auto search_start = Clock::now();
-    std::vector<Route> routes;
-    ConfigurationSearchCounters counters;
-    converged = search_configurations(graph, from, to, fields, guides, pool, routes, counters);
-    stats.search_ms = ms_since(search_start);
-    stats.configurations = counters.configurations;
-    stats.steps_negotiated = counters.negotiations;
-    stats.pushes = counters.steps.pushes;
-    stats.refusals = counters.steps.refusals;
-    stats.swaps = counters.steps.swaps;
-    stats.guide_passes = static_cast<std::uint64_t>(guide_counters.passes);
-    stats.guide_meetings = guide_counters.meetings_last;
+    converged = fallback.solved;
+    stats.guide_ms = fallback.guide_ms;
+    stats.search_ms = fallback.search_ms;
+    stats.configurations = fallback.search.configurations;
+    stats.steps_negotiated = fallback.search.negotiations;
+    stats.pushes = fallback.search.steps.pushes;
+    stats.refusals = fallback.search.steps.refusals;
+    stats.swaps = fallback.search.steps.swaps;
+    stats.guide_passes = static_cast<std::uint64_t>(fallback.guide.passes);
+    stats.guide_meetings = fallback.guide.meetings_last;
     for (std::size_t i = 0; i < n; ++i)
-      agents[i]->adopt(converged ? std::move(routes[i]) : Route{from[i]});
+      agents[i]->adopt(converged ? std::move(fallback.routes[i]) : Route{from[i]});
+  }
+  if (speculate && !stats.fallback) {
+    // Prioritised planning converged: the fallback's plan is not needed.
+    cancel.store(true, std::memory_order_relaxed);
+    pool.wait_beside();
   }
   stats.negotiation_ms = ms_since(negotiation_start);
   if (!converged) {
