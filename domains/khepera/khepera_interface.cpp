@@ -182,17 +182,22 @@ bool KheperaInterface::stretch_blocked(const Pose& pose, Cell target,
     const double h = kSensedPointSize / 2;
     sensed.push_back(map_->add_obstacle(planner::FloorBox{px - h, py - h, px + h, py + h}));
   }
-  // The rectangle the footprint sweeps from the pose to the target's centre, with square ends.
+  // The rectangle the footprint sweeps from the pose to the target's centre, with square ends. A
+  // carried box sticks out kBoxGap + kBoxSize beyond the front: the rectangle reaches that much further
+  // ahead, or the box drives into a robot that stands just past the guard's end (measured: most robot
+  // contacts of crowded.yaml were a carried box meeting a robot 1-2 cm past the disc's reach).
   const auto centre = world_.centre_of(target);
   const double ex = centre[0] - pose.x, ey = centre[1] - pose.y;
   const double length = std::hypot(ex, ey);
   const double radius = kRobotRadius - kGuardClearance;
   const double angle = length > 1e-6 ? std::atan2(ey, ex) : pose.theta;
-  auto box = std::make_shared<fcl::Boxd>(length + 2 * radius, 2 * radius, planner::kBoxHeight);
+  const double reach = world_.dock().carried(robot_) ? kBoxGap + kBoxSize : 0.0;
+  auto box = std::make_shared<fcl::Boxd>(length + 2 * radius + reach, 2 * radius, planner::kBoxHeight);
   fcl::CollisionObjectd swept(box);
   fcl::Transform3d tf = fcl::Transform3d::Identity();
   tf.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  tf.translation() = Eigen::Vector3d(pose.x + ex / 2, pose.y + ey / 2, 0.0);
+  tf.translation() = Eigen::Vector3d(pose.x + ex / 2 + reach / 2 * std::cos(angle),
+                                     pose.y + ey / 2 + reach / 2 * std::sin(angle), 0.0);
   swept.setTransform(tf);
   swept.computeAABB();
   const bool blocked = map_->collides(swept);
