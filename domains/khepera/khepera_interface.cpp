@@ -182,22 +182,17 @@ bool KheperaInterface::stretch_blocked(const Pose& pose, Cell target,
     const double h = kSensedPointSize / 2;
     sensed.push_back(map_->add_obstacle(planner::FloorBox{px - h, py - h, px + h, py + h}));
   }
-  // The rectangle the footprint sweeps from the pose to the target's centre, with square ends. A
-  // carried box sticks out kBoxGap + kBoxSize beyond the front: the rectangle reaches that much further
-  // ahead, or the box drives into a robot that stands just past the guard's end (measured: most robot
-  // contacts of crowded.yaml were a carried box meeting a robot 1-2 cm past the disc's reach).
+  // The rectangle the footprint sweeps from the pose to the target's centre, with square ends.
   const auto centre = world_.centre_of(target);
   const double ex = centre[0] - pose.x, ey = centre[1] - pose.y;
   const double length = std::hypot(ex, ey);
   const double radius = kRobotRadius - kGuardClearance;
   const double angle = length > 1e-6 ? std::atan2(ey, ex) : pose.theta;
-  const double reach = world_.dock().carried(robot_) ? kBoxGap + kBoxSize : 0.0;
-  auto box = std::make_shared<fcl::Boxd>(length + 2 * radius + reach, 2 * radius, planner::kBoxHeight);
+  auto box = std::make_shared<fcl::Boxd>(length + 2 * radius, 2 * radius, planner::kBoxHeight);
   fcl::CollisionObjectd swept(box);
   fcl::Transform3d tf = fcl::Transform3d::Identity();
   tf.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  tf.translation() = Eigen::Vector3d(pose.x + ex / 2 + reach / 2 * std::cos(angle),
-                                     pose.y + ey / 2 + reach / 2 * std::sin(angle), 0.0);
+  tf.translation() = Eigen::Vector3d(pose.x + ex / 2, pose.y + ey / 2, 0.0);
   swept.setTransform(tf);
   swept.computeAABB();
   const bool blocked = map_->collides(swept);
@@ -238,6 +233,12 @@ reactor::ActionStatus KheperaInterface::execute(kb::Symbol name, std::span<const
         world_.dock().carried(robot_).has_value() && ahead > kTurnCentreTolerance && !last_.object_behind;
     turn_ = Turn{name, std::remainder(heading_angle(world_.heading_of(robot_)) + quarter, 2 * kPi),
                  world_.time(), back};
+    // Turning to face a shelf, truck or wall with a box: about the pivot (kMaxPivotOffset). Other turns
+    // keep to the centre, which leaves the robot on the line it drives along next.
+    const Heading facing = name == n.turn_left ? turned_left(world_.heading_of(robot_))
+                                               : turned_right(world_.heading_of(robot_));
+    turn_->pivot_wanted = world_.dock().carried(robot_).has_value() &&
+                          !world_.walkable(domains::step(world_.cell_of(robot_), facing));
     control_turn();
     return turn_ ? ActionStatus::running : statuses_.back().second;
   }
@@ -327,6 +328,21 @@ void KheperaInterface::control_turn() {
     turn_->backing = false;
     turn_->started = world_.time();  // the turn's own timeout starts now
   }
+  if (turn_->pivot_wanted && !turn_->pivot) {
+    // Once, where the turn proper starts: the point of the axle line that leaves the robot at most
+    // kPivotSlack off its cell's centre line towards the side it turns to (kMaxPivotOffset). An offset
+    // towards the other side takes the box away from the place: the turn stays about the centre.
+    const Pose at = world_.pose(robot_);
+    const auto centre = world_.centre_of(world_.cell_of(robot_));
+    const double lx = -std::sin(at.theta), ly = std::cos(at.theta);              // the robot's left
+    const double to_centre = (centre[0] - at.x) * lx + (centre[1] - at.y) * ly;  // leftwards
+    const double towards = turn_->primitive == names().turn_left ? -to_centre : to_centre;
+    const double excess = std::clamp(towards - kPivotSlack, 0.0, kMaxPivotOffset);
+    const double p = turn_->primitive == names().turn_left ? -excess : excess;
+    turn_->pivot = true;
+    turn_->pivot_x = at.x + p * lx;
+    turn_->pivot_y = at.y + p * ly;
+  }
   const double error = std::remainder(turn_->target - world_.theta(robot_), 2 * kPi);
   if (std::abs(error) <= kTurnTolerance) {
     drive(0, 0);
@@ -343,7 +359,27 @@ void KheperaInterface::control_turn() {
   const double wheel = omega * kWheelBase / 2 / kSpeedUnit;
   int u = static_cast<int>(std::lround(std::clamp(wheel, -double{kTurnSpeed}, double{kTurnSpeed})));
   if (u == 0) u = error > 0 ? 1 : -1;
-  drive(-u, u);
+  if (!turn_->pivot) {
+    drive(-u, u);
+    return;
+  }
+  // About the pivot, `p` to the robot's left: a point `s` to the left of the centre moves forward at
+  // -omega (s - p), so the left wheel (s = b/2) at -omega (b/2 - p) and the right (s = -b/2) at
+  // omega (b/2 + p); the same turn rate as the wheels -u, u give about the centre.
+  const Pose at = world_.pose(robot_);
+  const double p =
+      std::clamp((turn_->pivot_x - at.x) * -std::sin(at.theta) + (turn_->pivot_y - at.y) * std::cos(at.theta),
+                 -kMaxPivotOffset, kMaxPivotOffset);
+  const double half = kWheelBase / 2;
+  double left = -u * (half - p) / half, right = u * (half + p) / half;
+  const double top = std::max(std::abs(left), std::abs(right));
+  if (top > kTurnSpeed) {
+    left *= kTurnSpeed / top;
+    right *= kTurnSpeed / top;
+  }
+  // |p| <= kMaxPivotOffset < b/2: both wheels keep at least 0.54 of |u| >= 1, so neither rounds to 0.
+  const int l = static_cast<int>(std::lround(left)), r = static_cast<int>(std::lround(right));
+  drive(l, r);
 }
 
 void KheperaInterface::finish_turn(reactor::ActionStatus status) {
@@ -385,7 +421,8 @@ void KheperaInterface::perceive(kb::FactBase& world) {
   if (strongest > 0)
     now.distance = std::round(kProximityRange * (1.0 - strongest / kProximityMaximum) * 1000.0) / 1000.0;
   {
-    const bool forward = commanded_.left + commanded_.right > 0;
+    // A turn about a pivot (kMaxPivotOffset) drives one wheel faster than the other back, but turns.
+    const bool forward = !turn_ && commanded_.left + commanded_.right > 0;
     bool close = false;
     for (std::size_t k : kSensorsTowards[0])
       close = close || now.proximity[k] >= kImminentReading;

@@ -84,6 +84,17 @@ inline constexpr double kTurnTimeout = 3.0;
 inline constexpr double kTurnCentreTolerance = 0.0015;
 /// Wheel speed of that backing (2 units, 16 mm/s): 1.6 mm a period, so it stops within the tolerance.
 inline constexpr int kTurnBackSpeed = 2;
+/// A robot carrying a box turns to face a shelf, truck or wall about the point of its axle line nearest its
+/// cell's centre, up to this far (12 mm, kCentredTolerance) from its own centre, not about its centre. Line
+/// following leaves a robot up to 12 mm to the side of the line; turned about its centre, the box (44 mm out
+/// at its far corners) then ends up to 56 mm towards the side it turns to, into the shelf or truck 50 mm away
+/// it turns to face: measured, most contacts with shelves in crowded.yaml. Turned about that point, the box
+/// ends over the cell's centre line (and the robot moves by up to 17 mm, within its cell).
+inline constexpr double kMaxPivotOffset = 0.012;
+/// The offset towards the side it turns to that a robot with a box keeps in such a turn: 1 mm. Its box
+/// then ends 45 mm from the centre line, short of the place's face 50 mm away by more than Box2D's 1 mm
+/// skin; a robot nearer the line, or off it to the other side, turns about its centre as without a box.
+inline constexpr double kPivotSlack = 0.001;
 
 /// A robot counts as standing on its cell (`centred`) within 12 mm of the cell's centre on both axes:
 /// the gripper (35 mm reach) then reaches a shelf or truck on the next cell. Modelling choice.
@@ -145,6 +156,11 @@ class KheperaInterface : public reactor::WorldInterface {
     double target = 0.0;   // radians
     double started = 0.0;  // seconds
     bool backing = false;  // still backing onto the cell's centre (kTurnCentreTolerance)
+    // Turning with a box to face a shelf, truck or wall: the point the robot turns about, on its axle
+    // line (kMaxPivotOffset, kPivotSlack), in metres; set when the backing ends.
+    bool pivot_wanted = false;
+    bool pivot = false;
+    double pivot_x = 0.0, pivot_y = 0.0;
   };
   struct Perceived {
     bool written = false;
