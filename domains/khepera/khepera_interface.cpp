@@ -252,6 +252,18 @@ reactor::ActionStatus KheperaInterface::execute(kb::Symbol name, std::span<const
         std::clamp(static_cast<int>(std::lround(std::clamp(*speed, -1e6, 1e6))), -kMaxSpeed, kMaxSpeed);
     if (s != 0) cruise_speed_ = s;
     left = right = s;
+    // Skewed from its heading by more than kMaxSkew (pushed, a turn cut short), the robot first turns
+    // back onto it on the spot: driving on would take it off its field at an angle, and pressed against
+    // a shelf row it could never move again (collision_imminent stops it at once).
+    const double skew =
+        std::remainder(heading_angle(world_.heading_of(robot_)) - world_.theta(robot_), 2 * kPi);
+    if (s != 0 && std::abs(skew) > kMaxSkew) {
+      const double wheel = skew / world_.period() * kWheelBase / 2 / kSpeedUnit;
+      int u = static_cast<int>(std::lround(std::clamp(wheel, -double{kTurnSpeed}, double{kTurnSpeed})));
+      if (u == 0) u = skew > 0 ? 1 : -1;
+      left = -u;
+      right = u;
+    }
   } else if (name == n.right_curve || name == n.left_curve) {
     const std::optional<double> intensity = number(arguments, 0);
     if (!intensity || *intensity < 0.0 || *intensity > 10.0) return ActionStatus::failure;

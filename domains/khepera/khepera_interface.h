@@ -96,6 +96,12 @@ inline constexpr double kMaxPivotOffset = 0.012;
 /// skin; a robot nearer the line, or off it to the other side, turns about its centre as without a box.
 inline constexpr double kPivotSlack = 0.001;
 
+/// go(speed) with the robot's true heading more than this (10 degrees) off its heading(D) turns it on
+/// the spot towards D instead, and drives only once it is within. Line following and curves stay within
+/// a few degrees; a push or a turn cut short leaves more. Measured: a robot at 16 degrees, 4 mm from a
+/// shelf row's face, never left its field again (crowded.yaml, KHEPERA, seed 10).
+inline constexpr double kMaxSkew = 10.0 * 3.14159265358979323846 / 180.0;
+
 /// A robot counts as standing on its cell (`centred`) within 12 mm of the cell's centre on both axes:
 /// the gripper (35 mm reach) then reaches a shelf or truck on the next cell. Modelling choice.
 inline constexpr double kCentredTolerance = 0.012;
