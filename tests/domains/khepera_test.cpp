@@ -686,6 +686,68 @@ TEST(KheperaInterfaceTest, PerceiveWritesTheGridNamesAndOnlyWhatChanged) {
   EXPECT_TRUE(has("heading", {kb::Term::symbol("east")}));
 }
 
+// A robot with a box, 10 mm off its field's centre line towards a shelf it turns to face: turned about
+// its centre, the box's far corner (44 mm out) would end 54 mm towards the shelf, whose face is 50 mm
+// away. It turns about a pivot instead (kMaxPivotOffset), touches nothing and puts the box.
+TEST(KheperaInterfaceTest, ATurnWithABoxToFaceAShelfPivotsClearOfIt) {
+  using reactor::ActionStatus;
+  Scenario s = shelf_dock();  // shelf s1 east of the robot on (4, 2)
+  Shelf north;
+  north.id = "s2";
+  north.cell = Cell{4, 3};
+  north.capacity = 4;
+  s.shelves.push_back(north);
+  KheperaWorld world(s);
+  const auto centre = world.centre_of(Cell{4, 2});
+  world.set_pose(0, Pose{centre[0], centre[1] + 0.010, 0.0});
+  KheperaInterface wif(world, 0);
+  ASSERT_EQ(wif.execute(sym("grasp_box"), std::array{kb::Term::symbol("apples")}), ActionStatus::success);
+  ASSERT_EQ(wif.execute(sym("turn_left"), {}), ActionStatus::running);
+  std::vector<std::pair<kb::Symbol, ActionStatus>> done;
+  for (int periods = 0; done.empty() && periods < 40; ++periods) {
+    world.step();
+    wif.step();
+    done = wif.poll_status();
+  }
+  ASSERT_EQ(done.size(), 1u);
+  EXPECT_EQ(done[0].second, ActionStatus::success);
+  EXPECT_NEAR(world.theta(0), kPi / 2, kTurnTolerance);
+  EXPECT_EQ(world.robot_static_collisions(), 0u);
+  EXPECT_EQ(world.robot_robot_collisions(), 0u);
+  // It ends at most kPivotSlack (and the controller's last millimetre) past the centre towards s2,
+  // still on its field, and reaches s2.
+  EXPECT_LE(world.y(0) - centre[1], kPivotSlack + 0.001);
+  EXPECT_EQ(world.cell_of(0), (Cell{4, 2}));
+  EXPECT_EQ(wif.execute(sym("put_box"), {}), ActionStatus::success);
+  EXPECT_EQ(*world.dock().goods_at(Cell{4, 3}), std::vector<std::string>{"apples"});
+}
+
+// go() with the robot skewed 16 degrees off its heading turns it on the spot until it is within
+// kMaxSkew; only then do both wheels drive forward.
+TEST(KheperaInterfaceTest, GoTurnsASkewedRobotBackOntoItsHeadingFirst) {
+  using reactor::ActionStatus;
+  Scenario s = dock(10, 10);
+  add_robot(s, Cell{5, 5}, Heading::east);
+  KheperaWorld world(s);
+  const auto centre = world.centre_of(Cell{5, 5});
+  world.set_pose(0, Pose{centre[0], centre[1], -16.0 * kPi / 180.0});
+  KheperaInterface wif(world, 0);
+  const std::array<kb::Term, 1> fifteen{kb::Term::integer(15)};
+  ASSERT_EQ(wif.execute(sym("go"), fifteen), ActionStatus::success);
+  const WheelSpeeds spin = world.robot(0).commanded_speeds();
+  EXPECT_LT(spin.left, 0);  // anticlockwise, back towards east
+  EXPECT_EQ(spin.right, -spin.left);
+  int periods = 0;
+  while (world.robot(0).commanded_speeds() != (WheelSpeeds{15, 15}) && periods < 20) {
+    world.step();
+    ASSERT_EQ(wif.execute(sym("go"), fifteen), ActionStatus::success);
+    ++periods;
+  }
+  EXPECT_LE(periods, 5);
+  EXPECT_LE(std::abs(world.theta(0)), kMaxSkew);
+  EXPECT_NEAR(world.x(0), centre[0], 0.002);  // it turned on the spot
+}
+
 TEST(KheperaInterfaceTest, GraspAndPutReportDockStateAndCarrying) {
   using reactor::ActionStatus;
   KheperaWorld world(shelf_dock());
