@@ -97,9 +97,11 @@ inline constexpr double kMaxPivotOffset = 0.012;
 inline constexpr double kPivotSlack = 0.001;
 
 /// go(speed) with the robot's true heading more than this (10 degrees) off its heading(D) turns it on
-/// the spot towards D instead, and drives only once it is within. Line following and curves stay within
-/// a few degrees; a push or a turn cut short leaves more. Measured: a robot at 16 degrees, 4 mm from a
-/// shelf row's face, never left its field again (crowded.yaml, KHEPERA, seed 10).
+/// the spot towards D instead, and drives only once it is within. A push or a turn cut short leaves
+/// more; so do long line-seeking curves (13 cycles of right_curve(2) turn about 34 degrees), which now
+/// end in such a spin. Measured: a robot at 16 degrees, 4 mm from a shelf row's face, never left its
+/// field again (crowded.yaml, KHEPERA, seed 10). Spinning only with something close ahead left that
+/// seed's two deadlocks unresolved again, so the spin is unconditional.
 inline constexpr double kMaxSkew = 10.0 * 3.14159265358979323846 / 180.0;
 
 /// A robot counts as standing on its cell (`centred`) within 12 mm of the cell's centre on both axes:
