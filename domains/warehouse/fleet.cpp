@@ -217,7 +217,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   const auto negotiation_start = Clock::now();
   const FloorGraph graph(map);
   const std::size_t n = starts.size();
-  WorkerPool pool(options.threads);
+  WorkerPool pool(n < options.parallel_from ? 1 : options.threads);
   std::vector<RouteScratch> scratch(pool.threads());
 
   std::vector<std::unique_ptr<WarehouseAgent>> agents(n);
@@ -270,8 +270,8 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     to[i] = static_cast<CellIndex>(map.index(goals[i].x, goals[i].y));
   }
   const bool fallback_wanted = options.step_negotiation_fallback || options.step_negotiation_only;
-  const bool speculate = options.threads >= 2 && n >= options.speculate_from && fallback_wanted &&
-                         !options.step_negotiation_only;
+  const bool speculate =
+      pool.threads() >= 2 && n >= options.speculate_from && fallback_wanted && !options.step_negotiation_only;
   Fallback fallback;
   std::atomic<bool> cancel{false};
   if (speculate) {
