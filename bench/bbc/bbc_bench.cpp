@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bbc/reactive_case.h"
 #include "kb/blackboard.h"
 #include "reactor/behaviour_component.h"
 #include "reactor/pattern_library.h"
@@ -20,75 +21,22 @@ namespace {
 
 using namespace interrap;
 
-const std::vector<reactor::PrimitiveSignature>& bench_primitives() {
-  static const std::vector<reactor::PrimitiveSignature> table{{"act", 1, "the benchmark's one action"}};
-  return table;
-}
+using bench::BenchWorld;
+using bench::make_library;
 
-// A WIF whose perception is a function the benchmark sets, and whose one action succeeds.
-class BenchWorld : public reactor::WorldInterface {
- public:
-  std::span<const reactor::PrimitiveSignature> primitives() const override { return bench_primitives(); }
-  reactor::ActionStatus execute(kb::Symbol, std::span<const kb::Term>) override {
-    ++actions;
-    return reactor::ActionStatus::success;
-  }
-  void perceive(kb::FactBase& world) override { perception(world); }
-
-  std::function<void(kb::FactBase&)> perception;
-  std::uint64_t actions = 0;
-};
-
-reactor::PatternLibrary make_library(const std::string& text) {
-  reactor::PatternLibrary library;
-  kb::Diagnostics diagnostics;
-  library.add_text(text, "bench.pob", diagnostics);
-  library.check(bench_primitives(), diagnostics);
-  if (diagnostics.has_errors()) throw std::runtime_error(diagnostics.format());
-  return library;
-}
-
-// 50 reactors, reactor i: `:activation reading(i, C, 1) :exec_body ex(act(i))`. Every cycle the
-// perception rewrites all 50 reading facts (C is the cycle number), and exactly one of them has the
-// flag 1, so every activation condition must be evaluated again and one reactor runs its action.
+// 50 reactors (bench/bbc/reactive_case.h): every cycle the perception rewrites all 50 reading facts,
+// exactly one of them hot, so every activation condition is evaluated again and one reactor acts.
 void BM_BbcReactive(benchmark::State& state) {
-  const int n = static_cast<int>(state.range(0));
-  std::string text;
-  for (int i = 0; i < n; ++i) {
-    text += "(PoB r" + std::to_string(i) + " :type reactor :activation reading(" + std::to_string(i) +
-            ", C, 1) :exec_body ex(act(" + std::to_string(i) + ")))\n";
-  }
-  reactor::PatternLibrary library = make_library(text);
-  kb::Blackboard blackboard;
-  BenchWorld world;
-  const kb::Symbol reading = kb::Symbol::intern("reading");
-  std::int64_t cycle = 0;
-  world.perception = [&](kb::FactBase& wm) {
-    // Which reading was and is hot, computed once: inside the loop the compiler must assume
-    // replace_fact may change `cycle` and would divide twice per fact, timing the harness.
-    const std::int64_t was_hot = (cycle - 1) % n, is_hot = cycle % n;
-    for (int i = 0; i < n; ++i) {
-      const std::int64_t hot_before = was_hot == i ? 1 : 0;
-      const std::int64_t hot = is_hot == i ? 1 : 0;
-      const kb::Term old_fact[3]{kb::Term::integer(i), kb::Term::integer(cycle - 1),
-                                 kb::Term::integer(hot_before)};
-      const kb::Term new_fact[3]{kb::Term::integer(i), kb::Term::integer(cycle), kb::Term::integer(hot)};
-      wm.replace_fact(reading, old_fact, new_fact);
-    }
-  };
-  reactor::BehaviourComponent bbc(library, blackboard.behaviour_view(), world,
-                                  std::make_unique<reactor::StaticPrioritySelection>());
-  for (auto _ : state) {
-    ++cycle;
-    bbc.run_cycle();
-  }
-  if (world.actions + 2 < static_cast<std::uint64_t>(state.iterations())) {
+  bench::ReactiveCase reactive(static_cast<int>(state.range(0)));
+  for (auto _ : state)
+    reactive.cycle();
+  if (reactive.actions() + 2 < static_cast<std::uint64_t>(state.iterations())) {
     state.SkipWithError("a cycle did not execute its reactor");
   }
   state.SetItemsProcessed(state.iterations());
   state.counters["cycles_per_second"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-  state.counters["actions"] = static_cast<double>(world.actions);
+  state.counters["actions"] = static_cast<double>(reactive.actions());
 }
 BENCHMARK(BM_BbcReactive)->Arg(50)->ArgName("patterns");
 
