@@ -25,6 +25,36 @@ std::string ordinal(int n) {
   return std::to_string(n) + suffix;
 }
 
+// The most boxes of each kind that could ever be on a truck (its load and every load order onto it)
+// and on the shelves (the stock and every unload order), counting no order that `refused` rules out:
+// the upper bounds of the relaxations.
+struct SupplyBounds {
+  std::map<std::pair<std::string, std::string>, int> on_truck;  // (truck, goods)
+  std::map<std::string, int> on_shelves;                        // goods
+};
+
+SupplyBounds supply_bounds(const Scenario& scenario, const std::vector<std::optional<std::string>>& refused) {
+  SupplyBounds b;
+  for (const Truck& t : scenario.trucks) {
+    for (const std::string& g : t.goods)
+      ++b.on_truck[{t.id, g}];
+  }
+  for (const Shelf& s : scenario.shelves) {
+    for (const std::string& g : s.goods)
+      ++b.on_shelves[g];
+  }
+  for (std::size_t i = 0; i < scenario.orders.size(); ++i) {
+    if (refused[i]) continue;
+    const Order& o = scenario.orders[i];
+    if (o.kind == Order::Kind::load) {
+      ++b.on_truck[{o.truck, o.goods}];
+    } else {
+      ++b.on_shelves[o.goods];
+    }
+  }
+  return b;
+}
+
 }  // namespace
 
 std::vector<std::optional<std::string>> impossible_orders(const Scenario& scenario) {
@@ -52,27 +82,9 @@ std::vector<std::optional<std::string>> impossible_orders(const Scenario& scenar
     }
   }
 
-  // The most boxes of each kind that could ever be on a truck (its load and every load order onto it)
-  // and on the shelves (the stock and every unload order): the upper bounds of the relaxation.
-  std::map<std::pair<std::string, std::string>, int> on_truck;  // (truck, goods)
-  std::map<std::string, int> on_shelves;                        // goods
-  for (const Truck& t : scenario.trucks) {
-    for (const std::string& g : t.goods)
-      ++on_truck[{t.id, g}];
-  }
-  for (const Shelf& s : scenario.shelves) {
-    for (const std::string& g : s.goods)
-      ++on_shelves[g];
-  }
-  for (std::size_t i = 0; i < orders.size(); ++i) {
-    if (why[i]) continue;
-    const Order& o = orders[i];
-    if (o.kind == Order::Kind::load) {
-      ++on_truck[{o.truck, o.goods}];
-    } else {
-      ++on_shelves[o.goods];
-    }
-  }
+  SupplyBounds bounds = supply_bounds(scenario, why);
+  auto& on_truck = bounds.on_truck;
+  auto& on_shelves = bounds.on_shelves;
 
   // Unloads of a kind from a truck beyond what it could ever hold of it; loads of a kind beyond what
   // the shelves could ever hold; loads onto a truck beyond its room (capacity less its load, plus every
@@ -123,7 +135,8 @@ std::string cell_words(Cell c) {
 }
 
 // The fields of the dock that a working forklift can still reach, the crashed ones standing in the
-// way: one breadth-first search from all of them at once.
+// way: one breadth-first search from all of them at once, over a grid of the floor built here
+// (Scenario::is_floor, linear in the walls per field, would make a large dock quadratic).
 std::vector<char> reachable_fields(const Scenario& s, const FaultAftermath& a) {
   const auto index = [&](Cell c) { return static_cast<std::size_t>(c.y) * s.width + c.x; };
   std::vector<char> floor(static_cast<std::size_t>(s.width) * s.height, 0);
@@ -205,35 +218,24 @@ std::vector<std::optional<std::string>> orders_lost_to_faults(const Scenario& sc
   // Boxes gone with a crashed forklift: of a kind taken from a truck, the unloads of it from that
   // truck; taken from a shelf, the loads of it. Supply as in impossible_orders, less what was lost.
   std::map<std::pair<std::string, std::string>, int> lost;  // (truck or "", goods)
-  std::map<std::string, bool> is_truck;
-  for (const Truck& t : scenario.trucks)
-    is_truck[t.id] = true;
   for (const FaultAftermath::Crashed& c : aftermath.crashed) {
     if (!c.goods) continue;
-    ++lost[{is_truck.count(c.box_from) ? c.box_from : std::string(), *c.goods}];
+    const bool from_truck = std::any_of(scenario.trucks.begin(), scenario.trucks.end(),
+                                        [&](const Truck& t) { return t.id == c.box_from; });
+    ++lost[{from_truck ? c.box_from : std::string(), *c.goods}];
   }
   const std::vector<std::optional<std::string>> before = impossible_orders(scenario);
+  SupplyBounds bounds = supply_bounds(scenario, before);
   for (const auto& [key, n] : lost) {
     const auto& [truck, goods] = key;
     const bool unload = !truck.empty();
-    int supply = 0;
-    for (const Truck& t : scenario.trucks) {
-      if (unload && t.id == truck)
-        supply += static_cast<int>(std::count(t.goods.begin(), t.goods.end(), goods));
-    }
-    if (!unload) {
-      for (const Shelf& s : scenario.shelves)
-        supply += static_cast<int>(std::count(s.goods.begin(), s.goods.end(), goods));
-    }
+    const int supply = unload ? bounds.on_truck[key] : bounds.on_shelves[goods];
     std::vector<std::size_t> group;  // the orders that draw on that supply, released last first
     for (std::size_t i = 0; i < orders.size(); ++i) {
       const Order& o = orders[i];
       if (before[i] || o.goods != goods) continue;
-      const bool adds =
-          unload ? o.kind == Order::Kind::load && o.truck == truck : o.kind == Order::Kind::unload;
       const bool draws =
           unload ? o.kind == Order::Kind::unload && o.truck == truck : o.kind == Order::Kind::load;
-      if (adds) ++supply;
       if (draws) group.push_back(i);
     }
     int excess = static_cast<int>(group.size()) - (supply - n);

@@ -500,13 +500,10 @@ struct Simulation::Impl final : OrderOffice {
     const auto& transfers = dock->transfers();
     for (std::size_t k = 0; k < transfers.size(); ++k) {
       const Transfer& t = transfers[k];
-      if (t.grasped) {
-        for (auto& a : agents) {
-          if (a->id == t.forklift) a->box_from = t.place;
-        }
-      }
       for (auto& a : agents) {
-        if (a->id != t.forklift || a->order < 0) continue;
+        if (a->id != t.forklift) continue;
+        if (t.grasped) a->box_from = t.place;
+        if (a->order < 0) continue;
         OrderRecord& r = orders[static_cast<std::size_t>(a->order)];
         if (t.grasped && t.place == r.from && t.goods == r.goods) {
           if (auto it = reserved.find({r.from, r.goods}); it != reserved.end() && --it->second == 0)

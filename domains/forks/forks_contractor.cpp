@@ -307,21 +307,28 @@ class ForksContractorLayer final : public ForksCooperationLayer {
       waited_for_ = blocker;
       waited_since_ = now;
     }
+    const bool due = waited_for_ && now - waited_since_ >= kPresumeSeconds &&
+                     std::none_of(presumed_.begin(), presumed_.end(),
+                                  [&](const Presumed& p) { return p.name == *waited_for_; });
+    if (presumed_.empty() && !due) return;  // the usual cycle: nothing to look at
+    const std::vector<std::pair<std::string, Cell>> seen = planner_.forklifts_seen();
+    const auto seen_at = [&seen](const std::string& name) {
+      std::optional<Cell> at;
+      for (const auto& s : seen)
+        if (s.first == name) at = s.second;
+      return at;
+    };
     bool changed = std::erase_if(presumed_, [&](const Presumed& p) {
                      const auto heard = heard_from_.find(p.name);
-                     bool alive = heard != heard_from_.end() && heard->second > p.since;
-                     for (const auto& [id, c] : planner_.forklifts_seen())
-                       alive = alive || (id == p.name && !(c == p.cell));
+                     const std::optional<Cell> at = seen_at(p.name);
+                     const bool alive =
+                         (heard != heard_from_.end() && heard->second > p.since) || (at && !(*at == p.cell));
                      if (alive) social().retract_fact(p.fact);
                      return alive;
                    }) > 0;
-    if (waited_for_ && now - waited_since_ >= kPresumeSeconds &&
-        std::none_of(presumed_.begin(), presumed_.end(),
-                     [&](const Presumed& p) { return p.name == *waited_for_; })) {
+    if (due) {
       const auto heard = heard_from_.find(*waited_for_);
-      std::optional<Cell> at;
-      for (const auto& [id, c] : planner_.forklifts_seen())
-        if (id == *waited_for_) at = c;
+      std::optional<Cell> at = seen_at(*waited_for_);
       for (const Answer& a : answers_)
         if (!at && a.name == *waited_for_) at = a.cell;
       if ((heard == heard_from_.end() || heard->second < waited_since_) && at) {

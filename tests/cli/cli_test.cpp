@@ -317,7 +317,8 @@ TEST(Cli, RunSummaryIsAnAlignedTableWithTheMeanOrderTime) {
         "| wall time       | ", "| BBC cycles      | ", "over 2 done orders)",
         // The layers' counters, a row per group (docs/cli.md).
         "| paths           | reactive 0, local planning 0, cooperative planning 0 ",
-        "| deadlocks       | found 0, observed 0, unresolved 0, given up 0, probes 0, forklifts presumed crashed 0 ",
+        "| deadlocks       | found 0, observed 0, unresolved 0, given up 0, probes 0, forklifts presumed "
+        "crashed 0 ",
         "| joint plans     | made 0, carried out 0, refused 0, failed 0 ",
         "| contract net    | awards 2, bids ",
         "| planning        | plans 2, replans 0, goals failed 0, seconds "}) {
