@@ -215,15 +215,19 @@ TEST(TermOwnershipTest, CollectsOnlyOnceEnoughWasMade) {
 TEST(TermOwnershipTest, CollectingWhileOtherThreadsMakeAndHoldTerms) {
   constexpr int kThreads = 3;
   constexpr int kRounds = 200;
+  // The threads go on past kRounds until this many collections ran while they worked: a thread that
+  // ended before the first collection (a quiet machine, the collector descheduled) tested nothing.
+  constexpr int kCollectionsDuring = 20;
   collect_compounds();
   const std::size_t alive_before = interned_counts().compounds;
   std::atomic<bool> stop{false};
   std::atomic<int> wrong{0};
+  std::atomic<int> collections{0};
   std::vector<std::thread> threads;
   for (int t = 0; t < kThreads; ++t) {
-    threads.emplace_back([t, &stop, &wrong] {
+    threads.emplace_back([t, &stop, &wrong, &collections] {
       std::vector<Term> mine;
-      for (int round = 0; round < kRounds; ++round) {
+      for (int round = 0; round < kRounds || collections.load() < kCollectionsDuring; ++round) {
         mine.clear();
         for (int i = 0; i < 50; ++i) {
           mine.push_back(
@@ -241,7 +245,6 @@ TEST(TermOwnershipTest, CollectingWhileOtherThreadsMakeAndHoldTerms) {
       stop = stop || t == 0;
     });
   }
-  int collections = 0;
   while (!stop) {
     collect_compounds();
     ++collections;
@@ -250,7 +253,7 @@ TEST(TermOwnershipTest, CollectingWhileOtherThreadsMakeAndHoldTerms) {
   for (auto& th : threads)
     th.join();
   EXPECT_EQ(wrong.load(), 0);
-  EXPECT_GT(collections, 0);
+  EXPECT_GE(collections.load(), kCollectionsDuring);
   collect_compounds();
   EXPECT_EQ(interned_counts().compounds, alive_before);  // nothing of the threads' is left
 }
