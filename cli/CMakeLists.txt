@@ -5,13 +5,33 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/cli/version.h 
 add_library(interrap_cli_support STATIC render.cpp progress.cpp bench_report.cpp paired_comparison.cpp)
 target_link_libraries(interrap_cli_support PUBLIC interrap::domains PRIVATE nlohmann_json::nlohmann_json)
 
-add_executable(interrap main.cpp check_command.cpp run_command.cpp plan_command.cpp compile_command.cpp
-  bench_command.cpp tune_command.cpp mapf_command.cpp world_command.cpp agent_command.cpp
+# The command line's parse (help, version, one-line usage errors) and the mapf command, which both
+# executables run.
+add_library(interrap_cli_parse STATIC parse.cpp)
+target_link_libraries(interrap_cli_parse PUBLIC CLI11::CLI11 interrap::kb interrap::reactor)
+add_library(interrap_cli_mapf STATIC mapf_command.cpp)
+target_link_libraries(interrap_cli_mapf PUBLIC CLI11::CLI11 interrap::warehouse interrap::reactor interrap::kb
+  PRIVATE nlohmann_json::nlohmann_json)
+
+# interrap-full: every command (cli/main.cpp).
+add_executable(interrap_full main.cpp check_command.cpp run_command.cpp plan_command.cpp compile_command.cpp
+  bench_command.cpp tune_command.cpp world_command.cpp agent_command.cpp
   processes_command.cpp broker_flags.cpp)
-target_include_directories(interrap PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(interrap PRIVATE interrap_cli_support interrap::remote interrap::cooperation interrap::planner interrap::domains interrap::warehouse interrap::reactor
+set_target_properties(interrap_full PROPERTIES OUTPUT_NAME interrap-full)
+target_include_directories(interrap_full PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(interrap_full PRIVATE interrap_cli_parse interrap_cli_mapf interrap_cli_support interrap::remote
+  interrap::cooperation interrap::planner interrap::domains interrap::warehouse interrap::reactor
   interrap::kb CLI11::CLI11 nlohmann_json::nlohmann_json NLopt::nlopt yaml-cpp)
-install(TARGETS interrap RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# interrap: runs mapf itself and hands every other command to interrap-full beside it
+# (cli/mapf_main.cpp says why). --as-needed keeps the shared libraries the warehouse never calls
+# (OMPL, FCL, Box2D, mosquitto, which the toolkit's link interfaces name) out of its start.
+add_executable(interrap mapf_main.cpp)
+target_include_directories(interrap PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(interrap PRIVATE interrap_cli_parse interrap_cli_mapf)
+target_link_options(interrap PRIVATE LINKER:--as-needed -static-libstdc++ -static-libgcc)
+add_dependencies(interrap interrap_full)
+install(TARGETS interrap interrap_full RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # `interrap bench` runs the programs of bench/: every executable target declared under bench/ is one,
 # found once the whole tree is configured (bench/ comes after cli/), and its path is written into

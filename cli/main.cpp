@@ -12,11 +12,10 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "cli/parse.h"
 #include "cli/version.h"
 
 namespace {
-
-using interrap::cli::kExitUsage;
 
 const char* kOverview = R"(interrap: INTERRAP layered agents (world interface, behaviour-based, planning and
 cooperation layers over a layered knowledge base), shown on forklift robots in a loading dock.
@@ -42,40 +41,6 @@ Examples:
   interrap bench --list
 )";
 
-// What a kind of option wants, in words, from CLI11's type name.
-std::string wanted(const std::string& type) {
-  if (type == "UINT") return "a whole number from 0 to 18446744073709551615";
-  if (type == "INT") return "a whole number";
-  if (type == "FLOAT") return "a number";
-  return "a value of the kind " + type;
-}
-
-// One line for a bad command line: what is wrong, with the flag, what it wants and what it found where
-// CLI11 only says "Could not convert", and where the options are listed. No page of help: the error
-// would scroll away under it.
-std::string usage_error(const CLI::ParseError& e, CLI::App& app) {
-  CLI::App* command = &app;
-  for (CLI::App* sub : app.get_subcommands({})) {
-    if (sub->parsed()) command = sub;
-  }
-  std::string message = e.what();
-  constexpr std::string_view kConversion = "Could not convert: ";
-  if (message.starts_with(kConversion)) {
-    const std::size_t equals = message.find(" = ", kConversion.size());
-    if (equals != std::string::npos) {
-      const std::string name = message.substr(kConversion.size(), equals - kConversion.size());
-      const std::string value = message.substr(equals + 3);
-      const CLI::Option* option = command->get_option_no_throw(name);
-      const std::string type = option != nullptr ? option->get_type_name() : std::string();
-      message = name + ": expected " + (type.empty() ? std::string("another value") : wanted(type)) +
-                ", got '" + value + "'";
-    }
-  }
-  const std::string help =
-      command == &app ? "interrap --help" : "interrap " + command->get_name() + " --help";
-  return "interrap: error: " + message + " (" + help + " lists the options)";
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -97,27 +62,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> arguments(argv + 1, argv + argc);
   const bool default_job = arguments.empty();
   if (default_job) arguments.push_back("run");
-  std::reverse(arguments.begin(), arguments.end());  // CLI11 takes them last first
-  try {
-    app.parse(arguments);
-  } catch (const CLI::CallForHelp& e) {
-    // A command's --help is CLI11's page for it; interrap --help is the overview of every command.
-    for (CLI::App* command : app.get_subcommands({})) {
-      if (command->parsed()) return app.exit(e);
-    }
-    std::cout << kOverview;
-    return 0;
-  } catch (const CLI::CallForAllHelp&) {
-    std::cout << app.help("", CLI::AppFormatMode::All);
-    return 0;
-  } catch (const CLI::CallForVersion& e) {
-    std::cout << e.what() << "\n";
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << usage_error(e, app) << "\n";
-    return kExitUsage;
-  }
-
+  const int code = interrap::cli::parse_and_run(app, std::move(arguments), exit_code, kOverview);
   if (default_job) std::cerr << "(interrap --help lists every command; this was 'interrap run')\n";
-  return exit_code;
+  return code;
 }

@@ -11,36 +11,68 @@
 #include <cstring>
 #include <memory>
 #include <mutex>
+#include <new>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace interrap::kb {
 namespace {
 
+// The chunk pointers of StableArray and CountArray, null until their chunk is allocated. calloc hands
+// out pages the kernel zeroes when they are first touched, so a directory costs the pages of the
+// chunks in use (one page for the first 2 million entries), where a std::array of atomics was 512 KiB
+// written at the start of every process, three times: with the page faults, 5 ms of a 12 ms
+// `interrap mapf` run on the VM. The pointers are plain, read and written through std::atomic_ref.
+template <typename T>
+class ChunkDirectory {
+ public:
+  static constexpr std::size_t kChunks = std::size_t{1} << 16;
+  ChunkDirectory() : chunks_(static_cast<T**>(std::calloc(kChunks, sizeof(T*)))) {
+    if (chunks_ == nullptr) throw std::bad_alloc();
+  }
+  ChunkDirectory(const ChunkDirectory&) = delete;
+  ChunkDirectory& operator=(const ChunkDirectory&) = delete;
+  // Deletes the chunks allocated (those below `used`, the first chunk never allocated).
+  ~ChunkDirectory() {
+    for (std::size_t c = 0; c < used_; ++c)
+      delete[] chunks_[c];
+    std::free(chunks_);
+  }
+  T* load(std::size_t c) const { return std::atomic_ref<T*>(chunks_[c]).load(std::memory_order_acquire); }
+  T* load_relaxed(std::size_t c) const {
+    return std::atomic_ref<T*>(chunks_[c]).load(std::memory_order_relaxed);
+  }
+  // Caller holds the writer lock.
+  void store(std::size_t c, T* chunk) {
+    std::atomic_ref<T*>(chunks_[c]).store(chunk, std::memory_order_release);
+    used_ = std::max(used_, c + 1);
+  }
+
+ private:
+  T** const chunks_;
+  std::size_t used_ = 0;
+};
+
 // Append-only storage whose elements never move, so readers need no lock once they hold an index.
 // kChunkBits: 4,096 elements a chunk keeps the first allocation small; kMaxChunks: 2^16 chunks give
-// 268 million entries, far beyond what a run interns, in a 512 KiB table of chunk pointers.
+// 268 million entries, far beyond what a run interns (ChunkDirectory).
 template <typename T>
 class StableArray {
  public:
   static constexpr std::size_t kChunkBits = 12;
   static constexpr std::size_t kChunkSize = std::size_t{1} << kChunkBits;
-  static constexpr std::size_t kMaxChunks = std::size_t{1} << 16;
-
-  ~StableArray() {
-    for (auto& c : chunks_)
-      delete[] c.load(std::memory_order_relaxed);
-  }
+  static constexpr std::size_t kMaxChunks = ChunkDirectory<T>::kChunks;
 
   // Caller holds the writer lock.
   std::uint32_t push(T value) {
     const std::size_t index = size_;
     const std::size_t chunk = index >> kChunkBits;
     if (chunk >= kMaxChunks) throw std::length_error("kb intern table full");
-    T* storage = chunks_[chunk].load(std::memory_order_relaxed);
+    T* storage = chunks_.load_relaxed(chunk);
     if (storage == nullptr) {
       storage = new T[kChunkSize];
-      chunks_[chunk].store(storage, std::memory_order_release);
+      chunks_.store(chunk, storage);
     }
     storage[index & (kChunkSize - 1)] = std::move(value);
     ++size_;
@@ -49,15 +81,13 @@ class StableArray {
 
   std::size_t size() const { return size_; }
   const T& operator[](std::size_t index) const {
-    return chunks_[index >> kChunkBits].load(std::memory_order_acquire)[index & (kChunkSize - 1)];
+    return chunks_.load(index >> kChunkBits)[index & (kChunkSize - 1)];
   }
   // Caller holds the writer lock, and no reader holds `index` (a collection freed it).
-  T& slot(std::size_t index) {
-    return chunks_[index >> kChunkBits].load(std::memory_order_relaxed)[index & (kChunkSize - 1)];
-  }
+  T& slot(std::size_t index) { return chunks_.load_relaxed(index >> kChunkBits)[index & (kChunkSize - 1)]; }
 
  private:
-  std::array<std::atomic<T*>, kMaxChunks> chunks_{};
+  ChunkDirectory<T> chunks_;
   std::size_t size_ = 0;
 };
 
@@ -129,10 +159,13 @@ class IdIndex {
 template <typename T, std::size_t kBlock>
 class BlockStore {
  public:
+  static constexpr std::size_t kFirstBlock = kBlock < 1024 ? kBlock : 1024;
   T* allocate(std::size_t n) {
     if (blocks_.empty() || used_ + n > block_size_) {
       if (!blocks_.empty()) block_sizes_.push_back(block_size_);
-      block_size_ = std::max(kBlock, n);
+      // The first blocks small, then doubling to kBlock: a process that makes a few terms does not
+      // write a whole block at its start.
+      block_size_ = std::max(std::min(kBlock, blocks_.empty() ? kFirstBlock : block_size_ * 2), n);
       blocks_.push_back(std::make_unique<T[]>(block_size_));
       used_ = 0;
     }
@@ -210,25 +243,22 @@ class CountArray {
   static constexpr std::size_t kChunkBits = StableArray<int>::kChunkBits;
   static constexpr std::size_t kChunkSize = std::size_t{1} << kChunkBits;
 
-  ~CountArray() {
-    for (auto& c : chunks_)
-      delete[] c.load(std::memory_order_relaxed);
-  }
   // Caller holds the table's lock.
   void make_room(std::size_t id) {
-    auto& chunk = chunks_[id >> kChunkBits];
-    if (chunk.load(std::memory_order_relaxed) == nullptr)
-      chunk.store(new std::atomic<std::uint64_t>[kChunkSize](), std::memory_order_release);
+    if (chunks_.load_relaxed(id >> kChunkBits) == nullptr)
+      chunks_.store(id >> kChunkBits, new std::atomic<std::uint64_t>[kChunkSize]());
   }
   std::atomic<std::uint64_t>& operator[](std::size_t id) const {
-    return chunks_[id >> kChunkBits].load(std::memory_order_acquire)[id & (kChunkSize - 1)];
+    return chunks_.load(id >> kChunkBits)[id & (kChunkSize - 1)];
   }
 
  private:
-  std::array<std::atomic<std::atomic<std::uint64_t>*>, StableArray<int>::kMaxChunks> chunks_{};
+  ChunkDirectory<std::atomic<std::uint64_t>> chunks_;
 };
 
 constexpr std::uint64_t kCountMask = 0xffffffffULL;
+// The count's top bit marks a pinned term (kb::pin): never collected, its count never written again.
+constexpr std::uint64_t kPinned = 0x80000000ULL;
 
 // Hash-consed compound terms: equal functor and arguments give the same id. Each has a reference
 // count (CountArray) that Terms keep (kb/term.h); collect() frees the ones whose count is zero, and
@@ -243,8 +273,15 @@ class CompoundTable {
   // The bits of the compound term, with one reference counted for the Term the caller makes of them.
   std::uint64_t intern(Symbol functor, std::span<const Term> arguments) {
     const std::size_t h = hash(functor, arguments);
+    PinnedCache::Line& line = pinned_cache.lines[h & (PinnedCache::kLines - 1)];
+    if (line.valid && line.hash == h && same(entries_[line.bits & kCountMask], functor, arguments))
+      return line.bits;
     std::lock_guard lock(mutex_);
-    if (const std::uint32_t id = find_locked(h, functor, arguments); id != kAbsent) return adopt_locked(id);
+    if (const std::uint32_t id = find_locked(h, functor, arguments); id != kAbsent) {
+      const std::uint64_t bits = adopt_locked(id);
+      if (pinned(id)) line = PinnedCache::Line{h, bits, true};
+      return bits;
+    }
     Term* stored = nullptr;
     if (arguments.size() <= kReusedArity && !free_arguments_[arguments.size()].empty()) {
       stored = free_arguments_[arguments.size()].back();
@@ -286,15 +323,26 @@ class CompoundTable {
     if (e.arity == 0 || e.generation != static_cast<std::uint32_t>(bits >> 32)) freed_term_used();
     return e;
   }
+  // A pinned term's count is read, never written: threads that share it do not bounce its line.
   void retain(std::uint64_t bits) const {
-    const std::uint64_t old = counts_[bits & kCountMask].fetch_add(1, std::memory_order_relaxed);
+    std::atomic<std::uint64_t>& count = counts_[bits & kCountMask];
+    std::uint64_t old = count.load(std::memory_order_relaxed);
+    if ((old & kPinned) == 0) old = count.fetch_add(1, std::memory_order_relaxed);
     if ((old >> 32) != (bits >> 32)) freed_term_used();
   }
   // Release order: what this thread did with the term happens before collect() frees it.
   void release(std::uint64_t bits) const {
-    const std::uint64_t old = counts_[bits & kCountMask].fetch_sub(1, std::memory_order_release);
+    std::atomic<std::uint64_t>& count = counts_[bits & kCountMask];
+    std::uint64_t old = count.load(std::memory_order_relaxed);
+    if ((old & kPinned) == 0) old = count.fetch_sub(1, std::memory_order_release);
     if ((old >> 32) != (bits >> 32) || (old & kCountMask) == 0) freed_term_used();
   }
+  // Pins a live term and, through it, its compound arguments: never collected, counts never written.
+  void pin(std::uint64_t bits) {
+    std::lock_guard lock(mutex_);
+    pin_locked(static_cast<std::uint32_t>(bits & kCountMask));
+  }
+  bool is_pinned(std::uint64_t bits) const { return pinned(static_cast<std::uint32_t>(bits & kCountMask)); }
   // Compound terms alive (made and not collected).
   std::size_t size() {
     std::lock_guard lock(mutex_);
@@ -344,16 +392,39 @@ class CompoundTable {
   // Counts one more reference to a live id (it may be at zero, not yet collected: the caller holds
   // the lock collect() takes, so it is not freed under it). Caller holds the lock.
   std::uint64_t adopt_locked(std::uint32_t id) {
-    counts_[id].fetch_add(1, std::memory_order_relaxed);
+    if (!pinned(id)) counts_[id].fetch_add(1, std::memory_order_relaxed);
     return bits_of(id, entries_[id].generation);
   }
+  bool pinned(std::uint32_t id) const { return (counts_[id].load(std::memory_order_relaxed) & kPinned) != 0; }
+  // Caller holds the lock.
+  void pin_locked(std::uint32_t id) {
+    if (pinned(id)) return;
+    counts_[id].fetch_or(kPinned, std::memory_order_relaxed);
+    const CompoundEntry& e = entries_[id];
+    for (std::uint32_t i = 0; i < e.arity; ++i) {
+      if (e.arguments[i].is_compound())
+        pin_locked(static_cast<std::uint32_t>(e.arguments[i].bits() & kCountMask));
+    }
+  }
+  static bool same(const CompoundEntry& e, Symbol functor, std::span<const Term> arguments) {
+    return e.functor == functor && e.arity == arguments.size() &&
+           std::equal(arguments.begin(), arguments.end(), e.arguments);
+  }
+  // Each thread's last pinned terms by hash, found again without the lock: a pinned term's entry never
+  // changes, so reading it needs none. Constant-initialised, so a thread pays nothing to have it.
+  struct PinnedCache {
+    static constexpr std::size_t kLines = 64;
+    struct Line {
+      std::size_t hash;
+      std::uint64_t bits;
+      bool valid;
+    };
+    Line lines[kLines];
+  };
+  static thread_local PinnedCache pinned_cache;
   // Caller holds the lock.
   std::uint32_t find_locked(std::size_t h, Symbol functor, std::span<const Term> arguments) const {
-    return index_.find(h, [&](std::uint32_t id) {
-      const CompoundEntry& e = entries_[id];
-      return e.functor == functor && e.arity == arguments.size() &&
-             std::equal(arguments.begin(), arguments.end(), e.arguments);
-    });
+    return index_.find(h, [&](std::uint32_t id) { return same(entries_[id], functor, arguments); });
   }
   std::uint32_t count(std::uint32_t id) const {
     return static_cast<std::uint32_t>(counts_[id].load(std::memory_order_acquire) & kCountMask);
@@ -375,6 +446,8 @@ TextTable& texts() {
   static TextTable* table = new TextTable;  // never destroyed: terms may outlive static destructors
   return *table;
 }
+
+thread_local CompoundTable::PinnedCache CompoundTable::pinned_cache{};
 
 CompoundTable& compounds() {
   static CompoundTable* table = new CompoundTable;
@@ -491,6 +564,14 @@ void release_compound(std::uint64_t bits) noexcept {
   compounds().release(bits);
 }
 }  // namespace detail
+
+void pin(const Term& term) {
+  if (term.is_compound()) compounds().pin(term.bits());
+}
+
+bool is_pinned(const Term& term) {
+  return term.is_compound() && compounds().is_pinned(term.bits());
+}
 
 CollectionStats collect_compounds() {
   return compounds().collect();

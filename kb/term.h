@@ -179,6 +179,16 @@ std::vector<Term> interned_compounds(std::size_t from);
 /// names and strings a long run keeps making (texts live as long as the process).
 std::vector<std::string_view> interned_texts(std::size_t from);
 
+/// Pins a compound term for the life of the process: collect_compounds never frees it (nor the compound
+/// terms in it), and copying or dropping a Term of it no longer writes its count. For the terms many
+/// threads use every cycle, a vocabulary the agents share (docs/knowledge-base.md, "Terms threads
+/// share"): unpinned, the count's cache line moves between the cores at every copy; pinned, it stays in
+/// every core's cache, and making the term again (Term::compound) finds it without the table's lock.
+/// Nothing for other kinds of term, which are not counted.
+void pin(const Term& term);
+/// Whether `term` is a pinned compound term.
+bool is_pinned(const Term& term);
+
 /// What collect_compounds did.
 struct CollectionStats {
   bool ran = false;

@@ -21,12 +21,14 @@ void relax() {
 
 // kWorkerSpin: how long a worker waits awake for the next phase before it sleeps; kCallerSpin: how
 // long the caller waits awake for the workers on their last blocks (a block is some microseconds).
-// The phases of one time step come some microseconds apart, and a worker asleep joins a phase some
-// tens of microseconds late (the wake-up on a VM) without holding the caller up. On a loaded machine
-// spinning costs more: a worker that spun away its share is preempted sooner, and one preempted on a
-// block holds the caller up for a scheduling period (at 200 agents a spin of 20 us made two threads
-// 16 - 45 % slower than one, against 0 - 4 % with the barrier pool before).
-constexpr auto kWorkerSpin = std::chrono::microseconds(5);
+// The phases of a time step come some microseconds apart (the caller's own serial work between them),
+// and a worker asleep joins a phase some tens of microseconds late (the wake-up on a VM), by when the
+// caller has taken most blocks itself: with a 5 us spin the workers of a 100-agent warehouse run slept
+// before nearly every step, and a second thread made its execution 15 - 40 % slower. 50 us covers the
+// gaps of the fleets measured (bench/mapf/README.md). On a loaded machine spinning costs more: a worker
+// that spun away its share is preempted sooner, and one preempted on a block holds the caller up for a
+// scheduling period (at 200 agents a spin of 20 us made two threads 16 - 45 % slower than one there).
+constexpr auto kWorkerSpin = std::chrono::microseconds(50);
 constexpr auto kCallerSpin = std::chrono::microseconds(20);
 
 // Spins until `done()` or `spin` has passed; true when done.

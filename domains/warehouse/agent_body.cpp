@@ -46,6 +46,10 @@ DriveVocabulary::DriveVocabulary() {
   for (std::size_t k = 0; k < kDirectionNames.size(); ++k) {
     direction[k] = kb::Term::symbol(kDirectionNames[k]);
     move_to[k] = kb::Term::compound("move_to", {direction[k]});
+    drive[k] = kb::Term::compound("drive", {direction[k]});
+    // Every agent's BBC copies these every cycle, on every worker thread.
+    kb::pin(move_to[k]);
+    kb::pin(drive[k]);
   }
 }
 

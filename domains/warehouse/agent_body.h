@@ -21,11 +21,13 @@
 
 namespace interrap::warehouse {
 
-/// The terms the agents exchange with their BBCs, made once before any thread starts.
+/// The terms the agents exchange with their BBCs, made once before any thread starts and pinned
+/// (kb::pin): the agents on different threads share them every cycle.
 struct DriveVocabulary {
   DriveVocabulary();
   std::array<kb::Term, 5> direction;  ///< north, east, south, west, stay
   std::array<kb::Term, 5> move_to;    ///< move_to(direction)
+  std::array<kb::Term, 5> drive;      ///< drive(direction): the calls the BBC makes of its pattern
 };
 
 /// The agent's WIF: its drive. `move(D)` commands one step; the world carries it out at the end of the

@@ -217,7 +217,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   const auto negotiation_start = Clock::now();
   const FloorGraph graph(map);
   const std::size_t n = starts.size();
-  WorkerPool pool(n < options.parallel_from ? 1 : options.threads);
+  WorkerPool pool(options.threads);
   std::vector<RouteScratch> scratch(pool.threads());
 
   std::vector<std::unique_ptr<WarehouseAgent>> agents(n);
@@ -242,9 +242,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   std::uint16_t longest = 0;
   for (const auto& agent : agents)
     longest = std::max(longest, agent->distance());
-  // On the calling thread: the tables come from its heap, which keeps them for the next run of the
-  // process. A worker's heap gave them back to the system, and every run paid for zeroed pages again
-  // (at 100 agents, two threads, half the process's CPU in the benchmark).
+  // Room only: the tables' pages are mapped when a reservation or a search first touches them.
   for (RouteScratch& s : scratch)
     s.prepare(graph, 2u * longest + 64u);
 

@@ -50,15 +50,8 @@ inline constexpr std::uint64_t kDefaultPlanningBudget = 4'000;
 /// plan.
 inline constexpr std::size_t kSpeculativeFleet = 300;
 
-/// kParallelFleet: a one-shot fleet of fewer agents runs on the calling thread alone, whatever
-/// `threads` says. Measured on the 2-core EPYC VM with the machine quiet (bench/mapf/README.md): at 100
-/// and 200 agents a run takes 35 - 65 ms, prioritised planning converges in a few rounds of a handful
-/// of replans each, and a second thread made 7 of 10 scenario runs slower (up to 1.6 x), none faster by
-/// more than 5 %. The result is the same either way.
-inline constexpr std::size_t kParallelFleet = 300;
-
 struct FleetOptions {
-  unsigned threads = 1;  ///< worker threads, counting the caller (one below kParallelFleet agents)
+  unsigned threads = 1;  ///< worker threads, counting the caller
   int max_restarts = kDefaultMaxRestarts;  ///< restarts of prioritised planning before the fallback
   /// States expanded per agent, summed over the fleet and the restarts, before the fallback.
   std::uint64_t planning_budget = kDefaultPlanningBudget;
@@ -70,8 +63,6 @@ struct FleetOptions {
   /// Fleets of this many agents or more start the fallback beside prioritised planning when they have
   /// two threads or more (kSpeculativeFleet). Timing only: the result is the same.
   std::size_t speculate_from = kSpeculativeFleet;
-  /// Fleets of fewer agents run on the calling thread alone (kParallelFleet). Timing only.
-  std::size_t parallel_from = kParallelFleet;
 };
 
 /// What the agents did, for the summary.

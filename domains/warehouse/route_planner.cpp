@@ -4,10 +4,11 @@
 #include <cassert>
 #include <cstdint>
 
-#include <sys/mman.h>
-#include <cstdio>
-#include <cstdlib>
+#include <cstring>
 #include <limits>
+#include <new>
+
+#include <sys/mman.h>
 
 namespace interrap::warehouse {
 
@@ -88,8 +89,7 @@ void RouteScratch::begin(const FloorGraph& graph) {
   if (cells_ != graph.cells) {
     cells_ = graph.cells;
     rows_ = 0;
-    reserved_stamp_.clear();
-    moves_out_.clear();
+    reserved_.clear();
     closed_.clear();
     parked_stamp_.assign(cells_, 0);
     parked_from_.assign(cells_, 0);
@@ -98,43 +98,66 @@ void RouteScratch::begin(const FloorGraph& graph) {
     stamp_ = 0;
     search_ = 0;
   }
-  ++stamp_;
+  if (++stamp_ == kStamps) {
+    reserved_.zero();
+    stamp_ = 1;
+  }
   horizon_ = 0;
 }
 
-namespace {
-
-// Asks for transparent huge pages over the whole 2 MiB pages inside a vector's storage.
 template <typename T>
-void advise_huge_pages(std::vector<T>& v) {
-  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
-  const std::uintptr_t end = begin + v.capacity() * sizeof(T);
-  const std::uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1);
-  const std::uintptr_t last = end & ~(kHuge - 1);
-  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+void ZeroTable<T>::reserve(std::size_t n) {
+  if (n <= capacity_) return;
+  // Whole 2 MiB pages, so that the kernel can back the table with huge pages: a page fault per 4 KiB
+  // was a third of a 100-agent run on a VM.
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  const std::size_t bytes = (n * sizeof(T) + kHuge - 1) / kHuge * kHuge;
+  void* mapped =
+      mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+  if (mapped == MAP_FAILED) throw std::bad_alloc();
+  madvise(mapped, bytes, MADV_HUGEPAGE);
+  T* data = static_cast<T*>(mapped);
+  if (size_ != 0) std::memcpy(data, data_, size_ * sizeof(T));
+  const std::size_t size = size_;
+  unmap();
+  data_ = data;
+  size_ = size;
+  capacity_ = bytes / sizeof(T);
 }
 
-}  // namespace
+template <typename T>
+void ZeroTable<T>::grow(std::size_t n) {
+  if (n <= size_) return;
+  if (n > capacity_) reserve(std::max(n, capacity_ + capacity_ / 2));
+  size_ = n;
+}
+
+template <typename T>
+void ZeroTable<T>::zero() {
+  if (data_ != nullptr) madvise(data_, capacity_ * sizeof(T), MADV_DONTNEED);
+}
+
+template <typename T>
+void ZeroTable<T>::unmap() {
+  if (data_ != nullptr) munmap(data_, capacity_ * sizeof(T));
+  data_ = nullptr;
+  capacity_ = 0;
+}
+
+template class ZeroTable<std::uint16_t>;
+template class ZeroTable<std::uint32_t>;
 
 void RouteScratch::prepare(const FloorGraph& graph, std::uint32_t rows) {
   begin(graph);
   const std::size_t entries = static_cast<std::size_t>(rows) * cells_;
-  if (reserved_stamp_.capacity() < entries) {
-    reserved_stamp_.reserve(entries);
-    moves_out_.reserve(entries);
-    closed_.reserve(entries + cells_);
-    advise_huge_pages(reserved_stamp_);
-    advise_huge_pages(moves_out_);
-    advise_huge_pages(closed_);
-  }
+  reserved_.reserve(entries);
+  closed_.reserve(entries + cells_);
 }
 
 void RouteScratch::grow_rows(std::uint32_t rows) {
   if (rows <= rows_) return;
   rows = std::max(rows, rows_ + rows_ / 2);
-  reserved_stamp_.resize(static_cast<std::size_t>(rows) * cells_, 0);
-  moves_out_.resize(static_cast<std::size_t>(rows) * cells_, 0);
+  reserved_.grow(static_cast<std::size_t>(rows) * cells_);
   rows_ = rows;
 }
 
@@ -145,14 +168,10 @@ void RouteScratch::reserve(std::span<const CellIndex> route) {
   for (std::uint32_t t = 0; t <= last; ++t) {
     const CellIndex c = route[t];
     const std::size_t at = static_cast<std::size_t>(t) * cells_ + c;
-    if (reserved_stamp_[at] != stamp_) {
-      reserved_stamp_[at] = stamp_;
-      moves_out_[at] = 0;
-    }
+    if ((reserved_[at] >> 4) != stamp_) reserved_[at] = stamp_ << 4;
     if (t < last && route[t + 1] != c) {
       // Moves are between 4-neighbours: the PBC plans no other.
-      const int k = direction_of_move(c, route[t + 1]);
-      moves_out_[at] |= static_cast<std::uint8_t>(1u << k);
+      reserved_[at] |= 1u << direction_of_move(c, route[t + 1]);
     }
     if (visit_stamp_[c] != stamp_) {
       visit_stamp_[c] = stamp_;
@@ -170,7 +189,7 @@ void RouteScratch::reserve(std::span<const CellIndex> route) {
 }
 
 __attribute__((always_inline)) inline bool RouteScratch::occupied(std::uint32_t t, CellIndex c) const {
-  if (t < horizon_ && reserved_stamp_[static_cast<std::size_t>(t) * cells_ + c] == stamp_) return true;
+  if (t < horizon_ && (reserved_[static_cast<std::size_t>(t) * cells_ + c] >> 4) == stamp_) return true;
   return parked_stamp_[c] == stamp_ && t >= parked_from_[c];
 }
 
@@ -180,13 +199,13 @@ Route RouteScratch::plan(const FloorGraph& graph, CellIndex start, CellIndex goa
   if (distances[start] == kUnreachable) return {};
   if (occupied(0, start)) return {};
   if (++search_ == 0) {
-    std::fill(closed_.begin(), closed_.end(), 0);
+    closed_.zero();
     search_ = 1;
   }
   // From horizon_ on nothing moves any more: states later than that differ only in time, so they
   // share the row horizon_ of the closed table and the search is finite.
   const std::size_t closed_size = static_cast<std::size_t>(horizon_ + 1) * cells_;
-  if (closed_.size() < closed_size) closed_.resize(closed_size, 0);
+  closed_.grow(closed_size);
   const bool goal_visited = visit_stamp_[goal] == stamp_;
   const std::uint32_t must_arrive_after = goal_visited ? last_visit_[goal] : 0;
   // A route needs at most the time the last reservation ends plus a walk over every cell.
@@ -235,9 +254,10 @@ Route RouteScratch::plan(const FloorGraph& graph, CellIndex start, CellIndex goa
       if (occupied(next, to)) continue;
       if (k < kDirections && swaps_possible) {
         const std::size_t there = static_cast<std::size_t>(node.time) * cells_ + to;
-        if (reserved_stamp_[there] == stamp_ && (moves_out_[there] & (1u << ((k + 2) % 4))) != 0) continue;
+        const std::uint32_t word = reserved_[there];
+        if ((word >> 4) == stamp_ && (word & (1u << ((k + 2) % 4))) != 0) continue;
       }
-      std::uint32_t& closed = closed_[static_cast<std::size_t>(row) * cells_ + to];
+      std::uint16_t& closed = closed_[static_cast<std::size_t>(row) * cells_ + to];
       if (closed == search_) continue;
       closed = search_;
       push(to, next, id);

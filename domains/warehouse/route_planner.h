@@ -6,8 +6,10 @@
 // thread lends to one agent at a time and that keeps its buffers between searches: no allocation per
 // search once warm.
 
+#include <cstddef>
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "warehouse/movingai.h"
@@ -59,14 +61,57 @@ std::vector<CellIndex> largest_region(const FloorGraph& graph);
 /// thousand; 2 million bounds one failed search at about 100 ms.
 inline constexpr std::size_t kMaxExpansions = 200'000;
 
+/// A table of `T` that reads zero until written and grows without writing: its storage is an anonymous
+/// mapping, whose pages the kernel hands out zeroed when they are first touched (in huge pages where it
+/// has them), so a table costs the pages a search touches, not its size. Moves, never copies.
+template <typename T>
+class ZeroTable {
+ public:
+  ZeroTable() = default;
+  ZeroTable(ZeroTable&& other) noexcept { swap(other); }
+  ZeroTable& operator=(ZeroTable&& other) noexcept {
+    swap(other);
+    return *this;
+  }
+  ZeroTable(const ZeroTable&) = delete;
+  ZeroTable& operator=(const ZeroTable&) = delete;
+  ~ZeroTable() { unmap(); }
+
+  std::size_t size() const { return size_; }
+  T& operator[](std::size_t i) { return data_[i]; }
+  const T& operator[](std::size_t i) const { return data_[i]; }
+  /// At least `n` entries; the new ones read zero. Maps a larger table (and copies) only past the room
+  /// reserved.
+  void grow(std::size_t n);
+  /// Room for `n` entries without mapping again.
+  void reserve(std::size_t n);
+  /// Every entry reads zero again; the pages go back to the kernel.
+  void zero();
+  /// No entries, no mapping.
+  void clear() {
+    unmap();
+    size_ = 0;
+  }
+
+ private:
+  void swap(ZeroTable& other) noexcept {
+    std::swap(data_, other.data_);
+    std::swap(size_, other.size_);
+    std::swap(capacity_, other.capacity_);
+  }
+  void unmap();
+  T* data_ = nullptr;
+  std::size_t size_ = 0;
+  std::size_t capacity_ = 0;
+};
+
 /// Reservations of higher-priority routes, and the search's own buffers.
 class RouteScratch {
  public:
   /// Forgets every reservation (O(1): stamps).
   void begin(const FloorGraph& graph);
-  /// Sets the tables up for routes of up to `rows` time steps at once, in huge pages where the kernel
-  /// has them: growing them a row at a time costs a page fault per 4 KiB, which on a VM was a third of
-  /// a 100-agent run.
+  /// Reserves room in the tables for routes of up to `rows` time steps (ZeroTable: the pages are
+  /// touched only when a reservation or a search reaches them).
   void prepare(const FloorGraph& graph, std::uint32_t rows);
   /// Reserves `route` of a higher-priority agent: its cells in time, its moves (for swaps), and its last
   /// cell from its arrival on for ever.
@@ -87,18 +132,20 @@ class RouteScratch {
   bool occupied(std::uint32_t t, CellIndex c) const;
   void grow_rows(std::uint32_t rows);
 
+  static constexpr std::uint32_t kStamps = 1u << 28;  ///< reservation generations a word holds
   std::uint32_t cells_ = 0;
-  std::uint32_t rows_ = 0;                     ///< rows of the time tables
-  std::uint32_t horizon_ = 0;                  ///< the last time any reservation names, plus one
-  std::uint32_t stamp_ = 0;                    ///< the current reservation generation
-  std::uint32_t search_ = 0;                   ///< the current search generation
-  std::vector<std::uint32_t> reserved_stamp_;  ///< [t * cells + c]
-  std::vector<std::uint8_t> moves_out_;        ///< directions moved out of c at t by reserved routes
-  std::vector<std::uint32_t> parked_stamp_;    ///< [c]: a reserved route ends at c ...
-  std::vector<std::uint32_t> parked_from_;     ///< ... and stays there from this time on
-  std::vector<std::uint32_t> last_visit_;      ///< [c]: last reserved time at c (valid with visit_stamp_)
+  std::uint32_t rows_ = 0;     ///< rows of the time tables
+  std::uint32_t horizon_ = 0;  ///< the last time any reservation names, plus one
+  std::uint32_t stamp_ = 0;    ///< the current reservation generation, below kStamps
+  std::uint16_t search_ = 0;   ///< the current search generation
+  /// [t * cells + c]: stamp_ << 4 when a reserved route is at c at t, or'ed with the directions (bit k
+  /// for direction k) it moves out of c to at t + 1. One word where a stamp and a byte of moves were.
+  ZeroTable<std::uint32_t> reserved_;
+  std::vector<std::uint32_t> parked_stamp_;  ///< [c]: a reserved route ends at c ...
+  std::vector<std::uint32_t> parked_from_;   ///< ... and stays there from this time on
+  std::vector<std::uint32_t> last_visit_;    ///< [c]: last reserved time at c (valid with visit_stamp_)
   std::vector<std::uint32_t> visit_stamp_;
-  std::vector<std::uint32_t> closed_;  ///< [t * cells + c]: search_ when generated
+  ZeroTable<std::uint16_t> closed_;  ///< [t * cells + c]: search_ when generated
   std::vector<std::vector<std::uint32_t>> buckets_;
   std::vector<Node> nodes_;
   std::size_t expansions_ = 0;

@@ -73,11 +73,8 @@ Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, con
   Validation v;
   const std::size_t n = std::min(starts.size(), goals.size());
   v.lower_bounds.assign(n, -1);
-  // One search a goal, each writing its own slot (on `threads` workers); the sums after, in order. A
-  // search is about 15 us: below kParallelSearches goals starting a thread and joining it again costs
-  // more than it saves on a loaded machine.
-  constexpr std::size_t kParallelSearches = 256;
-  reactor::WorkerPool pool(n >= kParallelSearches ? threads : 1);
+  // One search a goal, each writing its own slot (on `threads` workers); the sums after, in order.
+  reactor::WorkerPool pool(threads);
   pool.run(
       n,
       [&](std::size_t i, unsigned) {

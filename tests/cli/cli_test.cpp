@@ -80,6 +80,26 @@ TEST(Cli, VersionPrintsTheProjectVersion) {
   EXPECT_EQ(r.out.rfind("interrap 0.", 0), 0u) << r.out;
 }
 
+// interrap runs mapf itself and hands every other command to interrap-full beside it (cli/mapf_main.cpp).
+// Copied alone into a directory, it still runs mapf, and says what is missing for the rest.
+TEST(Cli, InterrapAloneRunsMapfAndNamesTheMissingInterrapFull) {
+  const std::string dir = temp_path("alone");
+  ASSERT_EQ(run_cli("mkdir -p " + dir + " && cp " + std::string(INTERRAP_CLI) + " " + dir + "/interrap", true)
+                .exit_code,
+            0);
+  CliRun mapf = run_cli(dir + "/interrap mapf --help", true);
+  EXPECT_EQ(mapf.exit_code, 0) << mapf.err;
+  EXPECT_NE(mapf.out.find("Usage: interrap mapf"), std::string::npos) << mapf.out;
+  CliRun run = run_cli(dir + "/interrap --version", true);
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(
+      run.err.find("interrap: error: cannot start " + dir + "/interrap-full: No such file or directory"),
+      std::string::npos)
+      << run.err;
+  EXPECT_EQ(run.out, "");
+  run_cli("rm -rf " + dir, true);
+}
+
 TEST(Cli, NoArgumentsRunsTheBuiltInDock) {
   CliRun r = run_cli("");
   EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 1) << r.exit_code;  // 1: some order not done

@@ -258,5 +258,60 @@ TEST(TermOwnershipTest, CollectingWhileOtherThreadsMakeAndHoldTerms) {
   EXPECT_EQ(interned_counts().compounds, alive_before);  // nothing of the threads' is left
 }
 
+TEST(TermOwnershipTest, APinnedTermAndTheTermsInItOutliveEveryHolder) {
+  collect_compounds();
+  const InternedCounts before = interned_counts();
+  const Symbol functor = Symbol::intern("ownership_pinned");
+  const std::vector<Term> args{Term::compound("ownership_pinned_inner", {Term::integer(3)})};
+  {
+    const Term t = Term::compound(functor, args);
+    EXPECT_FALSE(is_pinned(t));
+    pin(t);
+    EXPECT_TRUE(is_pinned(t));
+    EXPECT_TRUE(is_pinned(t.arguments()[0]));  // pinned through it
+  }
+  EXPECT_FALSE(is_pinned(Term::integer(3)));  // other kinds are not counted, so never pinned
+  EXPECT_EQ(collect_compounds().freed, 0u);
+  EXPECT_EQ(interned_counts().compounds, before.compounds + 2);
+  // Made again, it is the same term, and it still prints as it did.
+  const Term again = Term::compound(functor, args);
+  EXPECT_EQ(again, Term::find_compound(functor, args));
+  EXPECT_EQ(to_string(again), "ownership_pinned(ownership_pinned_inner(3))");
+  // A term that contains a pinned one is not pinned, and goes with its last holder.
+  { const Term outer = Term::compound("ownership_pinned_outer", {again}); }
+  EXPECT_EQ(collect_compounds().freed, 1u);
+  EXPECT_EQ(to_string(again.arguments()[0]), "ownership_pinned_inner(3)");
+}
+
+TEST(TermOwnershipTest, ThreadsMakingAndCopyingAPinnedTermAllGetIt) {
+  const Term shared = Term::compound("ownership_pinned_shared", {Term::symbol("north")});
+  pin(shared);
+  constexpr int kThreads = 3;
+  std::atomic<int> wrong{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&wrong] {
+      std::vector<Term> copies;
+      for (int i = 0; i < 20000; ++i) {
+        // Made again (found in the thread's cache of pinned terms after the first time), copied, dropped.
+        const Term made = Term::compound("ownership_pinned_shared", {Term::symbol("north")});
+        copies.push_back(made);
+        if (copies.size() > 8) copies.erase(copies.begin());
+        if (made.arguments()[0] != Term::symbol("north") || !is_pinned(made)) ++wrong;
+        // Other terms with the same functor are made and counted as ever.
+        const Term other = Term::compound("ownership_pinned_shared", {Term::integer(i)});
+        if (is_pinned(other) || other.arguments()[0].as_integer() != i) ++wrong;
+      }
+    });
+  }
+  for (int c = 0; c < 20; ++c)
+    collect_compounds();
+  for (auto& th : threads)
+    th.join();
+  EXPECT_EQ(wrong.load(), 0);
+  collect_compounds();
+  EXPECT_EQ(Term::compound("ownership_pinned_shared", {Term::symbol("north")}), shared);
+}
+
 }  // namespace
 }  // namespace interrap::kb

@@ -104,7 +104,6 @@ TEST_P(WarehouseFleet, AllAtGoalsNoConflictsSocWithinOneAndAHalfTimesTheBound) {
   const Instance instance = load(kMap, scen_path(scen), agents);
   FleetOptions options;
   options.threads = 2;
-  options.parallel_from = 0;  // on two threads at any size
   const FleetRun run = run_one_shot(instance.map, instance.starts, instance.goals, options);
   ASSERT_TRUE(run.solved) << run.failure;
   const Validation v = validate(instance.map, instance.starts, instance.goals, run.plan);
@@ -135,7 +134,6 @@ TEST_P(SeededWarehouseFleet, AllAtGoalsNoConflictsSocWithinOneAndAHalfTimesTheBo
   if (!fleet) GTEST_SKIP() << "no movingai data at " << kWarehouseDir;
   FleetOptions options;
   options.threads = 2;
-  options.parallel_from = 0;  // on two threads at any size
   const FleetRun run = run_one_shot(fleet->map, fleet->starts, fleet->goals, options);
   ASSERT_TRUE(run.solved) << run.failure;
   const Validation v = validate(fleet->map, fleet->starts, fleet->goals, run.plan);
@@ -163,7 +161,6 @@ TEST(WarehouseFleetThousand, ThousandSeededAgentsFinishWithZeroConflicts) {
     ASSERT_EQ(fleet->starts.size(), 1000u);
     FleetOptions options;
     options.threads = 2;
-    options.parallel_from = 0;  // on two threads at any size
     const FleetRun run = run_one_shot(fleet->map, fleet->starts, fleet->goals, options);
     ASSERT_TRUE(run.solved) << "seed " << seed << ": " << run.failure;
     EXPECT_TRUE(run.statistics.fallback);
@@ -182,7 +179,6 @@ TEST(WarehouseFleetThreads, TwoThreadsGiveTheSamePlanAndCountsAsOne) {
   FleetOptions one;
   FleetOptions two;
   two.threads = 2;
-  two.parallel_from = 0;  // on two threads at any size
   const FleetRun a = run_one_shot(instance.map, instance.starts, instance.goals, one);
   const FleetRun b = run_one_shot(instance.map, instance.starts, instance.goals, two);
   ASSERT_TRUE(a.solved) << a.failure;

@@ -31,7 +31,6 @@ TEST(MapfThreads, StepNegotiationGivesTheSamePlanOnTwoThreadsAsOnOne) {
   one.step_negotiation_only = true;
   FleetOptions two = one;
   two.threads = 2;
-  two.parallel_from = 0;  // on two threads at any size
   const FleetRun a = run_one_shot(*map, starts, goals, one);
   const FleetRun b = run_one_shot(*map, starts, goals, two);
   ASSERT_TRUE(a.solved) << a.failure;
@@ -55,7 +54,6 @@ TEST(MapfThreads, PlanningBudgetAndFallbackAreTheSameOnTwoThreadsAsOnOne) {
   one.planning_budget = 500;
   FleetOptions two = one;
   two.threads = 2;
-  two.parallel_from = 0;  // on two threads at any size
   const FleetRun a = run_one_shot(fleet->map, fleet->starts, fleet->goals, one);
   const FleetRun b = run_one_shot(fleet->map, fleet->starts, fleet->goals, two);
   ASSERT_TRUE(a.solved) << a.failure;
@@ -79,7 +77,6 @@ TEST(MapfThreads, CancelledSpeculativeFallbackLeavesTheOneThreadResult) {
   one.speculate_from = 50;
   FleetOptions two = one;
   two.threads = 2;
-  two.parallel_from = 0;  // on two threads at any size
   const FleetRun a = run_one_shot(fleet->map, fleet->starts, fleet->goals, one);
   const FleetRun b = run_one_shot(fleet->map, fleet->starts, fleet->goals, two);
   ASSERT_TRUE(a.solved) << a.failure;
@@ -101,7 +98,6 @@ TEST(MapfThreads, SpeculativeFallbackGivesTheOneThreadPlan) {
   FleetOptions one;
   FleetOptions two = one;
   two.threads = 2;
-  two.parallel_from = 0;  // on two threads at any size
   const FleetRun a = run_one_shot(fleet->map, fleet->starts, fleet->goals, one);
   const FleetRun b = run_one_shot(fleet->map, fleet->starts, fleet->goals, two);
   ASSERT_TRUE(a.solved) << a.failure;

@@ -221,7 +221,6 @@ TEST(StepNegotiation, HundredAgentsOnTheWarehouseByTheSwapAndByTheConfigurationS
 
   FleetOptions options;
   options.threads = 2;
-  options.parallel_from = 0;  // on two threads at any size
   options.step_negotiation_only = true;
   const FleetRun run = run_one_shot(*map, starts, goals, options);
   ASSERT_TRUE(run.solved) << run.failure;
