@@ -12,7 +12,8 @@ std::string location_name(Cell c) {
 }
 
 std::string forks_problem(const Scenario& scenario, const ForksQuery& query) {
-  std::set<std::string> goods{query.goods};
+  std::set<std::string> goods;
+  if (!query.goods.empty()) goods.insert(query.goods);
   if (query.carrying) goods.insert(*query.carrying);
   std::vector<std::pair<std::string, std::string>> stock = query.stock;
   if (stock.empty()) {
@@ -32,6 +33,7 @@ std::string forks_problem(const Scenario& scenario, const ForksQuery& query) {
 
   // The fields serving each place: its walkable neighbours.
   std::set<std::string> locations{location_name(query.position)};
+  if (query.park) locations.insert(location_name(*query.park));
   std::vector<std::pair<std::string, std::string>> serves;
   auto add_place = [&](const std::string& id, Cell c) {
     const auto held = [&](Cell n) {
@@ -57,10 +59,12 @@ std::string forks_problem(const Scenario& scenario, const ForksQuery& query) {
   std::string out = "; Written by interrap's PBC for forklift " + query.forklift + ".\n";
   out += "(define (problem " + query.problem + ")\n  (:domain forks)\n  (:objects\n    " + query.forklift +
          " - forklift\n";
-  out += "   ";
-  for (const auto& g : goods)
-    out += " " + g;
-  out += " - goods\n";
+  if (!goods.empty()) {
+    out += "   ";
+    for (const auto& g : goods)
+      out += " " + g;
+    out += " - goods\n";
+  }
   if (!scenario.shelves.empty()) {
     out += "   ";
     for (const Shelf& s : scenario.shelves)
@@ -77,8 +81,10 @@ std::string forks_problem(const Scenario& scenario, const ForksQuery& query) {
   for (const auto& l : locations)
     out += " " + l;
   out += " - location\n  )\n";
-  out += "  (:htn\n    :parameters ()\n    :ordered-subtasks (and (t1 (treat_order " + query.forklift + " " +
-         query.goods + " " + query.from + " " + query.to + "))))\n";
+  const std::string task =
+      query.park ? "park " + query.forklift + " " + location_name(*query.park)
+                 : "treat_order " + query.forklift + " " + query.goods + " " + query.from + " " + query.to;
+  out += "  (:htn\n    :parameters ()\n    :ordered-subtasks (and (t1 (" + task + "))))\n";
   out += "  (:init\n    (at " + query.forklift + " " + location_name(query.position) + ")\n";
   if (query.carrying) {
     out += "    (carrying " + query.forklift + " " + *query.carrying + ")\n";
@@ -95,7 +101,7 @@ std::string forks_problem(const Scenario& scenario, const ForksQuery& query) {
       if (static_cast<int>(s.goods.size()) < s.capacity) room.insert(s.id);
     }
   }
-  room.insert(query.to);
+  if (!query.to.empty()) room.insert(query.to);
   for (const auto& p : room)
     out += "    (room " + p + ")\n";
   out += "  )\n)\n";
@@ -213,15 +219,23 @@ std::optional<Cell> parse_location(std::string_view name) {
 
 std::optional<ForksQuery> forks_query(const kb::FactBase& world, const std::string& forklift,
                                       const kb::Term& goal) {
-  if (!goal.is_compound() || goal.functor().name() != "treat_order" || goal.arity() != 4) return std::nullopt;
+  if (!goal.is_compound()) return std::nullopt;
+  const bool order = goal.functor().name() == "treat_order" && goal.arity() == 4;
+  const bool park = goal.functor().name() == "park" && goal.arity() == 2;
+  if (!order && !park) return std::nullopt;
   for (const kb::Term& a : goal.arguments()) {
     if (!a.is_symbol()) return std::nullopt;
   }
   ForksQuery q;
   q.forklift = forklift;
-  q.goods = std::string(goal.arguments()[1].as_symbol().name());
-  q.from = std::string(goal.arguments()[2].as_symbol().name());
-  q.to = std::string(goal.arguments()[3].as_symbol().name());
+  if (park) {
+    q.park = parse_location(goal.arguments()[1].as_symbol().name());
+    if (!q.park) return std::nullopt;
+  } else {
+    q.goods = std::string(goal.arguments()[1].as_symbol().name());
+    q.from = std::string(goal.arguments()[2].as_symbol().name());
+    q.to = std::string(goal.arguments()[3].as_symbol().name());
+  }
   // Read from the relations, not world.facts(), which would intern every fact of the world model as a
   // term; the stock in kb::compare order of its facts, as a listing gives it.
   auto pairs = [&world](std::string_view predicate, auto visit) {

@@ -36,15 +36,20 @@ struct ForksQuery {
   /// them only when it has no other serving field: a forklift that waits on one may never leave (it
   /// crashed, or waits itself), so a plan made or made again while it is seen there goes round it.
   std::vector<Cell> held;
+  /// A field to park on: the problem asks for `(park forklift l_X_Y)` instead of the order, and
+  /// goods, from and to are empty.
+  std::optional<Cell> park;
 };
 
-/// The problem `(treat_order forklift goods from to)` for the dock of `scenario`: objects, the fields
-/// serving each place (`serves`), the stock, and the forklift's state.
+/// The problem `(treat_order forklift goods from to)`, or `(park forklift l_X_Y)` for a query with a
+/// field to park on, for the dock of `scenario`: objects, the fields serving each place (`serves`), the
+/// stock, and the forklift's state.
 std::string forks_problem(const Scenario& scenario, const ForksQuery& query);
 
-/// The query for the goal `treat_order(F, Goods, From, To)` from a world model the ForksAbstraction
-/// writes: the field of at(F, L), the goods of carrying(F, G), the stocked(P, G) beliefs. Nothing when
-/// the goal has another shape or the forklift has not been centred on a field yet.
+/// The query for the goal `treat_order(F, Goods, From, To)` or `park(F, L)` (L a field l_X_Y) from a
+/// world model the ForksAbstraction writes: the field of at(F, L), the goods of carrying(F, G), the
+/// stocked(P, G) beliefs. Nothing when the goal has another shape or the forklift has not been centred
+/// on a field yet.
 std::optional<ForksQuery> forks_query(const kb::FactBase& world, const std::string& forklift,
                                       const kb::Term& goal);
 

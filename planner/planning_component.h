@@ -103,6 +103,11 @@ class PlanningComponent {
   /// planned, the ends of the plans it ran are read, failed plans are replanned once their wait is over.
   void step(double now);
 
+  /// Takes on `goal` as if the BBC had called the PBC with it (call(pbc, do(Goal))): a goal the agent
+  /// sets itself in the PBC, such as one it pursues while it has no other. Planned at once; reported
+  /// like every other goal.
+  void start(const kb::Term& goal);
+
   /// Gives up every running goal equal to `goal`: its plan is aborted; reported as withdrawn.
   /// Returns the number of goals withdrawn.
   std::size_t withdraw(const kb::Term& goal, std::string_view reason);
@@ -125,6 +130,8 @@ class PlanningComponent {
   /// count as an attempt and no goal is given up. `false` ends the hold; attempts count again.
   void hold_goals(bool held) { held_ = held; }
   bool goals_held() const { return held_; }
+  /// True while the agent's part of a joint plan (make_way) runs.
+  bool making_way() const { return make_way_request_ != 0; }
 
   /// Goals that ended since the last take.
   std::vector<GoalEvent> take_events();
@@ -134,7 +141,6 @@ class PlanningComponent {
   const std::string& last_error() const { return last_error_; }
 
  private:
-  void start(const kb::Term& goal);
   /// Plans and hands over one attempt for `record`; false (with record.reason) when it could not.
   bool attempt(GoalRecord& record);
   void retire_plan(GoalRecord& record);

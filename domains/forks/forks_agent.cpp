@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <string>
 #include <tuple>
 #include <utility>
@@ -159,6 +160,11 @@ constexpr double kMakeWaySeconds = 12.0;
 // makes way for waits before it plans its order again.
 constexpr double kPassWaitSeconds = 3.0;
 constexpr double kPassWaitPerField = 2.0;
+// kParkSeconds: how long a forklift near a truck's bay goes without an order, a goal, a joint plan or a
+// deadlock it knows of before it parks on its home field; after a park goal failed it tries again
+// kParkRetrySeconds later.
+constexpr double kParkSeconds = 10.0;
+constexpr double kParkRetrySeconds = 60.0;
 
 // The planning layer of one forklift.
 class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanner {
@@ -188,6 +194,10 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
     pbc_.step(now);
     for (const GoalEvent& e : pbc_.take_events()) {
       if (e.state != GoalState::failed) continue;
+      if (is_park(e.goal)) {
+        park_retry_at_ = now + kParkRetrySeconds;
+        continue;
+      }
       // The order cannot be done here: its CC reports it to the order's manager, and without one the
       // dock hears why.
       const std::optional<kb::Term> order = order_of(e.goal);
@@ -201,6 +211,7 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
       mental().retract_fact(order_goal_, std::array<kb::Term, 2>{*order, e.goal});
     }
     if (cc_) cc_->after_cycle(now);
+    park(now);
   }
 
   void receive(const kb::Term& m) override {
@@ -311,12 +322,54 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
   }
 
  private:
+  static bool is_park(const kb::Term& goal) {
+    return goal.is_compound() && goal.functor().name() == "park" && goal.arity() == 2;
+  }
+
+  // Parking (docs/planning.md): a forklift on or next to a field serving a truck that has had no
+  // order, no goal, no part in a joint plan and no deadlock its CC knows of (its goals not held) for
+  // kParkSeconds drives to its home field, the field it was first centred on. Its last order ended at
+  // the truck, where the next orders must pass; idle forklifts left there gridlock the bays. (Elsewhere
+  // it stays: parked at home, a forklift stands on the corridors the others take round the shelves.)
+  // The PBC plans park(F, L) with the plan library (m_park); an order withdraws it (read).
+  void park(double now) {
+    const std::optional<Cell> me = my_field();
+    if (!home_ && me && world().contains(kb::Term::symbol("centred"))) home_ = me;
+    if (!home_ || !me || has_order() || !pbc_.goals().empty() || pbc_.making_way() || pbc_.goals_held()) {
+      calm_since_ = now;
+      return;
+    }
+    if (*me == *home_ || now - calm_since_ < kParkSeconds || now < park_retry_at_ || !near_a_bay(*me)) return;
+    pbc_.start(
+        kb::Term::compound("park", {kb::Term::symbol(context_.id), kb::Term::symbol(location_name(*home_))}));
+  }
+
+  // True when `c` serves a truck or is next to a field that does: where every order's box is fetched
+  // or delivered, in the dock's load and unload orders.
+  bool near_a_bay(Cell c) const {
+    constexpr int near = 1;
+    for (const Truck& t : context_.scenario.trucks) {
+      for (Heading h : {Heading::north, Heading::east, Heading::south, Heading::west}) {
+        const Cell f = step(t.bay, h);
+        if (!geometry_.walkable(f)) continue;
+        if (std::abs(f.x - c.x) + std::abs(f.y - c.y) <= near) return true;
+      }
+    }
+    return false;
+  }
+
   // A message for the PBC: an order, a cancellation, an order done. (Joint plans come from its CC,
   // through make_way, passed_by and hold_goals.)
   void read(const kb::Term& m) {
     if (!m.is_compound() || !m.arguments()[0].is_symbol()) return;
     const std::string_view name = m.functor().name();
     if (name == "order" && m.arity() == 4) {
+      for (const GoalRecord& g : pbc_.goals()) {
+        if (!is_park(g.goal)) continue;
+        const kb::Term goal = g.goal;  // withdraw ends the record
+        pbc_.withdraw(goal, "an order came");
+        break;
+      }
       const auto a = m.arguments();
       const kb::Term goal =
           kb::Term::compound("treat_order", {kb::Term::symbol(context_.id), a[1], a[2], a[3]});
@@ -388,10 +441,11 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
       diagnostics.error(
           "<pbc " + context_.id + ">", {},
           "cannot plan " + kb::to_string(goal) +
-              ": expected treat_order(Forklift, Goods, From, To) for a forklift centred on a field");
+              ": expected treat_order(Forklift, Goods, From, To) or park(Forklift, Field) for a forklift "
+              "centred on a field");
       return std::nullopt;
     }
-    query->problem = "order";
+    query->problem = query->park ? "park" : "order";
     query->held.insert(query->held.end(), wrecks_.begin(), wrecks_.end());
     const std::string text = domains::forks_problem(context_.scenario, *query);
     return parse_problem(text, "<problem " + context_.id + ">", domain_, diagnostics);
@@ -549,6 +603,9 @@ class ForksPlanningLayer final : public domains::AgentLayers, public ForksPlanne
   std::vector<double> motion_query_seconds_;  // wall time of each OMPL query, for the summary only
   std::uint64_t motion_replans_ = 0;
   std::vector<domains::Cell> wrecks_;  // fields of forklifts its CC presumes crashed (presume_crashed)
+  std::optional<Cell> home_;           // where it parks (park)
+  double calm_since_ = 0.0;            // since when it has had nothing to do
+  double park_retry_at_ = 0.0;         // no park goal before this, after one failed
   std::uint64_t motion_fallbacks_ = 0;
   PlanningComponent pbc_;
   const Domain& domain_;

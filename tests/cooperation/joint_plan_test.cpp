@@ -176,6 +176,35 @@ INSTANTIATE_TEST_SUITE_P(BothWorlds, CrowdedDock,
                                   std::to_string(info.param.seed);
                          });
 
+// Issue 15: on KHEPERA seeds 7, 11 and 15 idle forklifts used to stand where their last orders ended,
+// round the trucks' bays, and the last orders' forklifts were blocked behind them to the end of the run
+// (one deadlock left unresolved on each; seed 7 did 26 orders). Idle forklifts near a bay park on
+// their home fields now (docs/planning.md, Parking): every order is done and none is left unresolved.
+class CrowdedBays : public ::testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(CrowdedBays, IdleForkliftsParkAndLeaveNoDeadlockUnresolved) {
+  kb::Diagnostics d;
+  const auto scenario = domains::load_scenario(source("domains/forks/scenarios/crowded.yaml"), d);
+  ASSERT_TRUE(scenario) << d.format();
+  reactor::PatternLibrary library;
+  ASSERT_TRUE(domains::load_forklift_library(domains::WorldKind::khepera, library, d, /*planned=*/true))
+      << d.format();
+  const auto plans = domains::ForksPlanLibrary::load(d);
+  ASSERT_TRUE(plans) << d.format();
+  domains::RunOptions options;
+  options.world = domains::WorldKind::khepera;
+  options.seed = GetParam();
+  options.layers = domains::forks_cooperative_layers(*plans);
+  options.allocation = domains::contract_net_allocation();
+  domains::Simulation simulation(*scenario, library, options);
+  const domains::RunSummary summary = simulation.run();
+  EXPECT_EQ(counter(summary, "deadlocks_unresolved"), 0.0) << summary.to_json();
+  EXPECT_EQ(summary.orders_done, 28u) << summary.to_json();
+}
+
+INSTANTIATE_TEST_SUITE_P(Khepera, CrowdedBays, ::testing::Values(7, 11, 15),
+                         [](const auto& info) { return "seed_" + std::to_string(info.param); });
+
 // `interrap ARGS`, its stdout and stderr together.
 using tests::CliRun;
 

@@ -58,6 +58,30 @@ TEST(ForksPlanLibrary, ParsesAndPlansTheHandWrittenTinyProblem) {
   EXPECT_NE(text.find("put f1 apples t1 l_6_2"), std::string::npos) << text;
 }
 
+// A park problem (the goal park(F, L) of a forklift without an order): the forklift drives from the bay's
+// field of tiny.yaml to its home field with one move, the plan verifies, and the problem names the task.
+TEST(ForksPlanLibrary, AParkProblemIsOneMoveToTheHomeField) {
+  const Domain domain = forks_domain();
+  const domains::Scenario s = scenario("tiny.yaml");
+  domains::ForksQuery q;
+  q.problem = "park_f1";
+  q.forklift = "f1";
+  q.position = {6, 2};
+  q.park = domains::Cell{1, 1};
+  const std::string text = domains::forks_problem(s, q);
+  EXPECT_NE(text.find("(t1 (park f1 l_1_1))"), std::string::npos) << text;
+  kb::Diagnostics diagnostics;
+  auto problem = parse_problem(text, "park_f1.hddl", domain, diagnostics);
+  ASSERT_TRUE(problem.has_value()) << diagnostics.format() << text;
+  const PlanResult result = solve(domain, *problem);
+  ASSERT_TRUE(result) << result.status.name();
+  EXPECT_TRUE(verify_plan(domain, *problem, result.plan, "park_f1.plan", diagnostics))
+      << diagnostics.format();
+  const std::string plan = format_ipc_plan(result.plan);
+  EXPECT_NE(plan.find("move f1 l_6_2 l_1_1"), std::string::npos) << plan;
+  EXPECT_EQ(plan.find("grasp"), std::string::npos) << plan;
+}
+
 class EveryOrder : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(EveryOrder, HasAVerifiedPlanFromEveryForkliftStart) {

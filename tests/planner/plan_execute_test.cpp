@@ -445,6 +445,48 @@ TEST_P(PlanAndExecute, TheSameRunGivesTheSameTrace) {
   EXPECT_EQ(a.lines, b.lines);
 }
 
+// Parking (docs/planning.md): on tiny.yaml with its second order released late, the forklift's first
+// order ends next to the truck's bay; with nothing to do there for 10 s the PBC takes on park(f1, l_1_1)
+// (its mental model intends it) and drives it to its home field, the one it started on, where it waits
+// for the second order; the order withdraws nothing it still needs, and both are done.
+TEST_P(PlanAndExecute, AnIdleForkliftAtTheBayParksOnItsHomeField) {
+  domains::Scenario s = load_scenario("tiny.yaml");
+  ASSERT_EQ(s.orders.size(), 2u);
+  s.orders[1].release = 150.0;
+  kb::Diagnostics d;
+  reactor::PatternLibrary library;
+  ASSERT_TRUE(domains::load_forklift_library(GetParam(), library, d, /*planned=*/true)) << d.format();
+  const std::optional<ForksPlanLibrary> plans = ForksPlanLibrary::load(d);
+  ASSERT_TRUE(plans) << d.format();
+  const domains::AgentLayersFactory planning = forks_planning_layers(*plans);
+  domains::AgentContext* context = nullptr;
+  domains::RunOptions options;
+  options.world = GetParam();
+  options.layers = [&](domains::AgentContext& c) {
+    context = &c;
+    return planning(c);
+  };
+  domains::Simulation simulation(s, library, options);
+  const kb::Term park = kb::Term::compound(
+      "intends", {kb::Term::compound("park", {kb::Term::symbol("f1"), kb::Term::symbol("l_1_1")})});
+  const kb::Term home = kb::Term::compound("my_pos", {kb::Term::integer(1), kb::Term::integer(1)});
+  bool intended = false, left_home = false, parked = false;
+  while (simulation.step()) {
+    ASSERT_NE(context, nullptr);
+    const bool at_home = context->blackboard.layer(kb::Layer::world).contains(home);
+    left_home = left_home || !at_home;
+    if (context->blackboard.layer(kb::Layer::mental).contains(park)) intended = true;
+    // Parked: back home, the park goal reached, before the second order came.
+    if (intended && at_home && !context->blackboard.layer(kb::Layer::mental).contains(park)) parked = true;
+  }
+  const domains::RunSummary summary = simulation.summary();
+  EXPECT_TRUE(left_home);
+  EXPECT_TRUE(intended);
+  EXPECT_TRUE(parked);
+  EXPECT_EQ(summary.orders_done, 2u) << summary.to_json();
+  EXPECT_EQ(counter(summary, "goals_failed"), 0.0);
+}
+
 INSTANTIATE_TEST_SUITE_P(BothWorlds, PlanAndExecute,
                          ::testing::Values(domains::WorldKind::grid, domains::WorldKind::khepera),
                          [](const auto& info) { return std::string(domains::to_string(info.param)); });
