@@ -19,44 +19,40 @@
 namespace interrap::kb {
 namespace {
 
-// The chunk pointers of StableArray and CountArray, null until their chunk is allocated. calloc hands
-// out pages the kernel zeroes when they are first touched, so a directory costs the pages of the
-// chunks in use (one page for the first 2 million entries), where a std::array of atomics was 512 KiB
-// written at the start of every process, three times: with the page faults, 5 ms of a 12 ms
-// `interrap mapf` run on the VM. The pointers are plain, read and written through std::atomic_ref.
+// The chunk pointers of StableArray and CountArray, null until their chunk is allocated, inline so that
+// an element's address is one load away. kChunks: 8,192 of 4,096 elements give 33 million entries, far
+// beyond what a run keeps (compound terms are collected; texts are names and strings). 65,536 made
+// each directory 512 KiB written at the start of every process, three of them: with the page faults
+// 5 ms of a 12 ms one-agent `interrap mapf` run on the VM; 64 KiB costs a tenth of that. (A calloc'd
+// directory, whose pages come zero when first touched, cost a dependent load on every access:
+// BM_Contains/present 12% slower.)
 template <typename T>
 class ChunkDirectory {
  public:
-  static constexpr std::size_t kChunks = std::size_t{1} << 16;
-  ChunkDirectory() : chunks_(static_cast<T**>(std::calloc(kChunks, sizeof(T*)))) {
-    if (chunks_ == nullptr) throw std::bad_alloc();
-  }
+  static constexpr std::size_t kChunks = std::size_t{1} << 13;
+  ChunkDirectory() = default;
   ChunkDirectory(const ChunkDirectory&) = delete;
   ChunkDirectory& operator=(const ChunkDirectory&) = delete;
-  // Deletes the chunks allocated (those below `used`, the first chunk never allocated).
+  // Deletes the chunks allocated (those below used_).
   ~ChunkDirectory() {
     for (std::size_t c = 0; c < used_; ++c)
-      delete[] chunks_[c];
-    std::free(chunks_);
+      delete[] chunks_[c].load(std::memory_order_relaxed);
   }
-  T* load(std::size_t c) const { return std::atomic_ref<T*>(chunks_[c]).load(std::memory_order_acquire); }
-  T* load_relaxed(std::size_t c) const {
-    return std::atomic_ref<T*>(chunks_[c]).load(std::memory_order_relaxed);
-  }
+  T* load(std::size_t c) const { return chunks_[c].load(std::memory_order_acquire); }
+  T* load_relaxed(std::size_t c) const { return chunks_[c].load(std::memory_order_relaxed); }
   // Caller holds the writer lock.
   void store(std::size_t c, T* chunk) {
-    std::atomic_ref<T*>(chunks_[c]).store(chunk, std::memory_order_release);
+    chunks_[c].store(chunk, std::memory_order_release);
     used_ = std::max(used_, c + 1);
   }
 
  private:
-  T** const chunks_;
+  std::array<std::atomic<T*>, kChunks> chunks_{};
   std::size_t used_ = 0;
 };
 
 // Append-only storage whose elements never move, so readers need no lock once they hold an index.
-// kChunkBits: 4,096 elements a chunk keeps the first allocation small; kMaxChunks: 2^16 chunks give
-// 268 million entries, far beyond what a run interns (ChunkDirectory).
+// kChunkBits: 4,096 elements a chunk keeps the first allocation small; kMaxChunks: ChunkDirectory's.
 template <typename T>
 class StableArray {
  public:
