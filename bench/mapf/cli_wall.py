@@ -7,7 +7,8 @@ For every scenario even-1..5 and 100, 200, 400 agents (or `sizes`, say 400 or 10
 with one and with two threads, alternating which goes first, and prints the medians of the wall time
 the parent measures (fork to exit, the result file written before the exit) and the result files'
 agreement (they must be byte-identical but for comp_time). The load average is printed before and
-after: on a shared machine a second thread needs a free core to help. With QUIET=1 in the environment
+after, and how many cores the machine gives two CPU-bound processes at once (on a VM whose host is
+busy the second vCPU may give little: a second thread needs a free core to help). With QUIET=1 in the environment
 every pair waits (up to 20 s) until no other process is running (/proc/stat's procs_running, three
 samples 0.2 s apart), so that the pairs are measured in the machine's quiet moments; the pairs that
 found none are counted. With BEFORE=/path/to/an/older/interrap it runs that binary too, in the same
@@ -52,6 +53,23 @@ def wait_for_quiet():
     return False
 
 
+def cores_given():
+    """How many cores the machine gives two CPU-bound processes at once: one process's loop alone,
+    then two of them side by side, as (one's time) / (the pair's time) * 2. 2.0 on two free cores; on
+    a VM whose host is busy the second vCPU may add little (1.1 was seen), and then no second thread
+    can make a run faster, whatever the program does."""
+    loop = "x = 0\nfor i in range(6_000_000): x += i"
+    def timed(n):
+        start = time.perf_counter()
+        procs = [subprocess.Popen([sys.executable, "-c", loop]) for _ in range(n)]
+        for p in procs:
+            p.wait()
+        return time.perf_counter() - start
+    one = min(timed(1) for _ in range(2))
+    two = min(timed(2) for _ in range(2))
+    return 2 * one / two
+
+
 def result_body(path):
     with open(path) as f:
         return re.sub(r"comp_time=.*\n", "", f.read())
@@ -62,6 +80,7 @@ def main():
     repetitions = int(sys.argv[3]) if len(sys.argv) > 3 else 5
     sizes = [int(a) for a in sys.argv[4].split(",")] if len(sys.argv) > 4 else [100, 200, 400]
     print("load average before: %.2f %.2f %.2f" % os.getloadavg())
+    print(f"cores given to two CPU-bound processes: {cores_given():.2f} (of {os.cpu_count()})")
     quiet = os.environ.get("QUIET") == "1"
     noisy = 0
     tmp = tempfile.mkdtemp()
@@ -94,6 +113,7 @@ def main():
     print("load average after: %.2f %.2f %.2f" % os.getloadavg())
     if quiet:
         print(f"pairs that found no quiet moment: {noisy}")
+    print(f"cores given to two CPU-bound processes, after: {cores_given():.2f}")
 
 
 if __name__ == "__main__":
