@@ -29,7 +29,12 @@ target_link_libraries(interrap_full PRIVATE interrap_cli_parse interrap_cli_mapf
 add_executable(interrap mapf_main.cpp)
 target_include_directories(interrap PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(interrap PRIVATE interrap_cli_parse interrap_cli_mapf)
-target_link_options(interrap PRIVATE LINKER:--as-needed -static-libstdc++ -static-libgcc)
+target_link_options(interrap PRIVATE LINKER:--as-needed)
+# A static libstdc++ spares the loader its symbols (about 1 ms a start); not under a sanitizer, whose
+# runtime replaces operator new and delete from the shared library.
+if(NOT INTERRAP_SANITIZE AND NOT INTERRAP_TSAN AND NOT INTERRAP_FUZZ)
+  target_link_options(interrap PRIVATE -static-libstdc++ -static-libgcc)
+endif()
 add_dependencies(interrap interrap_full)
 install(TARGETS interrap interrap_full RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
