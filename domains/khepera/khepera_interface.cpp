@@ -165,9 +165,29 @@ std::array<int, kProximitySensorCount> KheperaInterface::map_readings() const {
   return out;
 }
 
-bool KheperaInterface::stretch_blocked(const Pose& pose, Cell target,
-                                       const std::array<int, kProximitySensorCount>& readings,
-                                       const std::array<int, kProximitySensorCount>& expected) {
+bool KheperaInterface::sweep_meets_map(double x, double y, double angle, double length) const {
+  const double radius = kRobotRadius - kGuardClearance;
+  auto box = std::make_shared<fcl::Boxd>(length, 2 * radius, planner::kBoxHeight);
+  fcl::CollisionObjectd swept(box);
+  fcl::Transform3d tf = fcl::Transform3d::Identity();
+  tf.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  tf.translation() = Eigen::Vector3d(x + std::cos(angle) * length / 2, y + std::sin(angle) * length / 2, 0.0);
+  swept.setTransform(tf);
+  swept.computeAABB();
+  return map_->collides(swept);
+}
+
+bool KheperaInterface::way_blocked(const Pose& pose, Heading towards) const {
+  const double angle = heading_angle(towards);
+  const double ux = std::cos(angle), uy = std::sin(angle);
+  const auto centre = world_.centre_of(domains::step(world_.cell_of(robot_), towards));
+  const double along = (centre[0] - pose.x) * ux + (centre[1] - pose.y) * uy;
+  return sweep_meets_map(pose.x, pose.y, angle, std::max(along, 0.0) + kRobotRadius - kGuardClearance);
+}
+
+std::vector<planner::ObstacleId> KheperaInterface::add_sensed(
+    const Pose& pose, const std::array<int, kProximitySensorCount>& readings,
+    const std::array<int, kProximitySensorCount>& expected) {
   const double c = std::cos(pose.theta), s = std::sin(pose.theta);
   // The points the sensors see that the map does not explain, from the strongest reading of each.
   const SensorFan& fan = sensor_fan();
@@ -182,23 +202,17 @@ bool KheperaInterface::stretch_blocked(const Pose& pose, Cell target,
     const double h = kSensedPointSize / 2;
     sensed.push_back(map_->add_obstacle(planner::FloorBox{px - h, py - h, px + h, py + h}));
   }
+  return sensed;
+}
+
+bool KheperaInterface::stretch_blocked(const Pose& pose, Cell target) const {
   // The rectangle the footprint sweeps from the pose to the target's centre, with square ends.
   const auto centre = world_.centre_of(target);
   const double ex = centre[0] - pose.x, ey = centre[1] - pose.y;
   const double length = std::hypot(ex, ey);
-  const double radius = kRobotRadius - kGuardClearance;
   const double angle = length > 1e-6 ? std::atan2(ey, ex) : pose.theta;
-  auto box = std::make_shared<fcl::Boxd>(length + 2 * radius, 2 * radius, planner::kBoxHeight);
-  fcl::CollisionObjectd swept(box);
-  fcl::Transform3d tf = fcl::Transform3d::Identity();
-  tf.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  tf.translation() = Eigen::Vector3d(pose.x + ex / 2, pose.y + ey / 2, 0.0);
-  swept.setTransform(tf);
-  swept.computeAABB();
-  const bool blocked = map_->collides(swept);
-  for (planner::ObstacleId id : sensed)
-    map_->remove_obstacle(id);
-  return blocked;
+  const double r = kRobotRadius - kGuardClearance;
+  return sweep_meets_map(pose.x - r * std::cos(angle), pose.y - r * std::sin(angle), angle, length + 2 * r);
 }
 
 std::span<const reactor::PrimitiveSignature> KheperaInterface::primitives() const {
@@ -422,12 +436,13 @@ void KheperaInterface::perceive(kb::FactBase& world) {
   };
   now.object_in_front = unexplained(0);
   now.object_behind = unexplained(2);
+  const Pose pose = world_.pose(robot_);
   for (Heading h : kHeadings) {
     // 0 ahead, 1 right, 2 behind, 3 left of the heading.
     const auto towards =
         static_cast<std::size_t>((static_cast<int>(h) - static_cast<int>(now.heading) + 4) % 4);
     now.free[static_cast<std::size_t>(h)] =
-        world_.walkable(domains::step(now.cell, h)) && !unexplained(towards);
+        world_.walkable(domains::step(now.cell, h)) && !unexplained(towards) && !way_blocked(pose, h);
   }
   const int strongest = *std::max_element(now.proximity.begin(), now.proximity.end());
   if (strongest > 0)
@@ -459,7 +474,11 @@ void KheperaInterface::perceive(kb::FactBase& world) {
     // The stretch walk_ahead drives next: to this field's centre while approaching it, else to the
     // centre of the field ahead.
     const Cell target = now.ahead_of_centre < 0 ? now.cell : domains::step(now.cell, now.heading);
-    now.stretch_blocked = stretch_blocked(world_.pose(robot_), target, now.proximity, expected);
+    // Against the static map and the points the sensors see that it does not explain.
+    const std::vector<planner::ObstacleId> sensed = add_sensed(pose, now.proximity, expected);
+    now.stretch_blocked = stretch_blocked(pose, target);
+    for (planner::ObstacleId id : sensed)
+      map_->remove_obstacle(id);
   }
 
   const bool had = last_.written;

@@ -19,7 +19,9 @@
 //   free(D)                 one fact for each direction D whose neighbouring cell is inside the dock and
 //                           no wall, shelf or truck bay on the robot's map, and in which the IR sensors
 //                           looking that way (front 1-4, right 4-5, back 6-7, left 0-1) see nothing
-//                           unexplained.
+//                           unexplained, and to which the way is clear: the footprint driven straight
+//                           from the robot's pose along D (its sideways offset kept) to abreast of that
+//                           cell's centre meets no wall, shelf or truck bay of the map (way_blocked).
 //   distance_to_nearest(M)  metres (a real, rounded to the millimetre) to the nearest thing an IR sensor
 //                           sees, read back from its strongest reading; absent when no sensor sees
 //                           anything.
@@ -196,10 +198,19 @@ class KheperaInterface : public reactor::WorldInterface {
 
   // Sets the wheel speeds and remembers them: the robot knows what it commands.
   void drive(int left, int right);
-  // stretch_blocked: the footprint from `pose` to the centre of the field ahead against the static map
-  // plus the points the sensors see unexplained.
-  bool stretch_blocked(const Pose& pose, Cell ahead, const std::array<int, kProximitySensorCount>& readings,
-                       const std::array<int, kProximitySensorCount>& expected);
+  // Adds a small box (kSensedPointSize) to the map at every point the IR sensors see that the map does
+  // not explain (`readings` over `expected`), from `pose`; the caller removes them.
+  std::vector<planner::ObstacleId> add_sensed(const Pose& pose,
+                                              const std::array<int, kProximitySensorCount>& readings,
+                                              const std::array<int, kProximitySensorCount>& expected);
+  // Whether a footprint's rectangle (the robot's width less kGuardClearance) from (x, y) `length` metres
+  // along `angle` meets the map (with the sensed points added).
+  bool sweep_meets_map(double x, double y, double angle, double length) const;
+  // free(D)'s test of the way: the footprint driven straight from `pose` along `towards` (its lateral
+  // offset kept) to abreast of the neighbouring field's centre meets the map.
+  bool way_blocked(const Pose& pose, Heading towards) const;
+  // stretch_blocked: the footprint from `pose` to the centre of the field `ahead` meets the map.
+  bool stretch_blocked(const Pose& pose, Cell ahead) const;
   void finish_turn(reactor::ActionStatus status);
   // A grasp_box or put_box of the synchronous step: what the robot was told.
   struct Intent {

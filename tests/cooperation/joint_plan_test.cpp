@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 
 #include <cstdio>
 #include <cstdlib>
@@ -204,6 +205,64 @@ TEST_P(CrowdedBays, IdleForkliftsParkAndLeaveNoDeadlockUnresolved) {
 
 INSTANTIATE_TEST_SUITE_P(Khepera, CrowdedBays, ::testing::Values(7, 11, 15),
                          [](const auto& info) { return "seed_" + std::to_string(info.param); });
+
+// Issue 18, KHEPERA robots on crowded.yaml (docs/behaviour.md, "free(D)", "stretch_blocked",
+// "centre_when_idle"). Reactive, seed 1: f11 turned aside 41 mm before its field's centre and drove
+// into the partition's corner four times (free(south) saw only the field); it causes no static
+// contact now. The other two are what the way test alone brought, which the rest of the change ended.
+// Local, seed 28: a robot with a box stepped aside and back into another's box, 138 contacts (each
+// failed move's first cycle drove the box on; 52 now, 6 before the change). Cooperative, seed 1: f7
+// stood idle 37 mm off its field's centre, into the cross aisle, and f8 waited behind it to the end
+// (one deadlock unresolved).
+struct KheperaCase {
+  const char* agents;
+  std::uint64_t seed;
+};
+
+class CrowdedKhepera : public ::testing::TestWithParam<KheperaCase> {};
+
+TEST_P(CrowdedKhepera, RobotsKeepClearOfWhatTheirMapAndSensorsShow) {
+  kb::Diagnostics d;
+  const auto scenario = domains::load_scenario(source("domains/forks/scenarios/crowded.yaml"), d);
+  ASSERT_TRUE(scenario) << d.format();
+  const std::string agents = GetParam().agents;
+  reactor::PatternLibrary library;
+  ASSERT_TRUE(domains::load_forklift_library(domains::WorldKind::khepera, library, d,
+                                             /*planned=*/agents != "reactive"))
+      << d.format();
+  const auto plans = domains::ForksPlanLibrary::load(d);
+  ASSERT_TRUE(plans) << d.format();
+  domains::RunOptions options;
+  options.world = domains::WorldKind::khepera;
+  options.seed = GetParam().seed;
+  if (agents == "local") options.layers = domains::forks_planning_layers(*plans);
+  if (agents == "cooperative") {
+    options.layers = domains::forks_cooperative_layers(*plans);
+    options.allocation = domains::contract_net_allocation();
+  }
+  domains::Simulation simulation(*scenario, library, options);
+  const domains::RunSummary summary = simulation.run();
+  if (agents == "reactive") {
+    const auto f11 = std::find_if(summary.robot_collisions.begin(), summary.robot_collisions.end(),
+                                  [](const domains::RobotCollisionRecord& r) { return r.id == "f11"; });
+    ASSERT_NE(f11, summary.robot_collisions.end());
+    EXPECT_EQ(f11->caused_static, 0u) << summary.to_json();
+    EXPECT_LE(summary.collisions, 5u) << summary.to_json();
+    EXPECT_GE(summary.orders_done, 8u) << summary.to_json();
+  } else if (agents == "local") {
+    EXPECT_LE(summary.collisions, 60u) << summary.to_json();
+  } else {
+    EXPECT_EQ(counter(summary, "deadlocks_unresolved"), 0.0) << summary.to_json();
+    EXPECT_EQ(summary.orders_done, 28u) << summary.to_json();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Issue18, CrowdedKhepera,
+                         ::testing::Values(KheperaCase{"reactive", 1}, KheperaCase{"local", 28},
+                                           KheperaCase{"cooperative", 1}),
+                         [](const auto& info) {
+                           return std::string(info.param.agents) + "_seed_" + std::to_string(info.param.seed);
+                         });
 
 // `interrap ARGS`, its stdout and stderr together.
 using tests::CliRun;

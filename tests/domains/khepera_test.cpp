@@ -748,6 +748,31 @@ TEST(KheperaInterfaceTest, GoTurnsASkewedRobotBackOntoItsHeadingFirst) {
   EXPECT_NEAR(world.x(0), centre[0], 0.002);  // it turned on the spot
 }
 
+// free(D) is the way the robot would drive, not only the field: 41 mm west of its field's centre (a
+// dodge that turned before reaching it), the footprint driven south scrapes the wall on the field
+// south-west, so south is not free (crowded.yaml, KHEPERA, reactive: f11 drove into the partition's
+// corner four times so on 15 of 20 seeds). On the centre line, south is free.
+TEST(KheperaInterfaceTest, FreeIsTheWayDrivenStraightNotOnlyTheField) {
+  Scenario s = dock(10, 10);
+  s.walls.push_back(Cell{4, 4});
+  add_robot(s, Cell{5, 5}, Heading::east);
+  KheperaWorld world(s);
+  const auto centre = world.centre_of(Cell{5, 5});
+  world.set_pose(0, Pose{centre[0] - 0.041, centre[1], 0.0});
+  KheperaInterface wif(world, 0);
+  kb::FactBase facts;
+  wif.perceive(facts);
+  const std::array south{kb::Term::symbol("south")};
+  EXPECT_TRUE(world.walkable(Cell{5, 4}));
+  EXPECT_FALSE(facts.contains(sym("free"), south));
+  EXPECT_TRUE(facts.contains(sym("free"), std::array{kb::Term::symbol("north")}));
+  EXPECT_TRUE(facts.contains(sym("free"), std::array{kb::Term::symbol("east")}));
+  world.set_pose(0, Pose{centre[0], centre[1], 0.0});
+  facts.begin_cycle();
+  wif.perceive(facts);
+  EXPECT_TRUE(facts.contains(sym("free"), south));
+}
+
 TEST(KheperaInterfaceTest, GraspAndPutReportDockStateAndCarrying) {
   using reactor::ActionStatus;
   KheperaWorld world(shelf_dock());
