@@ -51,7 +51,7 @@ inline constexpr std::uint64_t kDefaultPlanningBudget = 4'000;
 inline constexpr std::size_t kSpeculativeFleet = 300;
 
 struct FleetOptions {
-  unsigned threads = 1;  ///< worker threads, counting the caller
+  unsigned threads = 1;                    ///< worker threads, counting the caller
   int max_restarts = kDefaultMaxRestarts;  ///< restarts of prioritised planning before the fallback
   /// States expanded per agent, summed over the fleet and the restarts, before the fallback.
   std::uint64_t planning_budget = kDefaultPlanningBudget;
