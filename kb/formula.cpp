@@ -218,6 +218,23 @@ void Formula::collect_predicates(std::vector<PredicateKey>& out) const {
     kb::collect_predicates(s, out);
 }
 
+void pin_terms(const Expression& e) {
+  pin(e.term);
+  for (const Term& t : e.arguments)
+    pin(t);
+  for (const Expression& o : e.operands)
+    pin_terms(o);
+}
+
+void pin_terms(const Formula& f) {
+  for (const Term& t : f.arguments)
+    pin(t);
+  for (const Formula& c : f.children)
+    pin_terms(c);
+  for (const Expression& s : f.sides)
+    pin_terms(s);
+}
+
 bool operator==(const Formula& a, const Formula& b) {
   if (a.kind != b.kind) return false;
   switch (a.kind) {

@@ -100,4 +100,10 @@ struct Formula {
 /// Appends every predicate an expression looks up.
 void collect_predicates(const Expression& e, std::vector<PredicateKey>& out);
 
+/// Pins (kb::pin) every compound term of a formula or an expression: its atoms' arguments, its
+/// comparisons' sides. For formulas that live as long as the process and that several threads
+/// evaluate, whose terms those threads would otherwise copy and count at once.
+void pin_terms(const Formula& f);
+void pin_terms(const Expression& e);
+
 }  // namespace interrap::kb

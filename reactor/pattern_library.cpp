@@ -32,7 +32,44 @@ void for_each_call(Pattern& p, F& f) {
     for_each_call(e.action, f);
 }
 
+void pin_terms(const Condition& c) {
+  kb::pin_terms(c.formula);
+}
+
+void pin_terms(const Program& program) {
+  for (const Statement& s : program.statements) {
+    if (s.condition) pin_terms(*s.condition);
+    kb::pin(s.term);
+    for (const PatternCall& c : s.calls)
+      for (const kb::Term& a : c.arguments)
+        kb::pin(a);
+    for (const Program& body : s.bodies)
+      pin_terms(body);
+  }
+}
+
 }  // namespace
+
+void PatternLibrary::pin_terms() const {
+  for (const Pattern& p : patterns_) {
+    for (const std::optional<Condition>* c : {&p.activation, &p.monitor, &p.holding, &p.post})
+      if (*c) reactor::pin_terms(**c);
+    for (const std::optional<GuardSlot>* g : {&p.failure, &p.success}) {
+      if (!*g) continue;
+      reactor::pin_terms((*g)->condition);
+      reactor::pin_terms((*g)->cleanup);
+    }
+    for (const ExceptionHandler& e : p.exceptions) {
+      reactor::pin_terms(e.condition);
+      reactor::pin_terms(e.action);
+    }
+    if (p.dos) {
+      if (p.dos->given) reactor::pin_terms(*p.dos->given);
+      kb::pin_terms(p.dos->value);
+    }
+    reactor::pin_terms(p.body);
+  }
+}
 
 bool PatternLibrary::add_text(std::string_view text, const std::string& file, kb::Diagnostics& diagnostics) {
   const std::size_t before = diagnostics.error_count();

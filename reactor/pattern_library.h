@@ -37,6 +37,13 @@ class PatternLibrary {
   /// this library sees the new patterns from its next cycle on.
   bool extend(std::vector<Pattern> more, kb::Diagnostics& diagnostics);
 
+  /// Pins (kb::pin) every compound term of the library's patterns: their conditions, bodies and calls.
+  /// For a library that BBCs on several threads share and that lives as long as the process (the
+  /// thread contract, docs/knowledge-base.md): every cycle copies terms of its conditions (an
+  /// activation's `msg(move_to(D))` with D unbound), and unpinned, each copy writes the term's count,
+  /// one cache line all the threads write. Pinned terms are never freed: not for libraries that are
+  /// made and dropped, or grown by extend(), in a long run.
+  void pin_terms() const;
   /// Retires the named patterns (those of a plan that ended): their memory is freed, their names are
   /// unknown from now on, and later extend() calls reuse their slots, so that a long run's library
   /// stays as large as what runs at once. A retired slot holds an empty pattern with no valid name.

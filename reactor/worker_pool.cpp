@@ -46,7 +46,7 @@ bool spin_until(std::chrono::microseconds spin, Done done) {
 
 }  // namespace
 
-WorkerPool::WorkerPool(unsigned threads) : threads_(std::max(1u, threads)) {
+WorkerPool::WorkerPool(unsigned threads) : threads_(std::max(1u, threads)), shares_(threads_) {
   for (unsigned w = 1; w < threads_; ++w)
     workers_.emplace_back([this, w] { work(w); });
 }
@@ -73,9 +73,11 @@ void WorkerPool::run(std::size_t items, const std::function<void(std::size_t, un
   // No worker reads the fields now: the last phase closed with busy_ at 0, and a worker that enters
   // later reads them only once it sees open_.
   task_ = &task;
-  items_ = items;
   grain_ = grain;
-  next_.store(0, std::memory_order_relaxed);
+  for (unsigned w = 0; w < threads_; ++w) {
+    shares_[w].next.store(items * w / threads_, std::memory_order_relaxed);
+    shares_[w].end = items * (w + 1) / threads_;
+  }
   open_.store(true);
   phase_.fetch_add(1);
   // Only a sleeping worker needs the lock and the system call; a spinning one sees the phase. A worker
@@ -112,12 +114,15 @@ void WorkerPool::wait_beside() {
 }
 
 void WorkerPool::take_blocks(unsigned worker) {
-  while (true) {
-    const std::size_t begin = next_.fetch_add(grain_, std::memory_order_relaxed);
-    if (begin >= items_) return;
-    const std::size_t end = std::min(items_, begin + grain_);
-    for (std::size_t i = begin; i < end; ++i)
-      (*task_)(i, worker);
+  for (unsigned k = 0; k < threads_; ++k) {
+    Share& share = shares_[(worker + k) % threads_];
+    while (true) {
+      const std::size_t begin = share.next.fetch_add(grain_, std::memory_order_relaxed);
+      if (begin >= share.end) break;
+      const std::size_t end = std::min(share.end, begin + grain_);
+      for (std::size_t i = begin; i < end; ++i)
+        (*task_)(i, worker);
+    }
   }
 }
 

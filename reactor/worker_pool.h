@@ -32,7 +32,11 @@ class WorkerPool {
 
   /// Calls task(item, worker) for every item in [0, items), spread over the workers (worker is 0 for the
   /// calling thread), and returns when all are done. Items are handed out in blocks of `grain`; a phase
-  /// of one block runs on the calling thread alone.
+  /// of one block runs on the calling thread alone. Each worker takes the blocks of its own share first
+  /// (worker w of T: the items from w * items / T on), then helps with the others' shares: an item runs
+  /// on the same worker phase after phase while the workers keep up, so that what the item's task
+  /// touches stays in that core's caches (an agent whose state moved between the cores at every time
+  /// step made two threads slower than one, bench/mapf's BM_BbcCycles).
   void run(std::size_t items, const std::function<void(std::size_t item, unsigned worker)>& task,
            std::size_t grain = 8);
 
@@ -59,9 +63,14 @@ class WorkerPool {
   std::atomic<bool> beside_pending_{false};  ///< beside_ handed over, not yet begun
   std::atomic<bool> beside_done_{true};
   const std::function<void(std::size_t, unsigned)>* task_ = nullptr;
-  std::size_t items_ = 0;
   std::size_t grain_ = 1;
-  std::atomic<std::size_t> next_{0};
+  /// One share of the items per worker: [next, end), next taken a block at a time. A line each, so that
+  /// workers taking from their own shares do not write one line.
+  struct alignas(64) Share {
+    std::atomic<std::size_t> next{0};
+    std::size_t end = 0;
+  };
+  std::vector<Share> shares_;
 };
 
 }  // namespace interrap::reactor

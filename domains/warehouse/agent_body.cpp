@@ -30,6 +30,7 @@ const reactor::PatternLibrary& drive_library() {
                     l.check(FloorDrive::signatures(), diagnostics);
     assert(ok && "the drive library is part of the program");
     (void)ok;
+    l.pin_terms();  // every agent's BBC copies its activation's msg(move_to(D)), on every thread
     return l;
   }();
   return library;
@@ -47,9 +48,11 @@ DriveVocabulary::DriveVocabulary() {
     direction[k] = kb::Term::symbol(kDirectionNames[k]);
     move_to[k] = kb::Term::compound("move_to", {direction[k]});
     drive[k] = kb::Term::compound("drive", {direction[k]});
-    // Every agent's BBC copies these every cycle, on every worker thread.
+    move[k] = kb::Term::compound("move", {direction[k]});
+    // Every agent's BBC makes or copies these every cycle, on every worker thread.
     kb::pin(move_to[k]);
     kb::pin(drive[k]);
+    kb::pin(move[k]);
   }
 }
 

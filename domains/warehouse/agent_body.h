@@ -28,6 +28,7 @@ struct DriveVocabulary {
   std::array<kb::Term, 5> direction;  ///< north, east, south, west, stay
   std::array<kb::Term, 5> move_to;    ///< move_to(direction)
   std::array<kb::Term, 5> drive;      ///< drive(direction): the calls the BBC makes of its pattern
+  std::array<kb::Term, 5> move;       ///< move(direction): the primitive the pattern's body executes
 };
 
 /// The agent's WIF: its drive. `move(D)` commands one step; the world carries it out at the end of the

@@ -1,6 +1,7 @@
 #include "warehouse/route_planner.h"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <cstdint>
 
@@ -23,6 +24,8 @@ FloorGraph::FloorGraph(const GridMap& map)
     : width(map.width), height(map.height), cells(static_cast<std::uint32_t>(map.width * map.height)) {
   neighbours.assign(4 * static_cast<std::size_t>(cells), kNone);
   free.assign(cells, 0);
+  exits.assign(cells, 0);
+  step = {-width, 1, width, -1};
   constexpr int dx[kDirections] = {0, 1, 0, -1};
   constexpr int dy[kDirections] = {-1, 0, 1, 0};
   for (int y = 0; y < height; ++y) {
@@ -33,6 +36,7 @@ FloorGraph::FloorGraph(const GridMap& map)
       for (int k = 0; k < kDirections; ++k) {
         if (map.free(x + dx[k], y + dy[k])) {
           neighbours[4 * c + k] = static_cast<CellIndex>(map.index(x + dx[k], y + dy[k]));
+          exits[c] = static_cast<std::uint8_t>(exits[c] | (1u << k));
         }
       }
     }
@@ -42,18 +46,23 @@ FloorGraph::FloorGraph(const GridMap& map)
 void distances_to(const FloorGraph& graph, CellIndex goal, std::vector<std::uint16_t>& distances) {
   distances.assign(graph.cells, kUnreachable);
   if (goal >= graph.cells || graph.free[goal] == 0) return;
-  std::vector<CellIndex> frontier;
-  frontier.reserve(graph.cells);
-  frontier.push_back(goal);
-  distances[goal] = 0;
-  for (std::size_t head = 0; head < frontier.size(); ++head) {
-    const CellIndex c = frontier[head];
-    const std::uint16_t next = static_cast<std::uint16_t>(distances[c] + 1);
-    for (int k = 0; k < kDirections; ++k) {
-      const CellIndex n = graph.neighbours[4 * static_cast<std::size_t>(c) + k];
-      if (n != FloorGraph::kNone && distances[n] == kUnreachable) {
-        distances[n] = next;
-        frontier.push_back(n);
+  // The cells in the order reached, each once; one buffer per thread, as every agent searches once.
+  thread_local std::vector<CellIndex> frontier;
+  frontier.resize(graph.cells);
+  CellIndex* const queue = frontier.data();
+  std::uint16_t* const d = distances.data();
+  const std::uint8_t* const exits = graph.exits.data();
+  std::size_t tail = 0;
+  queue[tail++] = goal;
+  d[goal] = 0;
+  for (std::size_t head = 0; head < tail; ++head) {
+    const CellIndex c = queue[head];
+    const auto next = static_cast<std::uint16_t>(d[c] + 1);
+    for (unsigned m = exits[c]; m != 0; m &= m - 1) {
+      const auto n = static_cast<CellIndex>(static_cast<std::int64_t>(c) + graph.step[std::countr_zero(m)]);
+      if (d[n] == kUnreachable) {
+        d[n] = next;
+        queue[tail++] = n;
       }
     }
   }

@@ -6,6 +6,7 @@
 // thread lends to one agent at a time and that keeps its buffers between searches: no allocation per
 // search once warm.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -33,6 +34,10 @@ struct FloorGraph {
   /// neighbours[4 * c + k]: the k-th neighbour of c (north, east, south, west), or kNone.
   std::vector<CellIndex> neighbours;
   std::vector<std::uint8_t> free;
+  /// exits[c]: bit k set when neighbours[4 * c + k] is a cell, which is c + step[k]. A byte a cell where
+  /// the neighbour table has 16: the breadth-first searches every agent makes read these.
+  std::vector<std::uint8_t> exits;
+  std::array<std::int32_t, 4> step{};
   static constexpr CellIndex kNone = 0xffffffff;
 };
 

@@ -27,7 +27,7 @@ std::vector<Cell> goals_of(const std::vector<ScenarioAgent>& agents) {
   return cells;
 }
 
-std::vector<int> bfs_distances(const GridMap& map, Cell from) {
+std::vector<int> bfs_distances(const GridMap& map, Cell from, std::optional<Cell> until) {
   std::vector<int> distance(static_cast<std::size_t>(map.width) * map.height, -1);
   if (!map.free(from.x, from.y)) return distance;
   // The cells in the order reached, each once: the queue is a vector and its head an index.
@@ -37,9 +37,12 @@ std::vector<int> bfs_distances(const GridMap& map, Cell from) {
   queue.push_back(from);
   static constexpr int kDx[] = {1, -1, 0, 0};
   static constexpr int kDy[] = {0, 0, 1, -1};
+  const std::size_t target =
+      until && map.free(until->x, until->y) ? map.index(until->x, until->y) : distance.size();
   for (std::size_t head = 0; head < queue.size(); ++head) {
     const Cell c = queue[head];
     const int d = distance[map.index(c.x, c.y)];
+    if (target < distance.size() && distance[target] != -1) break;
     for (int k = 0; k < 4; ++k) {
       const Cell n{c.x + kDx[k], c.y + kDy[k]};
       if (!map.free(n.x, n.y)) continue;
@@ -80,7 +83,7 @@ Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, con
       [&](std::size_t i, unsigned) {
         if (!map.free(goals[i].x, goals[i].y) || !map.free(starts[i].x, starts[i].y)) return;
         // From the goal: the same length on the undirected grid.
-        const std::vector<int> d = bfs_distances(map, goals[i]);
+        const std::vector<int> d = bfs_distances(map, goals[i], starts[i]);
         v.lower_bounds[i] = d[map.index(starts[i].x, starts[i].y)];
       },
       4);

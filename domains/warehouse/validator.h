@@ -5,6 +5,7 @@
 
 #include <compare>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,8 +30,9 @@ std::vector<Cell> starts_of(const std::vector<ScenarioAgent>& agents);
 std::vector<Cell> goals_of(const std::vector<ScenarioAgent>& agents);
 
 /// The 4-connected shortest path length from `from` to every cell of `map` (breadth-first search), row-major
-/// as GridMap::index; -1 for blocked and unreachable cells, all -1 when `from` is not a free cell.
-std::vector<int> bfs_distances(const GridMap& map, Cell from);
+/// as GridMap::index; -1 for blocked and unreachable cells, all -1 when `from` is not a free cell. With
+/// `until`, the search stops once that cell has its distance: cells farther than it may be left -1.
+std::vector<int> bfs_distances(const GridMap& map, Cell from, std::optional<Cell> until = std::nullopt);
 
 struct Validation {
   /// Every violation in words ("agent 3 and agent 7 both on (12, 4) at t=15"), agents numbered from 0 in

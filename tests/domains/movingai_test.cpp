@@ -212,6 +212,15 @@ TEST(Validator, BfsDistances) {
   EXPECT_EQ(d[map.index(1, 1)], -1);  // blocked
   EXPECT_EQ(d[map.index(5, 3)], 8);
   EXPECT_EQ(d[map.index(2, 2)], 4);  // around the wall: down, down, right, right
+  // Stopped at a cell: its distance and every nearer one's are the full search's, the farthest unsearched.
+  const std::vector<int> near = bfs_distances(map, {0, 0}, Cell{2, 2});
+  EXPECT_EQ(near[map.index(2, 2)], 4);
+  EXPECT_EQ(near[map.index(0, 0)], 0);
+  EXPECT_EQ(near[map.index(5, 3)], -1);
+  for (std::size_t c = 0; c < d.size(); ++c)
+    if (d[c] >= 0 && d[c] < 4) EXPECT_EQ(near[c], d[c]) << "cell " << c;
+  // A blocked cell to stop at stops nothing.
+  EXPECT_EQ(bfs_distances(map, {0, 0}, Cell{1, 1}), d);
 }
 
 TEST(Validator, ValidPlanPassesWithItsCosts) {

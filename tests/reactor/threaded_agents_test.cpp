@@ -117,5 +117,44 @@ TEST(ThreadedAgentsTest, AgentsOnThreadsSharingALibraryActAsAlone) {
   EXPECT_GE(freed, static_cast<std::size_t>(kAgents * kCycles) / 2);  // the stamps of past cycles
 }
 
+// A library pinned for sharing (PatternLibrary::pin_terms): every compound term of its frames and
+// bodies is pinned, the non-ground ones its conditions copy every cycle included; the terms a run makes
+// (the readings' stamps) are not, and agents on threads over the pinned library act as alone.
+TEST(ThreadedAgentsTest, APinnedLibrarysTermsArePinnedAndItsAgentsActAsAlone) {
+  reactor::PatternLibrary library;
+  kb::Diagnostics d;
+  library.add_text(
+      "(PoB shared_pin :type reactor :activation msg(pin_request(D, pin_box(3))) and pin_at(D, pin_spot(X))\n"
+      "  :failure pin_lost(pin_marker(D))\n"
+      "  :exec_body if pin_seen(pin_glimpse(X)) then assert pin_log(pin_entry(D)) fi; ex(act(pin_say(D))))\n",
+      "pinned.pob", d);
+  ASSERT_TRUE(library.check(primitives(), d)) << d.format();
+  const reactor::Pattern& p = library.pattern(0);
+  const kb::Term& request = p.activation->formula.conjuncts()[0]->arguments[0];  // pin_request(D, pin_box(3))
+  const kb::Term& lost = p.failure->condition.formula.arguments[0];              // pin_lost(pin_marker(D))
+  const kb::Term& said = p.body.statements[1].term;                              // act(pin_say(D))
+  EXPECT_FALSE(kb::is_pinned(request));
+  library.pin_terms();
+  EXPECT_TRUE(kb::is_pinned(request));
+  EXPECT_TRUE(kb::is_pinned(request.arguments()[1]));  // pin_box(3)
+  EXPECT_TRUE(kb::is_pinned(lost));
+  EXPECT_TRUE(kb::is_pinned(said));
+  EXPECT_TRUE(kb::is_pinned(p.body.statements[0].condition->formula.arguments[0]));  // pin_glimpse(X)
+  EXPECT_TRUE(kb::is_pinned(p.body.statements[0].bodies[0].statements[0].term));     // pin_log(...)
+  EXPECT_FALSE(kb::is_pinned(kb::Term::compound("pin_box", {kb::Term::integer(4)})));
+
+  const reactor::PatternLibrary readings = make_library();
+  std::vector<std::int64_t> alone = run_agent(readings, 0);
+  readings.pin_terms();
+  std::vector<std::vector<std::int64_t>> threaded(2);
+  std::vector<std::thread> threads;
+  for (int a = 0; a < 2; ++a)
+    threads.emplace_back([&, a] { threaded[static_cast<std::size_t>(a)] = run_agent(readings, a); });
+  for (auto& t : threads)
+    t.join();
+  EXPECT_EQ(threaded[0], alone);
+  EXPECT_EQ(threaded[1].size(), alone.size());
+}
+
 }  // namespace
 }  // namespace interrap
