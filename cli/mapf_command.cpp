@@ -26,6 +26,7 @@
 #include "warehouse/replay_html.h"
 #include "warehouse/replay_svg.h"
 #include "warehouse/validator.h"
+#include "warehouse/worker_pool.h"
 
 namespace interrap::cli {
 namespace {
@@ -170,6 +171,9 @@ int run_mapf(const MapfOptions& options) {
     std::cerr << "interrap mapf: error: --lifelong needs --steps S, the time steps to run\n";
     return kExitUsage;
   }
+  // The workers start while the files are read: a thread made just before the first phase may wait
+  // a scheduler tick for a core (bench/mapf/README.md).
+  warehouse::WorkerPool pool(options.lifelong ? 1 : options.threads);
   kb::Diagnostics diagnostics;
   std::optional<warehouse::GridMap> map = warehouse::load_map(options.map, diagnostics);
   std::optional<warehouse::Scenario> scen = warehouse::load_scen(options.scen, diagnostics);
@@ -222,9 +226,9 @@ int run_mapf(const MapfOptions& options) {
   }
   warehouse::FleetOptions fleet_options;
   fleet_options.threads = options.threads;
+  fleet_options.pool = &pool;
   const warehouse::FleetRun run = warehouse::run_one_shot(*map, starts, goals, fleet_options);
-  const warehouse::Validation validation =
-      warehouse::validate(*map, starts, goals, run.plan, options.threads);
+  const warehouse::Validation validation = warehouse::validate(*map, starts, goals, run.plan, pool);
   const bool solved = run.solved && validation.valid();
   const double wall_ms = ms_since_start();
 

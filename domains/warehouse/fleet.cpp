@@ -6,6 +6,7 @@
 #include <cassert>
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <random>
 #include <span>
 
@@ -217,7 +218,8 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   const auto negotiation_start = Clock::now();
   const FloorGraph graph(map);
   const std::size_t n = starts.size();
-  WorkerPool pool(options.threads);
+  std::optional<WorkerPool> own_pool;
+  WorkerPool& pool = options.pool != nullptr ? *options.pool : own_pool.emplace(options.threads);
   std::vector<RouteScratch> scratch(pool.threads());
 
   std::vector<std::unique_ptr<WarehouseAgent>> agents(n);

@@ -25,6 +25,7 @@
 
 #include "warehouse/movingai.h"
 #include "warehouse/validator.h"
+#include "warehouse/worker_pool.h"
 
 namespace interrap::warehouse {
 
@@ -51,7 +52,11 @@ inline constexpr std::uint64_t kDefaultPlanningBudget = 4'000;
 inline constexpr std::size_t kSpeculativeFleet = 300;
 
 struct FleetOptions {
-  unsigned threads = 1;                    ///< worker threads, counting the caller
+  unsigned threads = 1;  ///< worker threads, counting the caller
+  /// The workers to run on, when not null (`threads` is then its threads()): a pool made before the
+  /// input was read has its threads running by the first phase, where a new thread may wait a
+  /// scheduler tick to be put on a core of its own.
+  WorkerPool* pool = nullptr;
   int max_restarts = kDefaultMaxRestarts;  ///< restarts of prioritised planning before the fallback
   /// States expanded per agent, summed over the fleet and the restarts, before the fallback.
   std::uint64_t planning_budget = kDefaultPlanningBudget;

@@ -73,11 +73,16 @@ std::string at_t(std::size_t t) {
 
 Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
                         unsigned threads) {
+  reactor::WorkerPool pool(threads);
+  return lower_bounds(map, starts, goals, pool);
+}
+
+Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
+                        reactor::WorkerPool& pool) {
   Validation v;
   const std::size_t n = std::min(starts.size(), goals.size());
   v.lower_bounds.assign(n, -1);
-  // One search a goal, each writing its own slot (on `threads` workers); the sums after, in order.
-  reactor::WorkerPool pool(threads);
+  // One search a goal, each writing its own slot (on the pool's workers); the sums after, in order.
   pool.run(
       n,
       [&](std::size_t i, unsigned) {
@@ -97,7 +102,13 @@ Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, con
 
 Validation validate(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
                     const Plan& plan, unsigned threads) {
-  Validation v = lower_bounds(map, starts, goals, threads);
+  reactor::WorkerPool pool(threads);
+  return validate(map, starts, goals, plan, pool);
+}
+
+Validation validate(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
+                    const Plan& plan, reactor::WorkerPool& pool) {
+  Validation v = lower_bounds(map, starts, goals, pool);
   const std::size_t n = starts.size();
   if (goals.size() != n) {
     report(v, std::to_string(n) + " starts but " + std::to_string(goals.size()) + " goals");

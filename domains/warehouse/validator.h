@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "reactor/worker_pool.h"
 #include "warehouse/movingai.h"
 
 namespace interrap::warehouse {
@@ -56,6 +57,9 @@ struct Validation {
 /// `threads` threads (the same result for any number).
 Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
                         unsigned threads = 1);
+/// The same, the searches on `pool`'s workers.
+Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
+                        reactor::WorkerPool& pool);
 
 /// Checks `plan` for agents from `starts` to `goals` on `map`: every step has one cell per agent; step 0 is
 /// the starts and the last step the goals; moves go to a 4-neighbour or wait; no cell is blocked or outside
@@ -64,6 +68,9 @@ Validation lower_bounds(const GridMap& map, const std::vector<Cell>& starts, con
 /// `threads` threads).
 Validation validate(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
                     const Plan& plan, unsigned threads = 1);
+/// The same, the lower bounds' searches on `pool`'s workers.
+Validation validate(const GridMap& map, const std::vector<Cell>& starts, const std::vector<Cell>& goals,
+                    const Plan& plan, reactor::WorkerPool& pool);
 
 inline constexpr std::size_t kMaxReportedViolations = 1000;
 
