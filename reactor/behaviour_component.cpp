@@ -108,6 +108,11 @@ void BehaviourComponent::Impl::select_and_execute() {
 }
 
 double BehaviourComponent::Impl::degree_of_satisfaction(std::int32_t slot) {
+  while (!pattern_of(pool[static_cast<std::size_t>(slot)]).dos &&
+         !pattern_of(pool[static_cast<std::size_t>(slot)]).post) {
+    slot = pool[static_cast<std::size_t>(slot)].parent;
+    if (slot < 0) return 0.0;
+  }
   Instance& inst = pool[static_cast<std::size_t>(slot)];
   const Pattern& p = pattern_of(inst);
   const std::vector<std::uint32_t>* fresh = nullptr;

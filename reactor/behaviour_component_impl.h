@@ -316,6 +316,8 @@ struct BehaviourComponent::Impl {
   // The DoS only reads the world: the variables it binds afresh (those no earlier part of the pattern
   // binds) are unbound for it and given back their values afterwards, because the body may hold its
   // own values in them (`while my_pos(X, Y) do ...` beside `:dos my_pos(X, Y) => ...`).
+  // A step that has neither :dos nor :post serves its parent's goal (a walk_ahead of a goto_landmark):
+  // its DoS is that of its nearest ancestor with one, 0 when none has.
   double degree_of_satisfaction(std::int32_t slot);
 
   double unbound_degree_of_satisfaction(Instance& inst, const Pattern& p);

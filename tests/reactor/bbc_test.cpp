@@ -94,6 +94,9 @@ class RecordingSelection final : public reactor::SelectionStrategy {
   }
   bool needs_degree_of_satisfaction() const override { return true; }
   std::string_view name() const override { return "recording"; }
+  bool set_parameter(std::string_view name, double value) override {
+    return inner_->set_parameter(name, value);
+  }
 
   mutable std::vector<std::vector<reactor::SelectionCandidate>> offered;
 
@@ -1081,6 +1084,42 @@ TEST(DynamicSelection, DosFromTheFractionOfPostConjunctsHolding) {
   EXPECT_EQ(record->offered[0][0].cycles_run, 0u);
   EXPECT_EQ(record->offered[1][0].cycles_run, 1u);
   EXPECT_EQ(record->offered[2][0].cycles_run, 2u);
+}
+
+// A step with neither :dos nor :post serves its parent's goal: it is offered with the DoS of its
+// nearest ancestor that has one (a walk_ahead of a goto_landmark, a step_aside of a dodge), and the
+// weight of the DoS then decides between two such steps; one whose ancestors have none is offered 0.
+TEST(DynamicSelection, AStepIsOfferedTheDosOfTheNearestAncestorWithOne) {
+  constexpr std::string_view kChains = R"(
+(PoB near :activation go :dos 0.9 :exec_body activate([step(near)]))
+(PoB far  :activation go :exec_body activate([middle]))
+(PoB middle :type procedure :dos 0.2 :exec_body activate([step(far)]))
+(PoB step :type procedure :args (who) :exec_body while true do ex(act(who)) od)
+(PoB plain :activation go :exec_body activate([step(plain)]))
+)";
+  for (const auto& [weight, winner] : {std::pair{-0.5, "act(plain)"}, std::pair{0.5, "act(near)"}}) {
+    Agent a;
+    auto recording =
+        std::make_unique<RecordingSelection>(std::make_unique<reactor::DynamicPrioritySelection>());
+    RecordingSelection* record = recording.get();
+    // No DoS weight and no waiting weight first: the activation order decides, as in static
+    // selection, until each chain has reached its step.
+    ASSERT_TRUE(record->set_parameter("dos_weight", 0.0));
+    ASSERT_TRUE(record->set_parameter("waiting_weight", 0.0));
+    a.load(kChains, std::move(recording));
+    a.world.set("go");
+    a.run(8);
+    ASSERT_TRUE(record->set_parameter("dos_weight", weight));
+    a.run();
+    const auto& last = record->offered.back();
+    ASSERT_EQ(last.size(), 3u) << "dos_weight " << weight;  // the three steps, each under its chain
+    std::vector<double> dos;
+    for (const auto& c : last)
+      dos.push_back(c.dos);
+    std::sort(dos.begin(), dos.end());
+    EXPECT_EQ(dos, (std::vector<double>{0.0, 0.2, 0.9})) << "dos_weight " << weight;
+    EXPECT_EQ(a.world.log.back(), winner) << "dos_weight " << weight;
+  }
 }
 
 // The DoS reads the world only: variables of :post (or :dos) that the activation does not bind are
