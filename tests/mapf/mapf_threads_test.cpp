@@ -44,6 +44,33 @@ TEST(MapfThreads, StepNegotiationGivesTheSamePlanOnTwoThreadsAsOnOne) {
   EXPECT_EQ(validate(*map, starts, goals, a.plan).violation_count, 0u);
 }
 
+// A fleet on a pool its caller made (FleetOptions::pool, as interrap mapf does: the workers start
+// before the files are read), used twice and then for the validator, plans as on a pool of its own,
+// and the validator's lower bounds on it are the one-thread ones.
+TEST(MapfThreads, AFleetOnTheCallersPoolPlansAsOnItsOwn) {
+  const auto fleet = test_fleets::seeded_warehouse_fleet(200, 3);
+  if (!fleet) GTEST_SKIP() << "no movingai data at " << test_fleets::kWarehouseMap;
+  FleetOptions own;
+  own.threads = 2;
+  const FleetRun a = run_one_shot(fleet->map, fleet->starts, fleet->goals, own);
+  ASSERT_TRUE(a.solved) << a.failure;
+  WorkerPool pool(2);
+  FleetOptions callers;
+  callers.pool = &pool;
+  for (int run = 0; run < 2; ++run) {
+    const FleetRun b = run_one_shot(fleet->map, fleet->starts, fleet->goals, callers);
+    EXPECT_EQ(a.plan, b.plan) << "run " << run;
+    EXPECT_EQ(a.statistics.replans, b.statistics.replans) << "run " << run;
+    EXPECT_EQ(a.statistics.rounds, b.statistics.rounds) << "run " << run;
+  }
+  const Validation on_pool = validate(fleet->map, fleet->starts, fleet->goals, a.plan, pool);
+  const Validation alone = validate(fleet->map, fleet->starts, fleet->goals, a.plan, 1);
+  EXPECT_EQ(on_pool.violation_count, 0u);
+  EXPECT_EQ(on_pool.lower_bounds, alone.lower_bounds);
+  EXPECT_EQ(on_pool.sum_of_costs_lb, alone.sum_of_costs_lb);
+  EXPECT_EQ(on_pool.sum_of_costs, alone.sum_of_costs);
+}
+
 // Prioritised planning over its budget (a small one here, so that it runs out fast), then the guided
 // configuration search: the budget is counted in states, not time, so where it runs out is the same
 // on any number of threads.
