@@ -74,6 +74,10 @@ void BM_FleetOneShot(benchmark::State& state) {
   FleetOptions options;
   options.threads = static_cast<unsigned>(state.range(1));
   options.step_negotiation_only = state.range(2) == 1;
+  // One pool for the benchmark's runs, made before them, as interrap mapf makes its pool before it
+  // reads the files: a thread made just before a run's first phase may wait on its maker's core.
+  WorkerPool pool(options.threads);
+  options.pool = &pool;
   FleetRun run;
   double process_cpu = 0;
   for (auto _ : state) {
@@ -108,7 +112,7 @@ BENCHMARK(BM_FleetOneShot)
     ->ArgsProduct({{100, 200, 400, 1000}, {1, 2}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
-    ->Iterations(1)
+    ->Iterations(3)
     ->Repetitions(3);
 
 // The execution phase alone: `agents` warehouse agent bodies (WIF and BBC), one BBC cycle each a time

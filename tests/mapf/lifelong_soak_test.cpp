@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/address_sanitizer.h"
 #include "tests/mapf/seeded_fleet.h"
 #include "warehouse/fleet.h"
 #include "warehouse/lifelong.h"
@@ -32,8 +33,12 @@ TEST(LifelongSoak, TwoHundredAgentsFiveThousandStepsMemoryFlat) {
   EXPECT_EQ(s.collisions, 0u);
   EXPECT_GT(s.tasks_finished, 5000u);
   ASSERT_GT(s.rss_warm_kib, 0);
-  EXPECT_LE(s.rss_end_kib - s.rss_warm_kib, 8 * 1024)
-      << "warm-up " << s.rss_warm_kib << " KiB, end " << s.rss_end_kib << " KiB";
+  // Under AddressSanitizer freed blocks wait in its quarantine (256 MiB by default) and stay resident:
+  // the resident set grows whatever the fleet does (91 MiB here), so it says nothing there.
+  if (!INTERRAP_UNDER_ASAN) {
+    EXPECT_LE(s.rss_end_kib - s.rss_warm_kib, 8 * 1024)
+        << "warm-up " << s.rss_warm_kib << " KiB, end " << s.rss_end_kib << " KiB";
+  }
 }
 
 }  // namespace

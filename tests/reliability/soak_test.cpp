@@ -9,17 +9,6 @@
 // The agents step on two threads (the synchronous step, RunOptions::agent_threads).
 //
 // Not in the default run: ctest label `soak` (ctest -L soak; the default invocations use -LE soak).
-#if defined(__SANITIZE_ADDRESS__)
-#define INTERRAP_SOAK_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define INTERRAP_SOAK_ASAN 1
-#endif
-#endif
-#ifndef INTERRAP_SOAK_ASAN
-#define INTERRAP_SOAK_ASAN 0
-#endif
-
 #include <gtest/gtest.h>
 #include <malloc.h>
 
@@ -33,12 +22,6 @@
 #include <string>
 #include <vector>
 
-#if INTERRAP_SOAK_ASAN
-// The sanitizer runtime's count of the bytes its allocator has handed out and not taken back (GCC
-// ships no header for it; sanitizer/allocator_interface.h declares the same function for clang).
-extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
-#endif
-
 #include "domains/faults.h"
 #include "domains/forks/forks_agent.h"
 #include "domains/forks/forks_contractor.h"
@@ -46,7 +29,14 @@ extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
 #include "domains/scenario.h"
 #include "domains/simulation.h"
 #include "kb/term.h"
+#include "tests/address_sanitizer.h"
 #include "tests/reliability/box_count.h"
+
+#if INTERRAP_UNDER_ASAN
+// The sanitizer runtime's count of the bytes its allocator has handed out and not taken back (GCC
+// ships no header for it; sanitizer/allocator_interface.h declares the same function for clang).
+extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
+#endif
 
 namespace interrap {
 namespace {
@@ -148,7 +138,7 @@ struct Memory {
 
 Memory memory_now() {
   Memory m;
-#if INTERRAP_SOAK_ASAN
+#if INTERRAP_UNDER_ASAN
   // AddressSanitizer's allocator replaces malloc's, so mallinfo2 reads 0: ask it for the bytes in use.
   m.heap = static_cast<double>(__sanitizer_get_current_allocated_bytes());
 #else
@@ -373,7 +363,7 @@ void check(const SoakResult& r, double max_pushing, const std::string& label) {
   }
   // Under AddressSanitizer freed blocks wait in its quarantine (256 MiB by default) and stay resident,
   // so only the heap in use says whether memory is flat.
-  if (!INTERRAP_SOAK_ASAN) {
+  if (!INTERRAP_UNDER_ASAN) {
     EXPECT_LT(rss_growth, kMaxRssGrowthBytes) << label << ": the resident set grew after the warm-up";
   }
 }
