@@ -108,8 +108,8 @@ void BehaviourComponent::Impl::select_and_execute() {
 }
 
 double BehaviourComponent::Impl::degree_of_satisfaction(std::int32_t slot) {
-  while (!pattern_of(pool[static_cast<std::size_t>(slot)]).dos &&
-         !pattern_of(pool[static_cast<std::size_t>(slot)]).post) {
+  for (const Pattern* q = &pattern_of(pool[static_cast<std::size_t>(slot)]); !q->dos && !q->post;
+       q = &pattern_of(pool[static_cast<std::size_t>(slot)])) {
     slot = pool[static_cast<std::size_t>(slot)].parent;
     if (slot < 0) return 0.0;
   }
