@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <string>
+#include <vector>
 
 #include "kb/diagnostic.h"
 #include "reactor/selection.h"
@@ -43,8 +44,9 @@ void add_mapf_command(CLI::App& app, int& exit_code);
 void add_tune_command(CLI::App& app, int& exit_code);
 
 /// Reads a parameter file written by `interrap tune -o` (YAML or JSON, docs/cli.md) into `selection`;
-/// errors go to `diagnostics` with file:line:col. Used by `interrap run --params`.
+/// errors go to `diagnostics` with file:line:col. Used by `interrap run --params`. When `agents` is
+/// given it receives the file's `agents:` list (the agent types it was tuned for; empty: not said).
 bool read_selection_params(const std::string& path, reactor::DynamicPrioritySelection& selection,
-                           kb::Diagnostics& diagnostics);
+                           kb::Diagnostics& diagnostics, std::vector<std::string>* agents = nullptr);
 
 }  // namespace interrap::cli

@@ -284,21 +284,27 @@ std::unique_ptr<RunSetup> prepare_run(const RunCommandOptions& options, const ch
   run_options.steps = options.steps;
   run_options.faults = std::move(faults);
   // The tuned priorities: --params FILE, else the file shipped beside the scenario for this world
-  // (tuned_params_beside). Dynamic selection is the default where such a file exists.
-  std::string params = options.params;
-  if (params.empty() && options.selection != "static") params = tuned_params_beside(options.scenario, world);
-  const bool dynamic = options.selection == "dynamic" || (options.selection.empty() && !params.empty());
+  // (tuned_params_beside). Dynamic selection is the default where such a file exists and was tuned
+  // for the run's agent type (its `agents:` list; a file without one is for every type).
   if (options.selection == "static" && !options.params.empty()) {
     std::cerr << "error: --params sets dynamic priorities; it cannot go with --selection static\n";
     return nullptr;
   }
+  std::string params = options.params;
+  if (params.empty() && options.selection != "static") params = tuned_params_beside(options.scenario, world);
+  auto prototype = std::make_shared<reactor::DynamicPrioritySelection>();
+  std::vector<std::string> tuned_for;
+  if (!params.empty() && !read_selection_params(params, *prototype, diagnostics, &tuned_for)) {
+    std::cerr << diagnostics.format();
+    return nullptr;
+  }
+  const bool for_these_agents =
+      tuned_for.empty() || std::find(tuned_for.begin(), tuned_for.end(), options.agents) != tuned_for.end();
+  const bool dynamic = options.selection == "dynamic" ||
+                       (options.selection.empty() && !params.empty() && (!options.params.empty() || for_these_agents));
+  if (!dynamic) params.clear();
   if (dynamic) {
     // Every agent selects with dynamic priorities: tuned ones when there is a file, else the defaults.
-    auto prototype = std::make_shared<reactor::DynamicPrioritySelection>();
-    if (!params.empty() && !read_selection_params(params, *prototype, diagnostics)) {
-      std::cerr << diagnostics.format();
-      return nullptr;
-    }
     run_options.selection = [prototype]() -> std::unique_ptr<reactor::SelectionStrategy> {
       auto s = std::make_unique<reactor::DynamicPrioritySelection>();
       for (const auto& p : prototype->parameters())

@@ -129,7 +129,7 @@ kb::SourcePosition position_of(const YAML::Mark& mark) {
 // Reads a parameter file (docs/cli.md: `selection: dynamic` and a `parameters:` mapping of name to
 // value; JSON is YAML too) into `selection`. Every error goes to `diagnostics` with file:line:col.
 bool read_params(const std::string& path, reactor::DynamicPrioritySelection& selection,
-                 kb::Diagnostics& diagnostics) {
+                 kb::Diagnostics& diagnostics, std::vector<std::string>* agents = nullptr) {
   const std::optional<std::string> text = kb::read_input_file(path, diagnostics);
   if (!text) return false;
   YAML::Node root;
@@ -162,6 +162,28 @@ bool read_params(const std::string& path, reactor::DynamicPrioritySelection& sel
       if (!value.IsScalar() || value.Scalar() != "dynamic")
         diagnostics.error(path, position_of(value.Mark()),
                           "selection: only 'dynamic' (DynamicPrioritySelection) has parameters");
+    } else if (name == "agents") {
+      // The agent types the parameters were tuned for: one name or a list of them.
+      std::vector<YAML::Node> names;
+      if (value.IsScalar()) {
+        names.push_back(value);
+      } else if (value.IsSequence() && value.size() > 0) {
+        for (const auto& n : value)
+          names.push_back(n);
+      } else {
+        diagnostics.error(path, position_of(value.Mark()),
+                          "agents: expected reactive, local or cooperative, or a list of them");
+        continue;
+      }
+      for (const YAML::Node& n : names) {
+        const std::string a = n.IsScalar() ? n.Scalar() : std::string();
+        if (a != "reactive" && a != "local" && a != "cooperative") {
+          diagnostics.error(path, position_of(n.Mark()),
+                            "agents: unknown agent type '" + a + "' (reactive, local or cooperative)");
+        } else if (agents != nullptr) {
+          agents->push_back(a);
+        }
+      }
     } else if (name == "parameters") {
       have_parameters = true;
       if (!value.IsMap()) {
@@ -202,7 +224,7 @@ bool read_params(const std::string& path, reactor::DynamicPrioritySelection& sel
       }
     } else {
       diagnostics.error(path, position_of(key.Mark()),
-                        "unknown key '" + name + "' (a parameter file has 'selection' and 'parameters')");
+                        "unknown key '" + name + "' (a parameter file has 'selection', 'agents' and 'parameters')");
     }
   }
   if (!have_parameters && !diagnostics.has_errors())
@@ -213,10 +235,10 @@ bool read_params(const std::string& path, reactor::DynamicPrioritySelection& sel
 // The parameter file: YAML, or JSON when the name ends in .json. `comment` lines go into the YAML
 // header.
 std::string params_text(const std::vector<reactor::SelectionParameter>& params, bool json,
-                        const std::vector<std::string>& comment) {
+                        const std::string& agents, const std::vector<std::string>& comment) {
   std::string text;
   if (json) {
-    text = "{\n  \"selection\": \"dynamic\",\n  \"parameters\": {\n";
+    text = "{\n  \"selection\": \"dynamic\",\n  \"agents\": \"" + agents + "\",\n  \"parameters\": {\n";
     for (std::size_t i = 0; i < params.size(); ++i)
       text += "    \"" + params[i].name + "\": " + number_text(params[i].value) +
               (i + 1 < params.size() ? ",\n" : "\n");
@@ -224,7 +246,7 @@ std::string params_text(const std::vector<reactor::SelectionParameter>& params, 
   }
   for (const std::string& line : comment)
     text += "# " + line + "\n";
-  text += "selection: dynamic\nparameters:\n";
+  text += "selection: dynamic\nagents: " + agents + "\nparameters:\n";
   for (const auto& p : params)
     text += "  " + p.name + ": " + number_text(p.value) + "  # [" + number_text(p.lower) + ", " +
             number_text(p.upper) + "] " + p.description + "\n";
@@ -655,7 +677,7 @@ int tune(const TuneCommandOptions& options) {
 
   const bool json = options.out.size() >= 5 && options.out.compare(options.out.size() - 5, 5, ".json") == 0;
   out_file << params_text(
-      tuned, json,
+      tuned, json, options.agents,
       {"interrap tune: DynamicPrioritySelection parameters (docs/cli.md)",
        "scenario: " + scenario->name + ", " + std::string(to_string(world)) + " world, " + options.agents +
            " agents",
@@ -676,8 +698,8 @@ int tune(const TuneCommandOptions& options) {
 }  // namespace
 
 bool read_selection_params(const std::string& path, reactor::DynamicPrioritySelection& selection,
-                           kb::Diagnostics& diagnostics) {
-  return read_params(path, selection, diagnostics);
+                           kb::Diagnostics& diagnostics, std::vector<std::string>* agents) {
+  return read_params(path, selection, diagnostics, agents);
 }
 
 void add_tune_command(CLI::App& app, int& exit_code) {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -258,6 +259,40 @@ TEST(Cli, RunSelectsWithTheParametersTuneWrote) {
   r = run_cli("run " + kTiny + " --params " + params);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find(params + ":3:3: error:"), std::string::npos) << r.err;
+}
+
+// The file shipped beside a scenario for a world (SCENARIO.WORLD.params.yaml) sets dynamic selection by
+// default for the agent types it lists under `agents:`; others select statically unless told.
+TEST(Cli, TheParametersBesideAScenarioAreTheDefaultForTheAgentsTheyWereTunedFor) {
+  const std::string dir = temp_path("beside");
+  std::filesystem::create_directories(dir);
+  const std::string scenario = dir + "/dock.yaml";
+  write_text(scenario, read_file(kTiny));
+  write_text(dir + "/dock.khepera.params.yaml",
+             "selection: dynamic\nagents: [local]\nparameters:\n  dos_weight: 0.2\n  resource_weight: -0.3\n");
+  const std::string summary = temp_path("beside.json");
+  auto selection = [&](const std::string& flags) {
+    const CliRun r = run_cli("run " + scenario + " --steps 5 --quiet --summary-json " + summary + " " + flags);
+    EXPECT_NE(r.exit_code, 2) << flags << "\n" << r.err;
+    const std::string json = read_file(summary);
+    const auto at = json.find("\"selection\":\"");
+    return at == std::string::npos ? json : json.substr(at + 13, json.find('"', at + 13) - at - 13);
+  };
+  const std::string beside = "dynamic (" + dir + "/dock.khepera.params.yaml)";
+  EXPECT_EQ(selection("--world khepera --agents local"), beside);
+  EXPECT_EQ(selection("--world khepera --agents cooperative"), "static");
+  EXPECT_EQ(selection("--world khepera --agents cooperative --selection dynamic"), beside);
+  EXPECT_EQ(selection("--world khepera --agents local --selection static"), "static");
+  EXPECT_EQ(selection("--world grid --agents local"), "static");  // no dock.grid.params.yaml
+  // The shipped crowded dock's file: tuned for cooperative KHEPERA robots.
+  const std::string crowded = std::string(INTERRAP_SOURCE_DIR) + "/domains/forks/scenarios/crowded.yaml";
+  CliRun r = run_cli("run " + crowded + " --world khepera --steps 5 --quiet --summary-json " + summary);
+  EXPECT_NE(read_file(summary).find("\"selection\":\"dynamic (" + std::string(INTERRAP_SOURCE_DIR) +
+                                    "/domains/forks/scenarios/crowded.khepera.params.yaml)\""),
+            std::string::npos)
+      << r.err;
+  r = run_cli("run " + crowded + " --world khepera --agents reactive --steps 5 --quiet --summary-json " + summary);
+  EXPECT_NE(read_file(summary).find("\"selection\":\"static\""), std::string::npos) << r.err;
 }
 
 TEST(Cli, SvgMarksTheEventsOfTheRunWhereTheyHappened) {

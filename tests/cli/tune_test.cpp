@@ -63,7 +63,7 @@ TEST(Tune, TinyBudgetWritesEveryParameterWithinItsRange) {
   EXPECT_NE(r.out.find("| mean |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("tuned parameters written to " + out), std::string::npos) << r.out;
   const std::string yaml = read_file(out);
-  EXPECT_NE(yaml.find("selection: dynamic\nparameters:\n"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("selection: dynamic\nagents: cooperative\nparameters:\n"), std::string::npos) << yaml;
   const std::map<std::string, double> tuned = parameters_of(yaml);
   const auto ranges = interrap::reactor::DynamicPrioritySelection().parameters();
   ASSERT_EQ(tuned.size(), ranges.size()) << yaml;
@@ -127,7 +127,11 @@ TEST(Tune, BadParameterFilesNameTheirPosition) {
       {"selection: static\nparameters: {}\n",
        ":1:12: error: selection: only 'dynamic' (DynamicPrioritySelection) has parameters\n"},
       {"selection: dynamic\nweights:\n  dos_weight: 1\n",
-       ":2:1: error: unknown key 'weights' (a parameter file has 'selection' and 'parameters')\n"},
+       ":2:1: error: unknown key 'weights' (a parameter file has 'selection', 'agents' and 'parameters')\n"},
+      {"agents: [cooperative, robots]\nparameters:\n  dos_weight: 1\n",
+       ":1:23: error: agents: unknown agent type 'robots' (reactive, local or cooperative)\n"},
+      {"agents: {cooperative: 1}\nparameters:\n  dos_weight: 1\n",
+       ":1:9: error: agents: expected reactive, local or cooperative, or a list of them\n"},
       {"- 1\n- 2\n",
        ":1:1: error: a parameter file is a mapping with 'selection: dynamic' and 'parameters:'\n"},
   };

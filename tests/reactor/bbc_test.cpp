@@ -1122,6 +1122,52 @@ TEST(DynamicSelection, AStepIsOfferedTheDosOfTheNearestAncestorWithOne) {
   }
 }
 
+// The choices the tuned KHEPERA parameters change (domains/forks/scenarios/crowded.khepera.params.yaml:
+// classes as static, DoS weight +0.2, resource weight -0.3): a reactor's step whose DoS is 1 takes
+// over from the older step of a walk with less progress, and a step that has run for many cycles gives
+// way to a fresh one of its class. Static selection keeps the older step in both.
+TEST(DynamicSelection, TheTunedWeightsLetAFreshStepTakeOverFromAnOlderOne) {
+  constexpr std::string_view kPatterns = R"(
+(PoB walk :activation go :dos 0.6 :exec_body activate([step(walk)]))
+(PoB dodge :type reactor :activation blocked :dos 1 :exec_body activate([step(dodge)]))
+(PoB long :activation go_long :exec_body activate([step(long)]))
+(PoB fresh :activation go_fresh :exec_body activate([step(fresh)]))
+(PoB step :type procedure :args (who) :exec_body while true do ex(act(who)) od)
+)";
+  auto tuned = [] {
+    auto d = std::make_unique<reactor::DynamicPrioritySelection>();
+    for (const auto& [name, value] :
+         {std::pair{"class_weight.physical", 3.0}, {"class_weight.task", 2.0}, {"class_weight.social", 1.0},
+          {"class_weight.optimisation", 0.0}, {"dos_weight", 0.2}, {"resource_weight", -0.3},
+          {"waiting_weight", 0.0}})
+      EXPECT_TRUE(d->set_parameter(name, value)) << name;
+    return d;
+  };
+  for (const bool dynamic : {false, true}) {
+    const std::string_view which = dynamic ? "dynamic" : "static";
+    {
+      Agent a;
+      a.load(kPatterns, dynamic ? std::unique_ptr<reactor::SelectionStrategy>(tuned()) : nullptr);
+      a.world.set("go");
+      a.run(5);
+      ASSERT_EQ(a.world.log.back(), "act(walk)") << which;
+      a.world.set("blocked");
+      a.run(3);  // dodge runs (a reactor: physical), then its step competes with the walk's
+      EXPECT_EQ(a.world.log.back(), dynamic ? "act(dodge)" : "act(walk)") << which;
+    }
+    {
+      Agent a;
+      a.load(kPatterns, dynamic ? std::unique_ptr<reactor::SelectionStrategy>(tuned()) : nullptr);
+      a.world.set("go_long");
+      a.run(60);
+      ASSERT_EQ(a.world.log.back(), "act(long)") << which;
+      a.world.set("go_fresh");
+      a.run(3);
+      EXPECT_EQ(a.world.log.back(), dynamic ? "act(fresh)" : "act(long)") << which;
+    }
+  }
+}
+
 // The DoS reads the world only: variables of :post (or :dos) that the activation does not bind are
 // its own, whatever values the body holds in variables of the same name.
 TEST(DynamicSelection, DosIgnoresTheBodysBindingsOfItsVariables) {
