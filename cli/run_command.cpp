@@ -300,8 +300,8 @@ std::unique_ptr<RunSetup> prepare_run(const RunCommandOptions& options, const ch
   }
   const bool for_these_agents =
       tuned_for.empty() || std::find(tuned_for.begin(), tuned_for.end(), options.agents) != tuned_for.end();
-  const bool dynamic = options.selection == "dynamic" ||
-                       (options.selection.empty() && !params.empty() && (!options.params.empty() || for_these_agents));
+  const bool dynamic = options.selection == "dynamic" || (options.selection.empty() && !params.empty() &&
+                                                          (!options.params.empty() || for_these_agents));
   if (!dynamic) params.clear();
   if (dynamic) {
     // Every agent selects with dynamic priorities: tuned ones when there is a file, else the defaults.

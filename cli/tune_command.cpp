@@ -223,8 +223,9 @@ bool read_params(const std::string& path, reactor::DynamicPrioritySelection& sel
         selection.set_parameter(pname, v);
       }
     } else {
-      diagnostics.error(path, position_of(key.Mark()),
-                        "unknown key '" + name + "' (a parameter file has 'selection', 'agents' and 'parameters')");
+      diagnostics.error(
+          path, position_of(key.Mark()),
+          "unknown key '" + name + "' (a parameter file has 'selection', 'agents' and 'parameters')");
     }
   }
   if (!have_parameters && !diagnostics.has_errors())

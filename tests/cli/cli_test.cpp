@@ -268,11 +268,13 @@ TEST(Cli, TheParametersBesideAScenarioAreTheDefaultForTheAgentsTheyWereTunedFor)
   std::filesystem::create_directories(dir);
   const std::string scenario = dir + "/dock.yaml";
   write_text(scenario, read_file(kTiny));
-  write_text(dir + "/dock.khepera.params.yaml",
-             "selection: dynamic\nagents: [local]\nparameters:\n  dos_weight: 0.2\n  resource_weight: -0.3\n");
+  write_text(
+      dir + "/dock.khepera.params.yaml",
+      "selection: dynamic\nagents: [local]\nparameters:\n  dos_weight: 0.2\n  resource_weight: -0.3\n");
   const std::string summary = temp_path("beside.json");
   auto selection = [&](const std::string& flags) {
-    const CliRun r = run_cli("run " + scenario + " --steps 5 --quiet --summary-json " + summary + " " + flags);
+    const CliRun r =
+        run_cli("run " + scenario + " --steps 5 --quiet --summary-json " + summary + " " + flags);
     EXPECT_NE(r.exit_code, 2) << flags << "\n" << r.err;
     const std::string json = read_file(summary);
     const auto at = json.find("\"selection\":\"");
@@ -291,7 +293,8 @@ TEST(Cli, TheParametersBesideAScenarioAreTheDefaultForTheAgentsTheyWereTunedFor)
                                     "/domains/forks/scenarios/crowded.khepera.params.yaml)\""),
             std::string::npos)
       << r.err;
-  r = run_cli("run " + crowded + " --world khepera --agents reactive --steps 5 --quiet --summary-json " + summary);
+  r = run_cli("run " + crowded + " --world khepera --agents reactive --steps 5 --quiet --summary-json " +
+              summary);
   EXPECT_NE(read_file(summary).find("\"selection\":\"static\""), std::string::npos) << r.err;
 }
 

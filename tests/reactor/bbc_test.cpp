@@ -1136,10 +1136,13 @@ TEST(DynamicSelection, TheTunedWeightsLetAFreshStepTakeOverFromAnOlderOne) {
 )";
   auto tuned = [] {
     auto d = std::make_unique<reactor::DynamicPrioritySelection>();
-    for (const auto& [name, value] :
-         {std::pair{"class_weight.physical", 3.0}, {"class_weight.task", 2.0}, {"class_weight.social", 1.0},
-          {"class_weight.optimisation", 0.0}, {"dos_weight", 0.2}, {"resource_weight", -0.3},
-          {"waiting_weight", 0.0}})
+    for (const auto& [name, value] : {std::pair{"class_weight.physical", 3.0},
+                                      {"class_weight.task", 2.0},
+                                      {"class_weight.social", 1.0},
+                                      {"class_weight.optimisation", 0.0},
+                                      {"dos_weight", 0.2},
+                                      {"resource_weight", -0.3},
+                                      {"waiting_weight", 0.0}})
       EXPECT_TRUE(d->set_parameter(name, value)) << name;
     return d;
   };
