@@ -12,7 +12,8 @@ busy the second vCPU may give little: a second thread needs a free core to help)
 every pair waits (up to 20 s) until no other process is running (/proc/stat's procs_running, three
 samples 0.2 s apart), so that the pairs are measured in the machine's quiet moments; the pairs that
 found none are counted. With BEFORE=/path/to/an/older/interrap it runs that binary too, in the same
-rotation, and prints its columns beside.
+rotation, and prints its columns beside. With SCENARIOS=a.scen,b.scen it runs those scenario files of
+the map instead of even-1..5 (bench/mapf/even_scenario.py makes more of their kind).
 """
 import os
 import re
@@ -24,9 +25,8 @@ import time
 
 
 def run(cli, data, scen, agents, threads, out):
-    """Wall time in ms of one run, fork to exit."""
-    args = [cli, "mapf", f"{data}/warehouse-10-20-10-2-1.map",
-            f"{data}/warehouse-10-20-10-2-1-even-{scen}.scen", "--agents", str(agents),
+    """Wall time in ms of one run, fork to exit; `scen` is a scenario file's path."""
+    args = [cli, "mapf", f"{data}/warehouse-10-20-10-2-1.map", scen, "--agents", str(agents),
             "--threads", str(threads), "--out", out]
     start = time.perf_counter()
     subprocess.run(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
@@ -91,8 +91,11 @@ def main():
     heads = [f"{label}{'one thread' if t == 1 else 'two threads'}" for label, _, t in configs]
     print("| agents | scenario | " + " | ".join(heads) + " | two / one | same result |")
     print("| --- | --- | " + " | ".join("---" for _ in heads) + " | --- | --- |")
+    scenarios = [(f"even-{k}", f"{data}/warehouse-10-20-10-2-1-even-{k}.scen") for k in range(1, 6)]
+    if os.environ.get("SCENARIOS"):
+        scenarios = [(os.path.basename(p), p) for p in os.environ["SCENARIOS"].split(",")]
     for agents in sizes:
-        for scen in range(1, 6):
+        for name, scen in scenarios:
             times = [[] for _ in configs]
             for r in range(repetitions):
                 if quiet and not wait_for_quiet():
@@ -108,7 +111,7 @@ def main():
             medians = [statistics.median(t) for t in times]
             one, two = medians[-2], medians[-1]
             cells = " | ".join(f"{m:.0f} ms" for m in medians)
-            print(f"| {agents} | even-{scen} | {cells} | {two / one:.2f} | "
+            print(f"| {agents} | {name} | {cells} | {two / one:.2f} | "
                   f"{'yes' if len(bodies) == 1 else 'NO'} |", flush=True)
     print("load average after: %.2f %.2f %.2f" % os.getloadavg())
     if quiet:
