@@ -1146,28 +1146,25 @@ TEST(DynamicSelection, TheTunedWeightsLetAFreshStepTakeOverFromAnOlderOne) {
       EXPECT_TRUE(d->set_parameter(name, value)) << name;
     return d;
   };
+  // The last act before `then` is set (after `cycles` with `first`) and the last one 3 cycles after.
+  auto acts = [&](bool dynamic, const char* first, int cycles, const char* then) {
+    Agent a;
+    a.load(kPatterns, dynamic ? std::unique_ptr<reactor::SelectionStrategy>(tuned()) : nullptr);
+    a.world.set(first);
+    a.run(cycles);
+    const std::string before = a.world.log.back();
+    a.world.set(then);
+    a.run(3);  // the newly activated pattern runs, then its step competes with the older one
+    return std::pair<std::string, std::string>{before, a.world.log.back()};
+  };
   for (const bool dynamic : {false, true}) {
     const std::string_view which = dynamic ? "dynamic" : "static";
-    {
-      Agent a;
-      a.load(kPatterns, dynamic ? std::unique_ptr<reactor::SelectionStrategy>(tuned()) : nullptr);
-      a.world.set("go");
-      a.run(5);
-      ASSERT_EQ(a.world.log.back(), "act(walk)") << which;
-      a.world.set("blocked");
-      a.run(3);  // dodge runs (a reactor: physical), then its step competes with the walk's
-      EXPECT_EQ(a.world.log.back(), dynamic ? "act(dodge)" : "act(walk)") << which;
-    }
-    {
-      Agent a;
-      a.load(kPatterns, dynamic ? std::unique_ptr<reactor::SelectionStrategy>(tuned()) : nullptr);
-      a.world.set("go_long");
-      a.run(60);
-      ASSERT_EQ(a.world.log.back(), "act(long)") << which;
-      a.world.set("go_fresh");
-      a.run(3);
-      EXPECT_EQ(a.world.log.back(), dynamic ? "act(fresh)" : "act(long)") << which;
-    }
+    EXPECT_EQ(acts(dynamic, "go", 5, "blocked"),
+              (std::pair<std::string, std::string>{"act(walk)", dynamic ? "act(dodge)" : "act(walk)"}))
+        << which;
+    EXPECT_EQ(acts(dynamic, "go_long", 60, "go_fresh"),
+              (std::pair<std::string, std::string>{"act(long)", dynamic ? "act(fresh)" : "act(long)"}))
+        << which;
   }
 }
 
