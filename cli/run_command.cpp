@@ -445,7 +445,8 @@ void add_run_flags(CLI::App& app, RunCommandOptions& options_, bool outputs) {
       ->add_option("--selection", options->selection,
                    "Pattern selection: static (Maslow classes) or dynamic (degree of satisfaction). "
                    "Default: dynamic with the tuned parameters shipped beside the scenario "
-                   "(SCENARIO.WORLD.params.yaml) when there are any, else static")
+                   "(SCENARIO.WORLD.params.yaml) when there are any for these agents (its agents: "
+                   "list), else static")
       ->check(CLI::IsMember({"static", "dynamic"}));
   run_app->add_option("--steps", options->steps, "Stop after this many world steps")
       ->check(whole_number_at_least(1));
