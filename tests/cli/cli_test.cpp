@@ -147,9 +147,12 @@ TEST(Cli, RunReportsABadScenarioWithItsPosition) {
 }
 
 TEST(Cli, CtrlCStopsARunAndStillPrintsTheSummary) {
-  // A long KHEPERA run; SIGINT comes after 0.3 s.
-  CliRun r = run_cli("sh -c 'exec timeout --preserve-status --signal=INT 0.3 " + std::string(INTERRAP_CLI) +
-                         long_run_args() + "'",
+  // A long KHEPERA run; SIGINT comes once its first cycle is in the trace (a fixed 0.3 s was at times
+  // before the handler was in place under ASan on a loaded machine, and the signal killed the process).
+  const std::string trace = temp_path("interrupted.jsonl");
+  CliRun r = run_cli("sh -c '" + std::string(INTERRAP_CLI) + long_run_args() + " --trace " + trace +
+                         " & p=$!; i=0; while [ ! -s " + trace +
+                         " ] && [ $i -lt 1200 ]; do sleep 0.05; i=$((i+1)); done; kill -INT $p; wait $p'",
                      /*raw=*/true);
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;  // orders were left undone
   EXPECT_NE(r.out.find("| scenario        | crowded dock (khepera world), interrupted "), std::string::npos)
