@@ -11,6 +11,9 @@
 
 namespace interrap::cli {
 
+/// The agent types of `--agents` (docs/planning.md), in order of their layers.
+inline const std::vector<std::string> kAgentTypes{"reactive", "local", "cooperative"};
+
 /// Exit codes of every command (docs/cli.md).
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitGoalNotReached = 1;

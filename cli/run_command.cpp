@@ -302,6 +302,15 @@ std::unique_ptr<RunSetup> prepare_run(const RunCommandOptions& options, const ch
       tuned_for.empty() || std::find(tuned_for.begin(), tuned_for.end(), options.agents) != tuned_for.end();
   const bool dynamic = options.selection == "dynamic" || (options.selection.empty() && !params.empty() &&
                                                           (!options.params.empty() || for_these_agents));
+  // Why a file that was found is not used, or is used for agents it was not tuned for.
+  std::string tuned_for_text;
+  for (const std::string& a : tuned_for)
+    tuned_for_text += (tuned_for_text.empty() ? "" : ", ") + a;
+  std::string static_note;
+  if (!dynamic && !params.empty()) static_note = " (" + params + " is for " + tuned_for_text + " agents)";
+  if (dynamic && !params.empty() && !for_these_agents && std::string_view(command) != "agent")
+    std::cerr << "warning: " << params << " was tuned for " << tuned_for_text << " agents, not "
+              << options.agents << "\n";
   if (!dynamic) params.clear();
   if (dynamic) {
     // Every agent selects with dynamic priorities: tuned ones when there is a file, else the defaults.
@@ -320,7 +329,7 @@ std::unique_ptr<RunSetup> prepare_run(const RunCommandOptions& options, const ch
   if (cooperative) run_options.allocation = domains::contract_net_allocation();
   setup->selection =
       dynamic ? "dynamic" + (params.empty() ? std::string(" (default parameters)") : " (" + params + ")")
-              : "static";
+              : "static" + static_note;
   setup->scenario = std::move(*scenario);
   return setup;
 }
@@ -429,7 +438,7 @@ void add_run_flags(CLI::App& app, RunCommandOptions& options_, bool outputs) {
       ->add_option("--agents", options->agents,
                    "The agents' layers: reactive (BBC only), local (BBC and PBC: orders are planned) or "
                    "cooperative (BBC, PBC and CC: orders are allocated by contract net)")
-      ->check(CLI::IsMember({"reactive", "local", "cooperative"}))
+      ->check(CLI::IsMember(kAgentTypes))
       ->capture_default_str();
   run_app->add_option("--fault", options->faults,
                       "Inject a fault (repeatable), as in a scenario's faults: section: crash:f2@120, "

@@ -177,7 +177,7 @@ bool read_params(const std::string& path, reactor::DynamicPrioritySelection& sel
       }
       for (const YAML::Node& n : names) {
         const std::string a = n.IsScalar() ? n.Scalar() : std::string();
-        if (a != "reactive" && a != "local" && a != "cooperative") {
+        if (std::find(kAgentTypes.begin(), kAgentTypes.end(), a) == kAgentTypes.end()) {
           diagnostics.error(path, position_of(n.Mark()),
                             "agents: unknown agent type '" + a + "' (reactive, local or cooperative)");
         } else if (agents != nullptr) {
@@ -722,7 +722,7 @@ void add_tune_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"grid", "khepera"}))
       ->capture_default_str();
   tune_app->add_option("--agents", options->agents, "The agents' layers, as for interrap run")
-      ->check(CLI::IsMember({"reactive", "local", "cooperative"}))
+      ->check(CLI::IsMember(kAgentTypes))
       ->capture_default_str();
   tune_app->add_option("--fault", options->faults,
                        "Inject a fault in every run (repeatable), as for interrap run: drop:0.05 makes the "

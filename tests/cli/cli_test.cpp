@@ -275,18 +275,24 @@ TEST(Cli, TheParametersBesideAScenarioAreTheDefaultForTheAgentsTheyWereTunedFor)
       dir + "/dock.khepera.params.yaml",
       "selection: dynamic\nagents: [local]\nparameters:\n  dos_weight: 0.2\n  resource_weight: -0.3\n");
   const std::string summary = temp_path("beside.json");
+  std::string err;  // the last run's stderr
   auto selection = [&](const std::string& flags) {
     const CliRun r =
         run_cli("run " + scenario + " --steps 5 --quiet --summary-json " + summary + " " + flags);
     EXPECT_NE(r.exit_code, 2) << flags << "\n" << r.err;
+    err = r.err;
     const std::string json = read_file(summary);
     const auto at = json.find("\"selection\":\"");
     return at == std::string::npos ? json : json.substr(at + 13, json.find('"', at + 13) - at - 13);
   };
   const std::string beside = "dynamic (" + dir + "/dock.khepera.params.yaml)";
   EXPECT_EQ(selection("--world khepera --agents local"), beside);
-  EXPECT_EQ(selection("--world khepera --agents cooperative"), "static");
+  EXPECT_EQ(selection("--world khepera --agents cooperative"),
+            "static (" + dir + "/dock.khepera.params.yaml is for local agents)");
+  EXPECT_EQ(err, "");
   EXPECT_EQ(selection("--world khepera --agents cooperative --selection dynamic"), beside);
+  EXPECT_EQ(err,
+            "warning: " + dir + "/dock.khepera.params.yaml was tuned for local agents, not cooperative\n");
   EXPECT_EQ(selection("--world khepera --agents local --selection static"), "static");
   EXPECT_EQ(selection("--world grid --agents local"), "static");  // no dock.grid.params.yaml
   // The shipped crowded dock's file: tuned for cooperative KHEPERA robots.
@@ -298,7 +304,11 @@ TEST(Cli, TheParametersBesideAScenarioAreTheDefaultForTheAgentsTheyWereTunedFor)
       << r.err;
   r = run_cli("run " + crowded + " --world khepera --agents reactive --steps 5 --quiet --summary-json " +
               summary);
-  EXPECT_NE(read_file(summary).find("\"selection\":\"static\""), std::string::npos) << r.err;
+  EXPECT_NE(read_file(summary).find("\"selection\":\"static (" + std::string(INTERRAP_SOURCE_DIR) +
+                                    "/domains/forks/scenarios/crowded.khepera.params.yaml is for "
+                                    "cooperative, local agents)\""),
+            std::string::npos)
+      << read_file(summary).substr(0, 400);
 }
 
 TEST(Cli, SvgMarksTheEventsOfTheRunWhereTheyHappened) {
