@@ -121,6 +121,7 @@ add_dependencies(processes_test interrap)
 
 # The warehouse fleet (issue 19): one-shot runs checked by the independent validator, and the CLI.
 interrap_add_test(fleet_test SOURCES mapf/fleet_test.cpp LIBS interrap::warehouse)
+interrap_add_test(route_planner_test SOURCES mapf/route_planner_test.cpp LIBS interrap::warehouse)
 interrap_add_test(mapf_cli_test SOURCES mapf/mapf_cli_test.cpp LIBS interrap::warehouse)
 interrap_add_test(step_negotiation_test SOURCES mapf/step_negotiation_test.cpp LIBS interrap::warehouse)
 interrap_add_test(lifelong_test SOURCES mapf/lifelong_test.cpp LIBS interrap::warehouse)

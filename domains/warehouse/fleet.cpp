@@ -137,6 +137,14 @@ class WarehouseAgent {
     Route planned = scratch.plan(graph, start_, goal_, distances_);
     ++replans;
     expansions += scratch.expansions();
+    charged += scratch.expansions();
+    if (scratch.walled()) {
+      // A search that found its goal walled in (kHopelessCheckAfter) costs the budget what one that
+      // runs out of states (kMaxExpansions) costs, as nearly all such searches did before the check
+      // ended them early: the budget measures how hard the negotiation struggles, not how soon a
+      // search gives up.
+      charged += kMaxExpansions + 1 - scratch.expansions();
+    }
     if (planned.empty()) {
       ++failed_plans;
       said = Said::failed;
@@ -170,6 +178,7 @@ class WarehouseAgent {
   std::uint64_t replans = 0;
   std::uint64_t failed_plans = 0;
   std::uint64_t expansions = 0;
+  std::uint64_t charged = 0;  ///< expansions for the budget: a walled-in search as one that ran out
   std::uint64_t deliveries = 0;
 
  private:
@@ -313,10 +322,10 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     news.swap(fresh);
     if (!failed.empty() || !news.empty() || active < n) {
       // Not done and over budget: the floor is too full for this negotiation to converge soon.
-      std::uint64_t expanded = 0;
+      std::uint64_t charged = 0;
       for (const auto& agent : agents)
-        expanded += agent->expansions;
-      if (expanded > options.planning_budget * n) break;
+        charged += agent->charged;
+      if (charged > options.planning_budget * n) break;
     }
     if (!failed.empty()) {
       if (static_cast<int>(stats.restarts) >= options.max_restarts) break;

@@ -202,9 +202,35 @@ __attribute__((always_inline)) inline bool RouteScratch::occupied(std::uint32_t 
   return parked_stamp_[c] == stamp_ && t >= parked_from_[c];
 }
 
+bool RouteScratch::walled_in(const FloorGraph& graph, CellIndex start, CellIndex goal) {
+  // A cell where a route parks can be crossed only before the route arrives there for good; nothing
+  // else is in the way. Such a cell, once closed, stays closed, so arriving earlier is never worse and
+  // the first arrival of a breadth-first search is the earliest: a real route arrives no earlier.
+  if (parked_stamp_[goal] == stamp_) return true;
+  constexpr std::uint32_t kNever = 0xffffffff;
+  arrival_.assign(cells_, kNever);
+  reached_.clear();
+  arrival_[start] = 0;
+  reached_.push_back(start);
+  for (std::size_t head = 0; head < reached_.size(); ++head) {
+    const CellIndex c = reached_[head];
+    const std::uint32_t next = arrival_[c] + 1;
+    for (unsigned m = graph.exits[c]; m != 0; m &= m - 1) {
+      const auto n = static_cast<CellIndex>(static_cast<std::int64_t>(c) + graph.step[std::countr_zero(m)]);
+      if (arrival_[n] != kNever) continue;
+      if (parked_stamp_[n] == stamp_ && next >= parked_from_[n]) continue;
+      if (n == goal) return false;
+      arrival_[n] = next;
+      reached_.push_back(n);
+    }
+  }
+  return true;
+}
+
 Route RouteScratch::plan(const FloorGraph& graph, CellIndex start, CellIndex goal,
                          std::span<const std::uint16_t> distances) {
   expansions_ = 0;
+  walled_ = false;
   if (distances[start] == kUnreachable) return {};
   if (occupied(0, start)) return {};
   if (++search_ == 0) {
@@ -252,6 +278,10 @@ Route RouteScratch::plan(const FloorGraph& graph, CellIndex start, CellIndex goa
       return route;
     }
     if (++expansions_ > kMaxExpansions) return {};
+    if (expansions_ == kHopelessCheckAfter && walled_in(graph, start, goal)) {
+      walled_ = true;
+      return {};
+    }
     if (node.time >= time_limit) continue;
     const std::uint32_t next = node.time + 1;
     const std::uint32_t row = std::min(next, horizon_);

@@ -66,6 +66,13 @@ std::vector<CellIndex> largest_region(const FloorGraph& graph);
 /// thousand; 2 million bounds one failed search at about 100 ms.
 inline constexpr std::size_t kMaxExpansions = 200'000;
 
+/// kHopelessCheckAfter: a search that has expanded this many states asks once whether any route can
+/// reach the goal at all past the routes that end on the way (RouteScratch::plan). Every search that
+/// ran into kMaxExpansions on the warehouse's scenarios was one whose goal the parked agents had
+/// walled in; a successful search there expands a few hundred to a few thousand states, and the check
+/// costs one breadth-first search of the floor (about a third of the states it saves at this bound).
+inline constexpr std::size_t kHopelessCheckAfter = 8'192;
+
 /// A table of `T` that reads zero until written and grows without writing: its storage is an anonymous
 /// mapping, whose pages the kernel hands out zeroed when they are first touched (in huge pages where it
 /// has them), so a table costs the pages a search touches, not its size. Moves, never copies.
@@ -122,11 +129,15 @@ class RouteScratch {
   /// cell from its arrival on for ever.
   void reserve(std::span<const CellIndex> route);
   /// A route from `start` to `goal` avoiding every reservation, arriving at `goal` for good, shortest in
-  /// arrival time; empty when none is found within kMaxExpansions. `distances` are distances_to(goal).
+  /// arrival time; empty when none is found within kMaxExpansions, or when after kHopelessCheckAfter
+  /// states the routes that park on the way are found to wall the goal in. `distances` are
+  /// distances_to(goal).
   Route plan(const FloorGraph& graph, CellIndex start, CellIndex goal,
              std::span<const std::uint16_t> distances);
   /// States expanded by the last plan.
   std::size_t expansions() const { return expansions_; }
+  /// True when the last plan ended because the parked routes wall its goal in (walled_in).
+  bool walled() const { return walled_; }
 
  private:
   struct Node {
@@ -135,6 +146,9 @@ class RouteScratch {
     std::uint32_t parent;
   };
   bool occupied(std::uint32_t t, CellIndex c) const;
+  /// True when no route from `start` can stay at `goal` for good even with every route that ends
+  /// somewhere (parks) standing still until it ends and every other reservation ignored.
+  bool walled_in(const FloorGraph& graph, CellIndex start, CellIndex goal);
   void grow_rows(std::uint32_t rows);
 
   static constexpr std::uint32_t kStamps = 1u << 28;  ///< reservation generations a word holds
@@ -153,7 +167,10 @@ class RouteScratch {
   ZeroTable<std::uint16_t> closed_;  ///< [t * cells + c]: search_ when generated
   std::vector<std::vector<std::uint32_t>> buckets_;
   std::vector<Node> nodes_;
+  std::vector<std::uint32_t> arrival_;  ///< walled_in's earliest arrivals
+  std::vector<CellIndex> reached_;      ///< walled_in's cells in the order reached
   std::size_t expansions_ = 0;
+  bool walled_ = false;
 };
 
 }  // namespace interrap::warehouse

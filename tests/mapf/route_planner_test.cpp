@@ -1,0 +1,99 @@
+// The PBC's route search (route_planner.h): a goal that the parked routes wall in is given up after
+// kHopelessCheckAfter states, and a goal that a route closes in only after the agent can be there is
+// not.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "warehouse/movingai.h"
+#include "warehouse/route_planner.h"
+
+namespace {
+
+using namespace interrap::warehouse;
+
+// A 30 x 30 room with a pocket of two cells off its top row, at (30, 0) and (31, 0).
+GridMap room_with_pocket() {
+  std::string text = "type octile\nheight 30\nwidth 32\nmap\n" + std::string(32, '.') + "\n";
+  for (int y = 1; y < 30; ++y)
+    text += std::string(30, '.') + "@@\n";
+  interrap::kb::Diagnostics d;
+  auto map = parse_map(text, "room.map", d);
+  EXPECT_TRUE(map) << d.format();
+  return map ? std::move(*map) : GridMap{};
+}
+
+// A route builder: waits and straight walks along one axis.
+struct Walk {
+  const GridMap& map;
+  Route route;
+  int x;
+  int y;
+  Walk(const GridMap& m, int x0, int y0) : map(m), x(x0), y(y0) { route.push_back(here()); }
+  CellIndex here() const { return static_cast<CellIndex>(map.index(x, y)); }
+  Walk& wait(int steps) {
+    for (int i = 0; i < steps; ++i)
+      route.push_back(here());
+    return *this;
+  }
+  Walk& to(int x1, int y1) {
+    while (x != x1 || y != y1) {
+      if (x != x1) {
+        x += x1 > x ? 1 : -1;
+      } else {
+        y += y1 > y ? 1 : -1;
+      }
+      route.push_back(here());
+    }
+    return *this;
+  }
+};
+
+TEST(RoutePlanner, AGoalWalledInByAParkedRouteIsGivenUpAfterTheCheck) {
+  const GridMap map = room_with_pocket();
+  const FloorGraph graph(map);
+  const auto goal = static_cast<CellIndex>(map.index(31, 0));
+  const auto start = static_cast<CellIndex>(map.index(0, 29));
+  std::vector<std::uint16_t> distances;
+  distances_to(graph, goal, distances);
+  ASSERT_EQ(distances[start], 60);
+  RouteScratch scratch;
+  scratch.prepare(graph, 64);
+  scratch.begin(graph);
+  // Parks in the pocket's mouth at t = 50; the agent needs 59 steps to get there. (Without the check
+  // the search would expand every state of the room up to t = 50 before it gave up.)
+  scratch.reserve(Walk(map, 0, 0).wait(20).to(30, 0).route);
+  const Route route = scratch.plan(graph, start, goal, distances);
+  EXPECT_TRUE(route.empty());
+  EXPECT_TRUE(scratch.walled());
+  EXPECT_EQ(scratch.expansions(), kHopelessCheckAfter);
+}
+
+TEST(RoutePlanner, AGoalClosedInOnlyAfterTheAgentCanBeThereIsReached) {
+  const GridMap map = room_with_pocket();
+  const FloorGraph graph(map);
+  const auto goal = static_cast<CellIndex>(map.index(31, 0));
+  const auto start = static_cast<CellIndex>(map.index(0, 29));
+  std::vector<std::uint16_t> distances;
+  distances_to(graph, goal, distances);
+  RouteScratch scratch;
+  scratch.prepare(graph, 256);
+  scratch.begin(graph);
+  // Parks in the pocket's mouth at t = 240.
+  scratch.reserve(Walk(map, 0, 10).wait(200).to(0, 0).to(30, 0).route);
+  // Visits the goal at t = 150 and leaves: the agent may arrive for good only after it, so the search
+  // spreads over the room in time until then and runs past the check.
+  scratch.reserve(Walk(map, 20, 5).wait(134).to(20, 0).to(31, 0).to(29, 0).to(29, 5).route);
+  const Route route = scratch.plan(graph, start, goal, distances);
+  ASSERT_FALSE(route.empty());
+  EXPECT_FALSE(scratch.walled());
+  EXPECT_GT(scratch.expansions(), kHopelessCheckAfter);
+  EXPECT_EQ(route.front(), start);
+  EXPECT_EQ(route.back(), goal);
+  // In the pocket after the visitor has left it (t = 152 at its mouth) and before the mouth is parked.
+  EXPECT_GE(route.size() - 1, 152u);
+  EXPECT_LT(route.size() - 1, 240u);
+}
+
+}  // namespace
