@@ -89,8 +89,12 @@ class WarehouseAgent {
   WarehouseAgent(std::uint32_t index, CellIndex start, CellIndex goal, std::size_t fleet)
       : index_(index), start_(start), goal_(goal), known_(fleet, kNoMessage) {}
 
-  // PBC: what it knows of the floor before the first plan, the distance of every cell to its goal.
-  void learn_floor(const FloorGraph& graph) { distances_to(graph, goal_, distances_); }
+  // PBC: what it knows of the floor before the first plan, the distance of every cell to its goal, in
+  // `field` (graph.cells entries of the fleet's store of fields, this agent's alone).
+  void learn_floor(const FloorGraph& graph, std::span<std::uint16_t> field) {
+    distances_ = field;
+    distances_to(graph, goal_, distances_);
+  }
   bool goal_reachable() const { return distances_[start_] != kUnreachable; }
   std::uint16_t distance() const { return distances_[start_]; }
   std::span<const std::uint16_t> distances() const { return distances_; }
@@ -185,7 +189,7 @@ class WarehouseAgent {
   std::uint32_t index_;
   CellIndex start_;
   CellIndex goal_;
-  std::vector<std::uint16_t> distances_;
+  std::span<std::uint16_t> distances_;
   Route route_;
   std::vector<std::uint32_t> known_;  ///< the last announcement heard from each agent
   bool check_all_ = true;
@@ -231,6 +235,11 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
   WorkerPool& pool = options.pool != nullptr ? *options.pool : own_pool.emplace(options.threads);
   std::vector<RouteScratch> scratch(pool.threads());
 
+  // The agents' distance fields in one mapping (in huge pages where the kernel has them): as a vector
+  // each, 20 KB apiece on the warehouse, their pages faulted in one at a time, and the first touch of
+  // a page costs microseconds on a VM: at 100 agents, 10 ms of the 17 ms negotiation.
+  ZeroTable<std::uint16_t> fields_store;
+  fields_store.grow(n * graph.cells);
   std::vector<std::unique_ptr<WarehouseAgent>> agents(n);
   pool.run(
       n,
@@ -238,7 +247,7 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
         agents[i] = std::make_unique<WarehouseAgent>(
             static_cast<std::uint32_t>(i), static_cast<CellIndex>(map.index(starts[i].x, starts[i].y)),
             static_cast<CellIndex>(map.index(goals[i].x, goals[i].y)), n);
-        agents[i]->learn_floor(graph);
+        agents[i]->learn_floor(graph, std::span<std::uint16_t>(&fields_store[i * graph.cells], graph.cells));
       },
       4);
   for (std::size_t i = 0; i < n; ++i) {

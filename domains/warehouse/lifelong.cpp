@@ -103,6 +103,7 @@ class LifelongAgent {
   // PBC: the distance field to the current goal, after the goal changed.
   bool field_dirty() const { return field_dirty_; }
   void plan_field() {
+    field_.resize(graph_.cells);
     distances_to(graph_, goal_, field_);
     field_dirty_ = false;
   }

@@ -43,8 +43,9 @@ FloorGraph::FloorGraph(const GridMap& map)
   }
 }
 
-void distances_to(const FloorGraph& graph, CellIndex goal, std::vector<std::uint16_t>& distances) {
-  distances.assign(graph.cells, kUnreachable);
+void distances_to(const FloorGraph& graph, CellIndex goal, std::span<std::uint16_t> distances) {
+  assert(distances.size() == graph.cells);
+  std::fill(distances.begin(), distances.end(), kUnreachable);
   if (goal >= graph.cells || graph.free[goal] == 0) return;
   // The cells in the order reached, each once; one buffer per thread, as every agent searches once.
   thread_local std::vector<CellIndex> frontier;

@@ -54,8 +54,8 @@ inline int direction_of_move(CellIndex from, CellIndex to) {
 }
 
 /// Distances of every cell to `goal` (breadth-first search); kUnreachable where no path exists. Writes
-/// into `distances`, resized to the cells of the graph.
-void distances_to(const FloorGraph& graph, CellIndex goal, std::vector<std::uint16_t>& distances);
+/// into `distances`, one entry a cell of the graph (graph.cells).
+void distances_to(const FloorGraph& graph, CellIndex goal, std::span<std::uint16_t> distances);
 
 /// The free cells of the largest 4-connected region of the graph, in index order (the first found of
 /// the largest when two are as large).

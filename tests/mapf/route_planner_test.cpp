@@ -55,7 +55,7 @@ TEST(RoutePlanner, AGoalWalledInByAParkedRouteIsGivenUpAfterTheCheck) {
   const FloorGraph graph(map);
   const auto goal = static_cast<CellIndex>(map.index(31, 0));
   const auto start = static_cast<CellIndex>(map.index(0, 29));
-  std::vector<std::uint16_t> distances;
+  std::vector<std::uint16_t> distances(graph.cells);
   distances_to(graph, goal, distances);
   ASSERT_EQ(distances[start], 60);
   RouteScratch scratch;
@@ -75,7 +75,7 @@ TEST(RoutePlanner, AGoalClosedInOnlyAfterTheAgentCanBeThereIsReached) {
   const FloorGraph graph(map);
   const auto goal = static_cast<CellIndex>(map.index(31, 0));
   const auto start = static_cast<CellIndex>(map.index(0, 29));
-  std::vector<std::uint16_t> distances;
+  std::vector<std::uint16_t> distances(graph.cells);
   distances_to(graph, goal, distances);
   RouteScratch scratch;
   scratch.prepare(graph, 256);

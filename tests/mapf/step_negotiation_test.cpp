@@ -36,7 +36,7 @@ Plan negotiate(const GridMap& map, const std::vector<Cell>& starts, const std::v
                unsigned threads, StepNegotiationCounters* counters = nullptr, bool swap = true) {
   const FloorGraph graph(map);
   const std::size_t n = starts.size();
-  std::vector<std::vector<std::uint16_t>> fields(n);
+  std::vector<std::vector<std::uint16_t>> fields(n, std::vector<std::uint16_t>(graph.cells));
   StepNegotiation negotiation(graph, n, 1);
   negotiation.set_swap(swap);
   std::vector<CellIndex> here(n);
@@ -167,7 +167,7 @@ TEST(GuidePaths, HeadOnAgentsTakeTheTwoSidesOfARing) {
   const std::vector<CellIndex> starts = {static_cast<CellIndex>(map.index(0, 0)),
                                          static_cast<CellIndex>(map.index(6, 0))};
   const std::vector<CellIndex> goals = {starts[1], starts[0]};
-  std::vector<std::vector<std::uint16_t>> fields(2);
+  std::vector<std::vector<std::uint16_t>> fields(2, std::vector<std::uint16_t>(graph.cells));
   std::vector<std::span<const std::uint16_t>> views(2);
   for (std::size_t i = 0; i < 2; ++i) {
     distances_to(graph, goals[i], fields[i]);
