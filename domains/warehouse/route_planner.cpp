@@ -28,11 +28,13 @@ FloorGraph::FloorGraph(const GridMap& map)
   step = {-width, 1, width, -1};
   constexpr int dx[kDirections] = {0, 1, 0, -1};
   constexpr int dy[kDirections] = {-1, 0, 1, 0};
+  free_index.assign(cells, kNone);
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       if (!map.free(x, y)) continue;
       const std::size_t c = map.index(x, y);
       free[c] = 1;
+      free_index[c] = free_cells++;
       for (int k = 0; k < kDirections; ++k) {
         if (map.free(x + dx[k], y + dy[k])) {
           neighbours[4 * c + k] = static_cast<CellIndex>(map.index(x + dx[k], y + dy[k]));
@@ -96,8 +98,10 @@ std::vector<CellIndex> largest_region(const FloorGraph& graph) {
 }
 
 void RouteScratch::begin(const FloorGraph& graph) {
-  if (cells_ != graph.cells) {
+  column_ = graph.free_index.data();
+  if (cells_ != graph.cells || columns_ != graph.free_cells) {
     cells_ = graph.cells;
+    columns_ = graph.free_cells;
     rows_ = 0;
     reserved_.clear();
     closed_.clear();
@@ -159,15 +163,15 @@ template class ZeroTable<std::uint32_t>;
 
 void RouteScratch::prepare(const FloorGraph& graph, std::uint32_t rows) {
   begin(graph);
-  const std::size_t entries = static_cast<std::size_t>(rows) * cells_;
+  const std::size_t entries = static_cast<std::size_t>(rows) * columns_;
   reserved_.reserve(entries);
-  closed_.reserve(entries + cells_);
+  closed_.reserve(entries + columns_);
 }
 
 void RouteScratch::grow_rows(std::uint32_t rows) {
   if (rows <= rows_) return;
   rows = std::max(rows, rows_ + rows_ / 2);
-  reserved_.grow(static_cast<std::size_t>(rows) * cells_);
+  reserved_.grow(static_cast<std::size_t>(rows) * columns_);
   rows_ = rows;
 }
 
@@ -177,7 +181,7 @@ void RouteScratch::reserve(std::span<const CellIndex> route) {
   grow_rows(last + 1);
   for (std::uint32_t t = 0; t <= last; ++t) {
     const CellIndex c = route[t];
-    const std::size_t at = static_cast<std::size_t>(t) * cells_ + c;
+    const std::size_t at = static_cast<std::size_t>(t) * columns_ + column_[c];
     if ((reserved_[at] >> 4) != stamp_) reserved_[at] = stamp_ << 4;
     if (t < last && route[t + 1] != c) {
       // Moves are between 4-neighbours: the PBC plans no other.
@@ -199,7 +203,8 @@ void RouteScratch::reserve(std::span<const CellIndex> route) {
 }
 
 __attribute__((always_inline)) inline bool RouteScratch::occupied(std::uint32_t t, CellIndex c) const {
-  if (t < horizon_ && (reserved_[static_cast<std::size_t>(t) * cells_ + c] >> 4) == stamp_) return true;
+  if (t < horizon_ && (reserved_[static_cast<std::size_t>(t) * columns_ + column_[c]] >> 4) == stamp_)
+    return true;
   return parked_stamp_[c] == stamp_ && t >= parked_from_[c];
 }
 
@@ -240,7 +245,7 @@ Route RouteScratch::plan(const FloorGraph& graph, CellIndex start, CellIndex goa
   }
   // From horizon_ on nothing moves any more: states later than that differ only in time, so they
   // share the row horizon_ of the closed table and the search is finite.
-  const std::size_t closed_size = static_cast<std::size_t>(horizon_ + 1) * cells_;
+  const std::size_t closed_size = static_cast<std::size_t>(horizon_ + 1) * columns_;
   closed_.grow(closed_size);
   const bool goal_visited = visit_stamp_[goal] == stamp_;
   const std::uint32_t must_arrive_after = goal_visited ? last_visit_[goal] : 0;
@@ -261,7 +266,7 @@ Route RouteScratch::plan(const FloorGraph& graph, CellIndex start, CellIndex goa
     if (key < f) f = key;
     nodes_.push_back(Node{cell, time, parent});
   };
-  closed_[start] = search_;
+  closed_[column_[start]] = search_;
   push(start, 0, 0xffffffff);
   while (true) {
     while (f < buckets_.size() && buckets_[f].empty())
@@ -293,11 +298,11 @@ Route RouteScratch::plan(const FloorGraph& graph, CellIndex start, CellIndex goa
       if (to == FloorGraph::kNone || distances[to] == kUnreachable) continue;
       if (occupied(next, to)) continue;
       if (k < kDirections && swaps_possible) {
-        const std::size_t there = static_cast<std::size_t>(node.time) * cells_ + to;
+        const std::size_t there = static_cast<std::size_t>(node.time) * columns_ + column_[to];
         const std::uint32_t word = reserved_[there];
         if ((word >> 4) == stamp_ && (word & (1u << ((k + 2) % 4))) != 0) continue;
       }
-      std::uint16_t& closed = closed_[static_cast<std::size_t>(row) * cells_ + to];
+      std::uint16_t& closed = closed_[static_cast<std::size_t>(row) * columns_ + column_[to]];
       if (closed == search_) continue;
       closed = search_;
       push(to, next, id);

@@ -38,6 +38,10 @@ struct FloorGraph {
   /// the neighbour table has 16: the breadth-first searches every agent makes read these.
   std::vector<std::uint8_t> exits;
   std::array<std::int32_t, 4> step{};
+  /// free_index[c]: c's place among the free cells in index order (kNone for a blocked cell); the
+  /// route tables have a column a free cell, not a cell (5,699 of the warehouse's 10,143).
+  std::vector<std::uint32_t> free_index;
+  std::uint32_t free_cells = 0;
   static constexpr CellIndex kNone = 0xffffffff;
 };
 
@@ -152,19 +156,21 @@ class RouteScratch {
   void grow_rows(std::uint32_t rows);
 
   static constexpr std::uint32_t kStamps = 1u << 28;  ///< reservation generations a word holds
-  std::uint32_t cells_ = 0;
-  std::uint32_t rows_ = 0;     ///< rows of the time tables
-  std::uint32_t horizon_ = 0;  ///< the last time any reservation names, plus one
-  std::uint32_t stamp_ = 0;    ///< the current reservation generation, below kStamps
-  std::uint16_t search_ = 0;   ///< the current search generation
-  /// [t * cells + c]: stamp_ << 4 when a reserved route is at c at t, or'ed with the directions (bit k
-  /// for direction k) it moves out of c to at t + 1. One word where a stamp and a byte of moves were.
+  std::uint32_t cells_ = 0;                           ///< cells of the graph, the per-cell arrays' size
+  std::uint32_t columns_ = 0;              ///< free cells of the graph, the time tables' row length
+  const std::uint32_t* column_ = nullptr;  ///< FloorGraph::free_index of the graph begun with
+  std::uint32_t rows_ = 0;                 ///< rows of the time tables
+  std::uint32_t horizon_ = 0;              ///< the last time any reservation names, plus one
+  std::uint32_t stamp_ = 0;                ///< the current reservation generation, below kStamps
+  std::uint16_t search_ = 0;               ///< the current search generation
+  /// [t * columns_ + column_[c]]: stamp_ << 4 when a reserved route is at c at t, or'ed with the
+  /// directions (bit k for direction k) it moves out of c to at t + 1.
   ZeroTable<std::uint32_t> reserved_;
   std::vector<std::uint32_t> parked_stamp_;  ///< [c]: a reserved route ends at c ...
   std::vector<std::uint32_t> parked_from_;   ///< ... and stays there from this time on
   std::vector<std::uint32_t> last_visit_;    ///< [c]: last reserved time at c (valid with visit_stamp_)
   std::vector<std::uint32_t> visit_stamp_;
-  ZeroTable<std::uint16_t> closed_;  ///< [t * cells + c]: search_ when generated
+  ZeroTable<std::uint16_t> closed_;  ///< [t * columns_ + column_[c]]: search_ when generated
   std::vector<std::vector<std::uint32_t>> buckets_;
   std::vector<Node> nodes_;
   std::vector<std::uint32_t> arrival_;  ///< walled_in's earliest arrivals
