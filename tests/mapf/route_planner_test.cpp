@@ -3,6 +3,7 @@
 // not.
 #include <gtest/gtest.h>
 
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -50,42 +51,45 @@ struct Walk {
   }
 };
 
-TEST(RoutePlanner, AGoalWalledInByAParkedRouteIsGivenUpAfterTheCheck) {
-  const GridMap map = room_with_pocket();
-  const FloorGraph graph(map);
-  const auto goal = static_cast<CellIndex>(map.index(31, 0));
-  const auto start = static_cast<CellIndex>(map.index(0, 29));
-  std::vector<std::uint16_t> distances(graph.cells);
-  distances_to(graph, goal, distances);
-  ASSERT_EQ(distances[start], 60);
+// The agent's search in the room: from its bottom-left corner (0, 29) to the pocket's end (31, 0).
+class RoutePlanner : public ::testing::Test {
+ protected:
+  RoutePlanner() : map(room_with_pocket()), graph(map), distances(graph.cells) {
+    distances_to(graph, goal, distances);
+  }
+  void reserve(int rows, std::initializer_list<Route> routes) {
+    scratch.prepare(graph, rows);
+    scratch.begin(graph);
+    for (const Route& route : routes)
+      scratch.reserve(route);
+  }
+  Route plan() { return scratch.plan(graph, start, goal, distances); }
+
+  const GridMap map;
+  const FloorGraph graph;
+  const CellIndex goal = static_cast<CellIndex>(map.index(31, 0));
+  const CellIndex start = static_cast<CellIndex>(map.index(0, 29));
+  std::vector<std::uint16_t> distances;
   RouteScratch scratch;
-  scratch.prepare(graph, 64);
-  scratch.begin(graph);
+};
+
+TEST_F(RoutePlanner, AGoalWalledInByAParkedRouteIsGivenUpAfterTheCheck) {
+  ASSERT_EQ(distances[start], 60);
   // Parks in the pocket's mouth at t = 50; the agent needs 59 steps to get there. (Without the check
   // the search would expand every state of the room up to t = 50 before it gave up.)
-  scratch.reserve(Walk(map, 0, 0).wait(20).to(30, 0).route);
-  const Route route = scratch.plan(graph, start, goal, distances);
-  EXPECT_TRUE(route.empty());
+  reserve(64, {Walk(map, 0, 0).wait(20).to(30, 0).route});
+  EXPECT_TRUE(plan().empty());
   EXPECT_TRUE(scratch.walled());
   EXPECT_EQ(scratch.expansions(), kHopelessCheckAfter);
 }
 
-TEST(RoutePlanner, AGoalClosedInOnlyAfterTheAgentCanBeThereIsReached) {
-  const GridMap map = room_with_pocket();
-  const FloorGraph graph(map);
-  const auto goal = static_cast<CellIndex>(map.index(31, 0));
-  const auto start = static_cast<CellIndex>(map.index(0, 29));
-  std::vector<std::uint16_t> distances(graph.cells);
-  distances_to(graph, goal, distances);
-  RouteScratch scratch;
-  scratch.prepare(graph, 256);
-  scratch.begin(graph);
-  // Parks in the pocket's mouth at t = 240.
-  scratch.reserve(Walk(map, 0, 10).wait(200).to(0, 0).to(30, 0).route);
-  // Visits the goal at t = 150 and leaves: the agent may arrive for good only after it, so the search
-  // spreads over the room in time until then and runs past the check.
-  scratch.reserve(Walk(map, 20, 5).wait(134).to(20, 0).to(31, 0).to(29, 0).to(29, 5).route);
-  const Route route = scratch.plan(graph, start, goal, distances);
+TEST_F(RoutePlanner, AGoalClosedInOnlyAfterTheAgentCanBeThereIsReached) {
+  // The first parks in the pocket's mouth at t = 240. The second visits the goal at t = 150 and
+  // leaves: the agent may arrive for good only after it, so the search spreads over the room in time
+  // until then and runs past the check.
+  reserve(256, {Walk(map, 0, 10).wait(200).to(0, 0).to(30, 0).route,
+                Walk(map, 20, 5).wait(134).to(20, 0).to(31, 0).to(29, 0).to(29, 5).route});
+  const Route route = plan();
   ASSERT_FALSE(route.empty());
   EXPECT_FALSE(scratch.walled());
   EXPECT_GT(scratch.expansions(), kHopelessCheckAfter);
