@@ -213,6 +213,7 @@ bool RouteScratch::walled_in(const FloorGraph& graph, CellIndex start, CellIndex
   // else is in the way. Such a cell, once closed, stays closed, so arriving earlier is never worse and
   // the first arrival of a breadth-first search is the earliest: a real route arrives no earlier.
   if (parked_stamp_[goal] == stamp_) return true;
+  if (start == goal) return false;
   constexpr std::uint32_t kNever = 0xffffffff;
   arrival_.assign(cells_, kNever);
   reached_.clear();

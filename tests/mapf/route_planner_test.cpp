@@ -100,4 +100,20 @@ TEST_F(RoutePlanner, AGoalClosedInOnlyAfterTheAgentCanBeThereIsReached) {
   EXPECT_LT(route.size() - 1, 240u);
 }
 
+TEST_F(RoutePlanner, AnAgentOnItsGoalThatMustMakeWayLateIsNotWalledIn) {
+  // Its start is its goal, and a route crosses the goal at t = 150: the agent steps into the room
+  // and back after it, a search that runs past the check.
+  const auto here = goal;
+  scratch.prepare(graph, 256);
+  scratch.begin(graph);
+  scratch.reserve(Walk(map, 20, 5).wait(134).to(20, 0).to(31, 0).to(29, 0).to(29, 5).route);
+  const Route route = scratch.plan(graph, here, goal, distances);
+  ASSERT_FALSE(route.empty());
+  EXPECT_FALSE(scratch.walled());
+  EXPECT_GT(scratch.expansions(), kHopelessCheckAfter);
+  EXPECT_EQ(route.front(), here);
+  EXPECT_EQ(route.back(), goal);
+  EXPECT_GT(route.size() - 1, 150u);
+}
+
 }  // namespace
