@@ -63,7 +63,15 @@ class RoutePlanner : public ::testing::Test {
     for (const Route& route : routes)
       scratch.reserve(route);
   }
-  Route plan() { return scratch.plan(graph, start, goal, distances); }
+  Route plan(CellIndex from) { return scratch.plan(graph, from, goal, distances); }
+  // A route from `from` to the goal, found by a search that ran past the walled-in check.
+  void expect_found_past_the_check(const Route& route, CellIndex from) {
+    ASSERT_FALSE(route.empty());
+    EXPECT_FALSE(scratch.walled());
+    EXPECT_GT(scratch.expansions(), kHopelessCheckAfter);
+    EXPECT_EQ(route.front(), from);
+    EXPECT_EQ(route.back(), goal);
+  }
 
   const GridMap map;
   const FloorGraph graph;
@@ -78,7 +86,7 @@ TEST_F(RoutePlanner, AGoalWalledInByAParkedRouteIsGivenUpAfterTheCheck) {
   // Parks in the pocket's mouth at t = 50; the agent needs 59 steps to get there. (Without the check
   // the search would expand every state of the room up to t = 50 before it gave up.)
   reserve(64, {Walk(map, 0, 0).wait(20).to(30, 0).route});
-  EXPECT_TRUE(plan().empty());
+  EXPECT_TRUE(plan(start).empty());
   EXPECT_TRUE(scratch.walled());
   EXPECT_EQ(scratch.expansions(), kHopelessCheckAfter);
 }
@@ -89,12 +97,8 @@ TEST_F(RoutePlanner, AGoalClosedInOnlyAfterTheAgentCanBeThereIsReached) {
   // until then and runs past the check.
   reserve(256, {Walk(map, 0, 10).wait(200).to(0, 0).to(30, 0).route,
                 Walk(map, 20, 5).wait(134).to(20, 0).to(31, 0).to(29, 0).to(29, 5).route});
-  const Route route = plan();
-  ASSERT_FALSE(route.empty());
-  EXPECT_FALSE(scratch.walled());
-  EXPECT_GT(scratch.expansions(), kHopelessCheckAfter);
-  EXPECT_EQ(route.front(), start);
-  EXPECT_EQ(route.back(), goal);
+  const Route route = plan(start);
+  expect_found_past_the_check(route, start);
   // In the pocket after the visitor has left it (t = 152 at its mouth) and before the mouth is parked.
   EXPECT_GE(route.size() - 1, 152u);
   EXPECT_LT(route.size() - 1, 240u);
@@ -103,16 +107,9 @@ TEST_F(RoutePlanner, AGoalClosedInOnlyAfterTheAgentCanBeThereIsReached) {
 TEST_F(RoutePlanner, AnAgentOnItsGoalThatMustMakeWayLateIsNotWalledIn) {
   // Its start is its goal, and a route crosses the goal at t = 150: the agent steps into the room
   // and back after it, a search that runs past the check.
-  const auto here = goal;
-  scratch.prepare(graph, 256);
-  scratch.begin(graph);
-  scratch.reserve(Walk(map, 20, 5).wait(134).to(20, 0).to(31, 0).to(29, 0).to(29, 5).route);
-  const Route route = scratch.plan(graph, here, goal, distances);
-  ASSERT_FALSE(route.empty());
-  EXPECT_FALSE(scratch.walled());
-  EXPECT_GT(scratch.expansions(), kHopelessCheckAfter);
-  EXPECT_EQ(route.front(), here);
-  EXPECT_EQ(route.back(), goal);
+  reserve(256, {Walk(map, 20, 5).wait(134).to(20, 0).to(31, 0).to(29, 0).to(29, 5).route});
+  const Route route = plan(goal);
+  expect_found_past_the_check(route, goal);
   EXPECT_GT(route.size() - 1, 150u);
 }
 
