@@ -141,14 +141,7 @@ class WarehouseAgent {
     Route planned = scratch.plan(graph, start_, goal_, distances_);
     ++replans;
     expansions += scratch.expansions();
-    charged += scratch.expansions();
-    if (scratch.walled()) {
-      // A search that found its goal walled in (kHopelessCheckAfter) costs the budget what one that
-      // runs out of states (kMaxExpansions) costs, as nearly all such searches did before the check
-      // ended them early: the budget measures how hard the negotiation struggles, not how soon a
-      // search gives up.
-      charged += kMaxExpansions + 1 - scratch.expansions();
-    }
+    if (scratch.walled()) ++walled_in;
     if (planned.empty()) {
       ++failed_plans;
       said = Said::failed;
@@ -182,7 +175,7 @@ class WarehouseAgent {
   std::uint64_t replans = 0;
   std::uint64_t failed_plans = 0;
   std::uint64_t expansions = 0;
-  std::uint64_t charged = 0;  ///< expansions for the budget: a walled-in search as one that ran out
+  std::uint64_t walled_in = 0;  ///< searches that found the goal walled in (kHopelessCheckAfter)
   std::uint64_t deliveries = 0;
 
  private:
@@ -331,9 +324,13 @@ FleetRun run_one_shot(const GridMap& map, const std::vector<Cell>& starts, const
     news.swap(fresh);
     if (!failed.empty() || !news.empty() || active < n) {
       // Not done and over budget: the floor is too full for this negotiation to converge soon.
+      // A search that found its goal walled in costs the budget what one that runs out of states
+      // costs, as nearly all such searches did before the check ended them early: the budget
+      // measures how hard the negotiation struggles, not how soon a search gives up.
+      constexpr std::uint64_t kWalledInCharge = kMaxExpansions + 1 - kHopelessCheckAfter;
       std::uint64_t charged = 0;
       for (const auto& agent : agents)
-        charged += agent->charged;
+        charged += agent->expansions + agent->walled_in * kWalledInCharge;
       if (charged > options.planning_budget * n) break;
     }
     if (!failed.empty()) {

@@ -67,14 +67,15 @@ std::vector<CellIndex> largest_region(const FloorGraph& graph);
 
 /// kMaxExpansions: a search that expands this many space-time states gives up (the agent then asks the
 /// fleet for a higher priority). A route of the 161 x 63 warehouse with 400 agents expands a few
-/// thousand; 2 million bounds one failed search at about 100 ms.
+/// thousand; 200,000 bounds one failed search at some tens of milliseconds on the 2-core VM.
 inline constexpr std::size_t kMaxExpansions = 200'000;
 
 /// kHopelessCheckAfter: a search that has expanded this many states asks once whether any route can
 /// reach the goal at all past the routes that end on the way (RouteScratch::plan). Every search that
 /// ran into kMaxExpansions on the warehouse's scenarios was one whose goal the parked agents had
 /// walled in; a successful search there expands a few hundred to a few thousand states, and the check
-/// costs one breadth-first search of the floor (about a third of the states it saves at this bound).
+/// costs one breadth-first search of the floor, less than the states before it. A search the check
+/// ends has expanded exactly this many.
 inline constexpr std::size_t kHopelessCheckAfter = 8'192;
 
 /// A table of `T` that reads zero until written and grows without writing: its storage is an anonymous
